@@ -1,0 +1,32 @@
+# cemrrl_add_test(NAME src.cc LIBS lib...) — one line per test file.
+function(cemrrl_add_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "LIBS;LABELS" ${ARGN})
+  set(srcs ${ARG_UNPARSED_ARGUMENTS})
+  add_executable(${name} ${srcs})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${name})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
+endfunction()
+
+# cemrrl_add_bench(NAME src.cc LIBS lib...) — a Google Benchmark program.
+function(cemrrl_add_bench name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  if(NOT CEMRRL_BUILD_BENCH)
+    return()
+  endif()
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
+endfunction()
+
+# Subdirectory only if it has a CMakeLists.txt (folders fill in issue by issue).
+function(cemrrl_optional_subdirectory dir)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endfunction()
