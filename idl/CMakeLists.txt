@@ -1,1 +1,4 @@
-# Filled in by its issue; see ARCHITECTURE §4.
+# proto/: protobuf disk formats (run configuration, checkpoints).
+# dds/: DDS topic types compiled by idlc, RAII wrappers, QoS, validation.
+cemrrl_optional_subdirectory(proto)
+cemrrl_optional_subdirectory(dds)
