@@ -1,0 +1,74 @@
+// One environment (model + state + its own RNG + ORCA solver + episode metrics) and a
+// batch of them seeded base_seed + env_id (EnvPool), so runs are reproducible.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "cemrrl/base/rng.h"
+#include "cemrrl/sim/observation.h"
+#include "cemrrl/sim/world.h"
+
+namespace cemrrl::sim {
+
+// Per-episode metrics (SPEC §6 uses them over successful episodes).
+struct EpisodeMetrics {
+  Outcome outcome = Outcome::kRunning;
+  int steps = 0;
+  double nav_time = 0.0;        // s, = steps · Δt
+  double afe = 0.0;             // mean over steps of the followers' mean formation error, m
+  double min_separation = 1e9;  // min over steps and robots of d_min, m
+  std::array<double, kNumRobots> path_length{};  // m
+  std::array<double, kNumRobots> ext_return{};   // undiscounted sum of extrinsic rewards
+};
+
+class Env {
+ public:
+  Env(WorldModel model, uint64_t seed);
+
+  // Starts a new episode (and draws its first perceptions).
+  void Reset();
+  // Steps the world; updates metrics and draws the next perceptions. Precondition:
+  // !done().
+  StepResult Step(const JointAction& action);
+  bool done() const { return state_.outcome != Outcome::kRunning; }
+
+  // Views of the current perceptions (see observation.h for sizes).
+  void MlpObs(int robot, std::span<float> out) const;
+  void AttentionObs(int robot, std::span<float> out) const;
+  void JointObs(std::span<float> out) const;
+  int mlp_obs_dim() const { return MlpObsDim(model_.k_nearest); }
+  int attention_obs_dim() const { return kSelfDim + (2 + model_.num_humans) * kRowDim; }
+
+  const WorldModel& model() const { return model_; }
+  const WorldState& state() const { return state_; }
+  WorldState& mutable_state() { return state_; }  // tests and the baseline only
+  const EpisodeMetrics& metrics() const { return metrics_; }
+  Rng& rng() { return rng_; }
+  const OrcaSolver& orca() const { return orca_; }
+
+ private:
+  void Perceive();
+  WorldModel model_;
+  WorldState state_;
+  Rng rng_;
+  OrcaSolver orca_;
+  std::array<Perception, kNumRobots> perception_;
+  EpisodeMetrics metrics_;
+};
+
+// K environments; env i is seeded base_seed + i.
+class EnvBatch {
+ public:
+  EnvBatch(const WorldModel& model, int k, uint64_t base_seed);
+  int size() const { return static_cast<int>(envs_.size()); }
+  Env& env(int i) { return *envs_[i]; }
+  void ResetAll();
+
+ private:
+  std::vector<std::unique_ptr<Env>> envs_;
+};
+
+}  // namespace cemrrl::sim

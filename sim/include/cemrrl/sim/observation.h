@@ -1,0 +1,51 @@
+// Observation builders (SPEC §4). Everything is expressed in robot i's goal frame.
+#pragma once
+
+#include <span>
+
+#include "cemrrl/base/rng.h"
+#include "cemrrl/sim/world.h"
+
+namespace cemrrl::sim {
+
+inline constexpr int kSelfDim = 9;   // d_goal, v'x, v'y, cos, sin, radius, v_pref, slot err (2)
+inline constexpr int kRowDim = 10;   // rel pos (2), rel vel (2), r_j, r_i + r_j, dist, one-hot (3)
+inline constexpr int kJointPerRobot = kSelfDim + kRowDim;
+inline constexpr int kJointDim = kNumRobots * kJointPerRobot;
+
+// MLP view of a model: self ‖ 2 robot rows ‖ k_nearest pedestrian rows.
+inline constexpr int MlpObsDim(int k_nearest) { return kSelfDim + (2 + k_nearest) * kRowDim; }
+
+// A noisy "perceived" copy of the world, drawn once per step per robot so that every view
+// (MLP, attention, joint) of robot i in that step sees the same measurement.
+struct Perception {
+  std::array<Agent, kNumRobots> robots;
+  std::vector<Agent> humans;
+};
+
+// Robot i's perception: every observed position and velocity perturbed by N(0, obs_noise²)
+// (its own state too); radii and v_pref are known exactly. noise_rng may be null (no noise).
+void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* noise_rng,
+              Perception* out);
+
+// Self part (kSelfDim values) of robot i.
+void SelfFeatures(const WorldState& state, const Perception& p, int robot, std::span<float> out);
+
+// All rows of robot i: the 2 other robots first (robot order), then every pedestrian in
+// index order; out.size() == (2 + num_humans) * kRowDim.
+void AllRows(const WorldState& state, const Perception& p, int robot, std::span<float> out);
+
+// MLP view: self ‖ other robots' rows ‖ K nearest pedestrians by distance (zero rows when
+// fewer); out.size() == MlpObsDim(K).
+void MlpView(const WorldState& state, const Perception& p, int robot, int k_nearest,
+             std::span<float> out);
+
+// Attention view: self part, then all rows (out.size() == kSelfDim + (2 + N) * kRowDim).
+void AttentionView(const WorldState& state, const Perception& p, int robot, std::span<float> out);
+
+// Joint observation for the intrinsic networks: concat over robots of
+// [self ‖ mean of that robot's rows]; out.size() == kJointDim. `perceptions` per robot.
+void JointView(const WorldState& state, std::span<const Perception> perceptions,
+               std::span<float> out);
+
+}  // namespace cemrrl::sim

@@ -1,0 +1,130 @@
+// The social formation navigation world (SPEC §1–3): an immutable WorldModel (what the
+// scenario and profile fix) and a mutable WorldState stepped by free functions (MuJoCo's
+// model/data split). Robots: leader 0, followers 1 and 2. Pedestrians: ORCA agents that do
+// not see the robots.
+#pragma once
+
+#include <array>
+#include <span>
+#include <vector>
+
+#include "cemrrl/base/rng.h"
+#include "cemrrl/sim/geometry.h"
+#include "cemrrl/sim/orca.h"
+
+namespace cemrrl::sim {
+
+inline constexpr int kNumRobots = 3;
+inline constexpr int kActionDim = 2;  // per robot
+
+enum class Profile { kPaper, kReference };
+enum class Kinematics { kUnicycle, kHolonomic };
+// Precedence when several hold in one step: collision > success > timeout.
+enum class Outcome { kRunning, kSuccess, kCollision, kTimeout };
+const char* OutcomeName(Outcome o);
+
+// Reward constants of SPEC §3; the profile picks the branch structure.
+struct RewardParams {
+  double collision = -0.25;        // paper: −0.25; reference leader −5, follower −33.5 + F(e)
+  double follower_collision = -0.25;
+  double discomfort_dist = 0.2;    // d_min below this is discomfort
+  double discomfort_scale = 0.5;   // paper 0.5·d − 0.1; reference 2.5·(d − 0.2)
+  double success = 100.0;          // paper 100; reference 10
+  double progress_scale = 0.0;     // reference: 2·(‖p_t − g‖ − ‖p_{t+1} − g‖)
+};
+
+struct WorldModel {
+  Profile profile = Profile::kPaper;
+  int num_humans = 5;
+  double time_step = 0.25;  // s
+  int max_steps = 84;       // episode truncated after this many steps (21 s paper)
+
+  // Robots.
+  Kinematics kinematics = Kinematics::kUnicycle;
+  double robot_radius = 0.3;
+  double robot_v_pref = 1.0;
+  double v_max = 1.0;              // m/s
+  double w_max = 1.5707963267948966;  // rad/s (unicycle)
+  double holonomic_gain = 1.3;     // reference: a = clip(1.3·tanh(u)), norm ≤ v_max
+
+  // Pedestrians (ORCA).
+  double human_radius = 0.3;
+  double human_v_pref = 1.0;
+  OrcaParams orca;
+  double circle_radius = 5.0;
+  Vec2 circle_center{0.0, 0.0};
+  double start_jitter = 0.5;       // each coordinate ± this
+  double min_start_separation = 0.8;
+
+  // Robot layout and formation (leader frame: y along leader start→goal, x to its right).
+  Vec2 leader_start{0.0, -4.0};
+  Vec2 leader_goal{0.0, 4.0};
+  bool randomize_layout = true;    // rotate the whole robot layout by φ ~ U[0, 2π)
+  std::array<Vec2, 2> follower_start_offsets{Vec2{2.0, 0.0}, Vec2{-2.0, 0.0}};
+  std::array<Vec2, 2> formation_offsets{Vec2{1.5, -1.3229}, Vec2{-1.5, -1.3229}};
+  bool formation_in_travel_frame = true;  // reference: offsets are world-frame
+  bool dmin_counts_robots = true;         // reference: pedestrians only
+
+  // Noise (σ of Gaussian), on observations and on executed actions.
+  double obs_noise = 0.05;
+  double action_noise = 0.05;
+
+  // Unprecedented behaviours: pedestrian index, time (s); −1 = off.
+  int stop_ped = -1;
+  double stop_at = 0.0;
+  int reverse_ped = -1;
+  double reverse_at = 0.0;
+
+  RewardParams rewards;
+  int k_nearest = 5;  // pedestrian rows in the MLP observation view
+};
+
+struct Agent {
+  Vec2 position;
+  Vec2 velocity;
+  double heading = 0.0;  // rad (robots; pedestrians face their velocity)
+  Vec2 goal;
+  Vec2 start;
+  double radius = 0.3;
+  double v_pref = 1.0;
+};
+
+struct WorldState {
+  std::array<Agent, kNumRobots> robots;  // goal of a follower = leader goal + its slot
+  std::vector<Agent> humans;
+  std::vector<bool> human_stopped;
+  double layout_angle = 0.0;             // φ
+  std::array<Vec2, 2> formation_world;   // formation offsets f^i rotated into the world
+  int step = 0;
+  double time = 0.0;
+  Outcome outcome = Outcome::kRunning;
+};
+
+// Result of one step; rewards[i] is robot i's extrinsic reward.
+struct StepResult {
+  std::array<double, kNumRobots> rewards{};
+  std::array<double, kNumRobots> d_min{};            // swept separation (SPEC §2.3)
+  std::array<double, 2> formation_error{};           // e^i after the move, followers 1, 2
+  bool terminated = false;  // collision or success: no bootstrapping past it
+  bool truncated = false;   // time limit
+  Outcome outcome = Outcome::kRunning;
+};
+
+// Robot actions in policy space: each component in [−1, 1] (tanh output), robot-major.
+using JointAction = std::array<double, kNumRobots * kActionDim>;
+
+// Samples a new episode's start (pedestrians by rejection, robot layout) into *state.
+void ResetWorld(const WorldModel& model, Rng& rng, WorldState* state);
+
+// One simulation step in the order of SPEC §2. `rng` supplies the action noise; `orca`
+// is the env's solver (scratch reuse). Must not be called once state->outcome != kRunning.
+StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rng,
+                     OrcaSolver* orca, WorldState* state);
+
+// Maps a policy-space action to the executed command (v, w) or (vx, vy) before noise.
+Vec2 ActionToCommand(const WorldModel& model, double a0, double a1);
+
+// Formation error e^i = ‖p^i − p⁰ − f^i‖ for follower i ∈ {1, 2}.
+double FormationError(const WorldState& state, int follower);
+
+}  // namespace cemrrl::sim
