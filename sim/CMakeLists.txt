@@ -4,8 +4,6 @@ target_include_directories(cemrrl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cemrrl_sim PUBLIC cemrrl_base Eigen3::Eigen)
 
-# Scenario factories register in static initialisers: keep every object file.
-set_target_properties(cemrrl_sim PROPERTIES LINK_WHAT_YOU_USE OFF)
 
 file(GLOB CEMRRL_SIM_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc)
 foreach(src ${CEMRRL_SIM_BENCHES})

@@ -36,7 +36,8 @@ class Rng {
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
   // Uniform integer in [0, n), n > 0 (Lemire's multiply-shift, negligible bias for our n).
   uint64_t UniformInt(uint64_t n) {
-    return static_cast<uint64_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
+    __extension__ using U128 = unsigned __int128;
+    return static_cast<uint64_t>((static_cast<U128>(Next()) * n) >> 64);
   }
   // Standard normal (Marsaglia polar method, caches the second value).
   double Normal() {
