@@ -1,7 +1,12 @@
-// Observation builders (SPEC §4). Everything is expressed in robot i's goal frame.
+// Observation builders (SPEC §4). Everything is expressed in robot i's goal frame: x axis
+// from its perceived position p^i toward its goal g^i (ρ = atan2(g − p)). Rows hold
+// relative position p_j − p_i and relative velocity v_j − v_i rotated into that frame.
+// No builder allocates (stack scratch bounded by kMaxObservedHumans).
 #pragma once
 
+#include <array>
 #include <span>
+#include <vector>
 
 #include "cemrrl/base/rng.h"
 #include "cemrrl/sim/world.h"
@@ -12,6 +17,7 @@ inline constexpr int kSelfDim = 9;   // d_goal, v'x, v'y, cos, sin, radius, v_pr
 inline constexpr int kRowDim = 10;   // rel pos (2), rel vel (2), r_j, r_i + r_j, dist, one-hot (3)
 inline constexpr int kJointPerRobot = kSelfDim + kRowDim;
 inline constexpr int kJointDim = kNumRobots * kJointPerRobot;
+inline constexpr int kMaxObservedHumans = 32;  // CHECKed by every builder
 
 // MLP view of a model: self ‖ 2 robot rows ‖ k_nearest pedestrian rows.
 inline constexpr int MlpObsDim(int k_nearest) { return kSelfDim + (2 + k_nearest) * kRowDim; }
@@ -24,11 +30,14 @@ struct Perception {
 };
 
 // Robot i's perception: every observed position and velocity perturbed by N(0, obs_noise²)
-// (its own state too); radii and v_pref are known exactly. noise_rng may be null (no noise).
+// (its own state too); radii, v_pref, headings, goals and formation offsets are known
+// exactly. noise_rng may be null (no noise); obs_noise == 0 draws nothing.
 void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* noise_rng,
               Perception* out);
 
-// Self part (kSelfDim values) of robot i.
+// Self part (kSelfDim values) of robot i: d_goal, v' (2), cos(ψ − ρ), sin(ψ − ρ), radius,
+// v_pref, slot error p⁰ + f^i − p^i rotated (zeros for the leader; f^i =
+// state.formation_world[i − 1]). Positions come from p (perceived).
 void SelfFeatures(const WorldState& state, const Perception& p, int robot, std::span<float> out);
 
 // All rows of robot i: the 2 other robots first (robot order), then every pedestrian in
