@@ -22,10 +22,12 @@ struct EpisodeMetrics {
   double min_separation = 1e9;  // min over steps and robots of d_min, m
   std::array<double, kNumRobots> path_length{};  // m
   std::array<double, kNumRobots> ext_return{};   // undiscounted sum of extrinsic rewards
+  int numerical_errors = 0;     // steps that hit NaN/Inf (the episode ended there)
 };
 
 class Env {
  public:
+  // Seeds the env's Rng with `seed` and starts the first episode (Reset()).
   Env(WorldModel model, uint64_t seed);
 
   // Starts a new episode (and draws its first perceptions).

@@ -62,7 +62,11 @@ struct WorldModel {
   bool randomize_layout = true;    // rotate the whole robot layout by φ ~ U[0, 2π)
   std::array<Vec2, 2> follower_start_offsets{Vec2{2.0, 0.0}, Vec2{-2.0, 0.0}};
   std::array<Vec2, 2> formation_offsets{Vec2{1.5, -1.3229}, Vec2{-1.5, -1.3229}};
-  bool formation_in_travel_frame = true;  // reference: offsets are world-frame
+  // true: f^i is in the travel frame (rotated with the layout) and follower i's goal is
+  // leader goal + R·f^i. false (reference): f^i is world-frame and follower i's goal is
+  // leader goal + follower_goal_offsets[i] (the code's (±1.5, 2.677)).
+  bool formation_in_travel_frame = true;
+  std::array<Vec2, 2> follower_goal_offsets{Vec2{1.5, -1.323}, Vec2{-1.5, -1.323}};
   bool dmin_counts_robots = true;         // reference: pedestrians only
 
   // Noise (σ of Gaussian), on observations and on executed actions.
@@ -106,7 +110,8 @@ struct StepResult {
   std::array<double, kNumRobots> d_min{};            // swept separation (SPEC §2.3)
   std::array<double, 2> formation_error{};           // e^i after the move, followers 1, 2
   bool terminated = false;  // collision or success: no bootstrapping past it
-  bool truncated = false;   // time limit
+  bool truncated = false;   // time limit, or numerical trouble
+  bool numerical_error = false;  // a NaN/Inf action or velocity: nothing moved, episode ended
   Outcome outcome = Outcome::kRunning;
 };
 

@@ -1,0 +1,91 @@
+// Env: one world with its own RNG, ORCA solver, perceptions and episode metrics.
+#include "cemrrl/sim/env.h"
+
+#include <algorithm>
+
+#include "cemrrl/base/check.h"
+
+namespace cemrrl::sim {
+namespace {
+
+// The solver integrates over the simulation step, whatever the scenario set it to.
+OrcaParams OrcaParamsFor(const WorldModel& model) {
+  OrcaParams p = model.orca;
+  p.time_step = model.time_step;
+  return p;
+}
+
+}  // namespace
+
+Env::Env(WorldModel model, uint64_t seed)
+    : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)) {
+  Reset();
+}
+
+void Env::Reset() {
+  ResetWorld(model_, rng_, &state_);
+  metrics_ = EpisodeMetrics{};
+  Perceive();
+}
+
+void Env::Perceive() {
+  Rng* noise = model_.obs_noise > 0.0 ? &rng_ : nullptr;
+  for (int i = 0; i < kNumRobots; ++i) {
+    sim::Perceive(model_, state_, i, noise, &perception_[i]);
+  }
+}
+
+StepResult Env::Step(const JointAction& action) {
+  CEMRRL_CHECK(!done());
+  std::array<Vec2, kNumRobots> before;
+  for (int i = 0; i < kNumRobots; ++i) before[i] = state_.robots[i].position;
+
+  const StepResult res = StepWorld(model_, action, rng_, &orca_, &state_);
+
+  // Metrics: AFE is a running mean over steps of the followers' mean formation error.
+  EpisodeMetrics& m = metrics_;
+  m.steps += 1;
+  m.nav_time = m.steps * model_.time_step;
+  if (res.numerical_error) {
+    m.numerical_errors += 1;
+  } else {
+    const double step_fe = 0.5 * (res.formation_error[0] + res.formation_error[1]);
+    m.afe += (step_fe - m.afe) / m.steps;
+    for (int i = 0; i < kNumRobots; ++i) {
+      m.min_separation = std::min(m.min_separation, res.d_min[i]);
+      m.path_length[i] += Norm(state_.robots[i].position - before[i]);
+      m.ext_return[i] += res.rewards[i];
+    }
+  }
+  m.outcome = res.outcome;
+  Perceive();
+  return res;
+}
+
+void Env::MlpObs(int robot, std::span<float> out) const {
+  CEMRRL_CHECK(robot >= 0 && robot < kNumRobots);
+  MlpView(state_, perception_[robot], robot, model_.k_nearest, out);
+}
+
+void Env::AttentionObs(int robot, std::span<float> out) const {
+  CEMRRL_CHECK(robot >= 0 && robot < kNumRobots);
+  AttentionView(state_, perception_[robot], robot, out);
+}
+
+void Env::JointObs(std::span<float> out) const {
+  JointView(state_, perception_, out);
+}
+
+EnvBatch::EnvBatch(const WorldModel& model, int k, uint64_t base_seed) {
+  CEMRRL_CHECK(k >= 0);
+  envs_.reserve(k);
+  for (int i = 0; i < k; ++i) {
+    envs_.push_back(std::make_unique<Env>(model, base_seed + static_cast<uint64_t>(i)));
+  }
+}
+
+void EnvBatch::ResetAll() {
+  for (auto& e : envs_) e->Reset();
+}
+
+}  // namespace cemrrl::sim

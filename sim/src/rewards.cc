@@ -1,0 +1,41 @@
+#include "cemrrl/sim/rewards.h"
+
+#include <cmath>
+
+namespace cemrrl::sim {
+
+double FormationShaping(Profile profile, double e) {
+  if (e < 0.2) return 1.0;
+  if (e < 1.0) return -std::tanh(7.5 * e - 3.0);
+  if (e < 2.0) return -1.0;
+  return profile == Profile::kPaper ? -2.0 : -e;
+}
+
+// Discomfort term: paper 0.5·d − 0.1 = 0.5·(d − 0.2); reference 2.5·(d − 0.2).
+static double Discomfort(const RewardParams& r, double d_min) {
+  return r.discomfort_scale * (d_min - r.discomfort_dist);
+}
+
+double LeaderReward(const WorldModel& model, double d_min, bool reached, double dist_before,
+                    double dist_after) {
+  const RewardParams& r = model.rewards;
+  if (d_min < 0.0) return r.collision;
+  if (d_min < r.discomfort_dist) return Discomfort(r, d_min);
+  if (reached) return r.success;
+  // Reference: progress shaping 2·(‖p_t − ḡ‖ − ‖p_{t+1} − ḡ‖); paper: progress_scale 0.
+  return r.progress_scale * (dist_before - dist_after);
+}
+
+double FollowerReward(const WorldModel& model, double d_min, double e) {
+  const RewardParams& r = model.rewards;
+  const double f = FormationShaping(model.profile, e);
+  if (d_min < 0.0) {
+    // Reference: −33.5 + F(e); paper: −0.25.
+    return model.profile == Profile::kReference ? r.follower_collision + f
+                                                : r.follower_collision;
+  }
+  if (d_min < r.discomfort_dist) return Discomfort(r, d_min);
+  return f;
+}
+
+}  // namespace cemrrl::sim
