@@ -1,1 +1,13 @@
-# Filled in by its issue; see ARCHITECTURE §4.
+# cemrrl_nn: layers with forward/backward, Adam, schedules, flat parameter buffers.
+# Depends on Eigen and cemrrl_base only (ARCHITECTURE §4: no protobuf, no DDS).
+add_library(cemrrl_nn
+  src/param_buffer.cc
+  src/linear.cc
+  src/activation.cc
+  src/layer_norm.cc
+  src/threads.cc
+)
+target_include_directories(cemrrl_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cemrrl_nn PUBLIC cemrrl_base Eigen3::Eigen)
+
+# cemrrl_add_bench(nn_bench bench/nn_bench.cc LIBS cemrrl_nn)
