@@ -1,0 +1,26 @@
+// Polynomially decaying step sizes (SPEC §5): kappa(e) = a / (b + e)^p, and the learning rate
+// kappa(e) + base, e = number of actor-critic updates so far.
+#pragma once
+
+#include <cstdint>
+
+namespace cemrrl::nn {
+
+struct PolySchedule {
+  double a = 0.2;
+  double b = 5001.0;
+  double p = 0.78;
+  double base = 5e-4;  // paper; the reference profile uses 5e-10
+
+  // kappa(e) = a / (b + e)^p (no base).
+  double Kappa(int64_t e) const;
+  // kappa(e) + base.
+  double LearningRate(int64_t e) const { return Kappa(e) + base; }
+};
+
+// Slow timescale (actor-critic): kappa_s(e) = 0.2 / (5001 + e)^0.78.
+PolySchedule SlowSchedule(double base = 5e-4);
+// Fast timescale (intrinsic nets, beta): kappa_f(e) = 0.2 / (2001 + e)^0.95.
+PolySchedule FastSchedule(double base = 5e-4);
+
+}  // namespace cemrrl::nn
