@@ -4,6 +4,7 @@
 #pragma once
 
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "cemrrl/sim/geometry.h"
@@ -54,6 +55,10 @@ class OrcaSolver {
   const OrcaParams& params() const { return params_; }
 
  private:
+  // Fills neighbors_ with the visible agents within neighbor_dist of `self`, nearest first,
+  // at most max_neighbors of them.
+  void FindNeighbors(std::span<const OrcaAgent> agents, int self, std::span<const bool> visible);
+
   OrcaParams params_;
   std::vector<OrcaLine> lines_;
   std::vector<OrcaLine> projected_;
