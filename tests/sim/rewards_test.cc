@@ -1,0 +1,83 @@
+// Every branch of SPEC §3 for both profiles, with numbers checkable by hand.
+#include "cemrrl/sim/rewards.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "cemrrl/sim/scenario.h"
+
+namespace cemrrl::sim {
+namespace {
+
+struct LeaderCase {
+  Profile profile;
+  double d_min;
+  bool reached;
+  double before, after;
+  double expected;
+};
+
+TEST(RewardsTest, LeaderEveryBranchBothProfiles) {
+  const LeaderCase cases[] = {
+      // paper: collision, discomfort (0.5·0.1 − 0.1), discomfort wins over goal, goal, else 0
+      {Profile::kPaper, -0.1, false, 3.0, 2.0, -0.25},
+      {Profile::kPaper, 0.1, false, 3.0, 2.0, -0.05},
+      {Profile::kPaper, 0.1, true, 0.4, 0.2, -0.05},
+      {Profile::kPaper, 0.5, true, 0.4, 0.2, 100.0},
+      {Profile::kPaper, 0.5, false, 3.0, 2.0, 0.0},
+      // reference: −5, 2.5·(0.1 − 0.2), +10, progress 2·(3 − 2.75)
+      {Profile::kReference, -0.1, true, 3.0, 2.0, -5.0},
+      {Profile::kReference, 0.1, false, 3.0, 2.0, -0.25},
+      {Profile::kReference, 0.5, true, 0.4, 0.2, 10.0},
+      {Profile::kReference, 0.5, false, 3.0, 2.75, 0.5},
+      {Profile::kReference, 0.5, false, 2.75, 3.0, -0.5},
+  };
+  for (const LeaderCase& c : cases) {
+    const WorldModel m = ProfilePreset(c.profile);
+    EXPECT_NEAR(LeaderReward(m, c.d_min, c.reached, c.before, c.after), c.expected, 1e-12)
+        << "profile " << static_cast<int>(c.profile) << " d " << c.d_min;
+  }
+}
+
+struct FollowerCase {
+  Profile profile;
+  double d_min, e, expected;
+};
+
+TEST(RewardsTest, FollowerEveryBranchBothProfiles) {
+  const double t15 = std::tanh(1.5);  // F(0.6) = −tanh(4.5 − 3)
+  const FollowerCase cases[] = {
+      {Profile::kPaper, -0.1, 0.0, -0.25},
+      {Profile::kPaper, 0.1, 0.0, -0.05},
+      {Profile::kPaper, 0.5, 0.1, 1.0},
+      {Profile::kPaper, 0.5, 0.4, 0.0},  // −tanh(3 − 3)
+      {Profile::kPaper, 0.5, 0.6, -t15},
+      {Profile::kPaper, 0.5, 0.2, t15},  // −tanh(1.5 − 3)
+      {Profile::kPaper, 0.5, 1.5, -1.0},
+      {Profile::kPaper, 0.5, 3.0, -2.0},
+      // reference: −33.5 + F(e) on collision, 2.5·(d − 0.2), tail −e
+      {Profile::kReference, -0.1, 0.1, -32.5},
+      {Profile::kReference, -0.1, 3.0, -36.5},
+      {Profile::kReference, 0.1, 3.0, -0.25},
+      {Profile::kReference, 0.5, 0.1, 1.0},
+      {Profile::kReference, 0.5, 1.5, -1.0},
+      {Profile::kReference, 0.5, 2.5, -2.5},
+  };
+  for (const FollowerCase& c : cases) {
+    const WorldModel m = ProfilePreset(c.profile);
+    EXPECT_NEAR(FollowerReward(m, c.d_min, c.e), c.expected, 1e-12)
+        << "profile " << static_cast<int>(c.profile) << " d " << c.d_min << " e " << c.e;
+  }
+}
+
+TEST(RewardsTest, ShapingTailDiffersByProfile) {
+  EXPECT_DOUBLE_EQ(FormationShaping(Profile::kPaper, 1.999), -1.0);
+  EXPECT_DOUBLE_EQ(FormationShaping(Profile::kPaper, 2.0), -2.0);
+  EXPECT_DOUBLE_EQ(FormationShaping(Profile::kReference, 2.0), -2.0);
+  EXPECT_DOUBLE_EQ(FormationShaping(Profile::kReference, 7.0), -7.0);
+  EXPECT_DOUBLE_EQ(FormationShaping(Profile::kPaper, 0.199), 1.0);
+}
+
+}  // namespace
+}  // namespace cemrrl::sim

@@ -1,0 +1,166 @@
+// Scenario strings: parameters, presets, clear errors, and the conformance test every
+// registered scenario runs (OpenSpiel style).
+#include "cemrrl/sim/scenario.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "cemrrl/sim/env.h"
+
+namespace cemrrl::sim {
+namespace {
+
+// The message must contain `sub` (prints it otherwise).
+#define EXPECT_CONTAINS(s, sub) EXPECT_NE((s).find(sub), std::string::npos) << (s)
+
+WorldModel MustMake(const std::string& spec) {
+  Result<WorldModel> m = MakeScenario(spec);
+  EXPECT_TRUE(m.ok()) << spec << ": " << m.status().ToString();
+  return m.ok() ? *m : WorldModel{};
+}
+
+std::string ErrorOf(const std::string& spec) {
+  Result<WorldModel> m = MakeScenario(spec);
+  EXPECT_FALSE(m.ok()) << spec;
+  return m.status().message();
+}
+
+TEST(ScenarioTest, RegistersTheBuiltins) {
+  const std::vector<std::string> names = RegisteredScenarios();
+  for (const char* n : {"circle_crossing", "open_field", "reversal", "sudden_stop"}) {
+    EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  }
+  EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
+}
+
+TEST(ScenarioTest, DefaultsAndParameters) {
+  const WorldModel cc = MustMake("circle_crossing");
+  EXPECT_EQ(cc.num_humans, 5);
+  EXPECT_EQ(cc.profile, Profile::kPaper);
+  EXPECT_EQ(cc.max_steps, 84);
+  EXPECT_EQ(MustMake("open_field()").num_humans, 0);
+  const WorldModel m = MustMake(
+      " circle_crossing( humans = 7 , stop_ped=2, stop_at=3.0, kinematics=holonomic,"
+      "randomize_layout=0, noise=0.1, k_nearest=3, circle_radius=4.5, formation1_x=1.25)");
+  EXPECT_EQ(m.num_humans, 7);
+  EXPECT_EQ(m.stop_ped, 2);
+  EXPECT_DOUBLE_EQ(m.stop_at, 3.0);
+  EXPECT_EQ(m.kinematics, Kinematics::kHolonomic);
+  EXPECT_FALSE(m.randomize_layout);
+  EXPECT_DOUBLE_EQ(m.obs_noise, 0.1);
+  EXPECT_DOUBLE_EQ(m.action_noise, 0.1);
+  EXPECT_EQ(m.k_nearest, 3);
+  EXPECT_DOUBLE_EQ(m.circle_radius, 4.5);
+  EXPECT_DOUBLE_EQ(m.formation_offsets[0].x, 1.25);
+  EXPECT_DOUBLE_EQ(MustMake("circle_crossing(obs_noise=0.2)").action_noise, 0.05);
+}
+
+TEST(ScenarioTest, ProfilePresetFirstThenParameters) {
+  const WorldModel ref = MustMake("circle_crossing(profile=reference)");
+  EXPECT_EQ(ref.profile, Profile::kReference);
+  EXPECT_EQ(ref.kinematics, Kinematics::kHolonomic);
+  EXPECT_DOUBLE_EQ(ref.circle_radius, 3.3);
+  EXPECT_DOUBLE_EQ(ref.obs_noise, 0.0);
+  EXPECT_EQ(ref.max_steps, 81);
+  EXPECT_DOUBLE_EQ(ref.rewards.success, 10.0);
+  // Alphabetical order of keys must not matter: "circle_radius" < "profile".
+  EXPECT_DOUBLE_EQ(MustMake("circle_crossing(profile=reference,circle_radius=4)").circle_radius,
+                   4.0);
+  EXPECT_EQ(MustMake("circle_crossing(time_limit=20)").max_steps, 80);
+  EXPECT_EQ(MustMake("circle_crossing(time_limit=20,profile=reference)").max_steps, 81);
+  EXPECT_EQ(MustMake("circle_crossing(time_limit=10,time_step=0.5)").max_steps, 20);
+}
+
+TEST(ScenarioTest, ErrorsSayWhatIsWrong) {
+  std::string e = ErrorOf("foo(humans=3)");
+  EXPECT_CONTAINS(e, "unknown scenario 'foo'");
+  EXPECT_CONTAINS(e, "circle_crossing");
+  EXPECT_CONTAINS(e, "open_field");
+  e = ErrorOf("circle_crossing(hmans=3)");
+  EXPECT_CONTAINS(e, "'hmans'");
+  EXPECT_CONTAINS(e, "humans");
+  EXPECT_CONTAINS(e, "stop_ped");
+  EXPECT_CONTAINS(e, "time_limit");
+  e = ErrorOf("circle_crossing(humans=abc)");
+  EXPECT_CONTAINS(e, "humans");
+  EXPECT_CONTAINS(e, "'abc'");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(profile=fancy)"), "'fancy'");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(kinematics=legs)"), "'legs'");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(randomize_layout=2)"), "randomize_layout");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=5"), "missing ')'");
+  e = ErrorOf("circle_crossing(humans=5,stop_ped)");
+  EXPECT_CONTAINS(e, "key=value");
+  EXPECT_CONTAINS(e, "column 26");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=5)x"), "after ')'");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=5,humans=6)"), "twice");
+  EXPECT_CONTAINS(ErrorOf("(humans=5)"), "missing scenario name");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=3,stop_ped=3)"), "stop_ped=3");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=-1)"), "humans=-1");
+}
+
+bool Finite(const Agent& a) {
+  return IsFinite(a.position) && IsFinite(a.velocity) && std::isfinite(a.heading);
+}
+
+bool AllFinite(const std::vector<float>& v) {
+  for (float x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+// Random actions for a few hundred steps on every registered scenario, both profiles.
+void RunConformance(const std::string& spec) {
+  SCOPED_TRACE(spec);
+  const WorldModel model = MustMake(spec);
+  Env env(model, 1234);
+  Rng actions(99);
+  std::vector<float> mlp(env.mlp_obs_dim()), att(env.attention_obs_dim()), joint(kJointDim);
+  double worst_overlap = 0.0;
+  int episodes = 0;
+  for (int t = 0; t < 400; ++t) {
+    if (env.done()) {
+      env.Reset();
+      ++episodes;
+    }
+    JointAction a;
+    for (double& x : a) x = actions.Uniform(-1.0, 1.0);
+    const StepResult r = env.Step(a);
+    ASSERT_FALSE(r.numerical_error);
+    for (int i = 0; i < kNumRobots; ++i) {
+      ASSERT_TRUE(std::isfinite(r.rewards[i]) && std::isfinite(r.d_min[i]));
+      ASSERT_TRUE(Finite(env.state().robots[i]));
+      env.MlpObs(i, mlp);
+      env.AttentionObs(i, att);
+      ASSERT_TRUE(AllFinite(mlp) && AllFinite(att));
+    }
+    env.JointObs(joint);
+    ASSERT_TRUE(AllFinite(joint));
+    const std::vector<Agent>& h = env.state().humans;
+    ASSERT_EQ(static_cast<int>(h.size()), model.num_humans);
+    for (size_t j = 0; j < h.size(); ++j) {
+      ASSERT_TRUE(Finite(h[j]));
+      for (size_t k = 0; k < j; ++k) {
+        const double gap = Norm(h[j].position - h[k].position) - h[j].radius - h[k].radius;
+        worst_overlap = std::max(worst_overlap, -gap);
+      }
+    }
+  }
+  EXPECT_GT(episodes, 0);
+  EXPECT_LT(worst_overlap, 0.05) << "ORCA pedestrians overlapped";
+}
+
+TEST(ScenarioTest, ConformanceOverEveryRegisteredScenario) {
+  for (const std::string& name : RegisteredScenarios()) {
+    RunConformance(name);
+    RunConformance(name + "(profile=reference)");
+  }
+  RunConformance("circle_crossing(humans=9)");
+}
+
+}  // namespace
+}  // namespace cemrrl::sim
