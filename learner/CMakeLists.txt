@@ -1,2 +1,17 @@
-# learner/nn is added from the top level (it is below the learners in the dependency order).
-# Learner library and process: filled in by the in-process learning issue.
+# cemrrl_learner: MR-SAC (CTDE), the CEMRRL intrinsic reward, the in-process loop,
+# checkpoints. Depends on nn, replay, sim (dimensions), and the protobuf formats.
+file(GLOB CEMRRL_LEARNER_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+add_library(cemrrl_learner ${CEMRRL_LEARNER_SRCS})
+target_include_directories(cemrrl_learner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(cemrrl_learner PUBLIC cemrrl_nn cemrrl_replay cemrrl_sim cemrrl_base)
+if(TARGET cemrrl_proto)
+  target_link_libraries(cemrrl_learner PUBLIC cemrrl_proto)
+endif()
+target_link_libraries(cemrrl_learner PRIVATE cemrrl_logging)
+
+file(GLOB CEMRRL_LEARNER_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc)
+foreach(src ${CEMRRL_LEARNER_BENCHES})
+  get_filename_component(name ${src} NAME_WE)
+  cemrrl_add_bench(${name} ${src} LIBS cemrrl_learner)
+endforeach()
