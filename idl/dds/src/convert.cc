@@ -1,0 +1,254 @@
+// messages.h <-> idlc C types (cemrrl_topics.h). Writes borrow the message's buffers
+// (_release = false, nothing to free); takes use Cyclone loans, returned after copying.
+#include "convert.h"
+
+#include <algorithm>
+#include <string>
+
+#include "cemrrl/base/check.h"
+#include "cemrrl_topics.h"
+
+namespace cemrrl::idl::detail {
+namespace {
+
+// ---- C++ -> C (borrowing views) ----
+
+cemrrl_dds_FloatSeq View(const std::vector<float>& v) {
+  CEMRRL_CHECK(v.size() <= UINT32_MAX);
+  const auto n = static_cast<uint32_t>(v.size());
+  return cemrrl_dds_FloatSeq{n, n, const_cast<float*>(v.data()), false};
+}
+
+char* View(const std::string& s) { return const_cast<char*>(s.c_str()); }
+
+cemrrl_dds_Step ToC(const StepMsg& m) {
+  cemrrl_dds_Step c{};
+  c.t = m.t;
+  c.policy_version = m.policy_version;
+  c.obs = View(m.obs);
+  c.joint_obs = View(m.joint_obs);
+  c.next_joint_obs = View(m.next_joint_obs);
+  c.action = View(m.action);
+  c.log_prob = View(m.log_prob);
+  c.reward_ext = View(m.reward_ext);
+  c.terminated = m.terminated;
+  c.truncated = m.truncated;
+  c.outcome = static_cast<uint8_t>(m.outcome);
+  c.next_obs = View(m.next_obs);
+  return c;
+}
+
+// ---- C -> C++ (copies) ----
+
+void Assign(const cemrrl_dds_FloatSeq& s, std::vector<float>* v) {
+  if (s._length == 0 || s._buffer == nullptr) {
+    v->clear();
+    return;
+  }
+  v->assign(s._buffer, s._buffer + s._length);
+}
+
+void Assign(const char* s, std::string* out) { out->assign(s != nullptr ? s : ""); }
+
+void FromC(const cemrrl_dds_Step& c, StepMsg* m) {
+  m->t = c.t;
+  m->policy_version = c.policy_version;
+  Assign(c.obs, &m->obs);
+  Assign(c.joint_obs, &m->joint_obs);
+  Assign(c.next_joint_obs, &m->next_joint_obs);
+  Assign(c.action, &m->action);
+  Assign(c.log_prob, &m->log_prob);
+  Assign(c.reward_ext, &m->reward_ext);
+  m->terminated = c.terminated;
+  m->truncated = c.truncated;
+  m->outcome = static_cast<Outcome>(c.outcome);  // range checked by validate.cc
+  Assign(c.next_obs, &m->next_obs);
+}
+
+void FromC(const cemrrl_dds_Transition& c, TransitionMsg* m) {
+  Assign(c.run_id, &m->run_id);
+  m->actor_id = c.actor_id;
+  m->env_id = c.env_id;
+  m->episode_id = c.episode_id;
+  FromC(c.step, &m->step);
+}
+
+void FromC(const cemrrl_dds_Trajectory& c, TrajectoryMsg* m) {
+  Assign(c.run_id, &m->run_id);
+  m->actor_id = c.actor_id;
+  m->env_id = c.env_id;
+  m->episode_id = c.episode_id;
+  m->intrinsic_version = c.intrinsic_version;
+  m->steps.resize(c.steps._length);
+  for (uint32_t i = 0; i < c.steps._length; ++i) FromC(c.steps._buffer[i], &m->steps[i]);
+  Assign(c.r_int, &m->r_int);
+}
+
+void FromC(const cemrrl_dds_PolicyWeights& c, PolicyWeightsMsg* m) {
+  Assign(c.run_id, &m->run_id);
+  m->version = c.version;
+  m->architecture = c.architecture;
+  m->robot_params.resize(c.robot_params._length);
+  for (uint32_t i = 0; i < c.robot_params._length; ++i) {
+    Assign(c.robot_params._buffer[i], &m->robot_params[i]);
+  }
+  m->checksum = c.checksum;
+}
+
+void FromC(const cemrrl_dds_EpisodeStats& c, EpisodeStatsMsg* m) {
+  Assign(c.run_id, &m->run_id);
+  m->actor_id = c.actor_id;
+  m->env_id = c.env_id;
+  m->episode_id = c.episode_id;
+  m->outcome = static_cast<Outcome>(c.outcome);
+  m->nav_time = c.nav_time;
+  m->afe = c.afe;
+  m->return_ext = c.return_ext;
+  m->return_int = c.return_int;
+  m->policy_version = c.policy_version;
+  m->steps = c.steps;
+}
+
+void FromC(const cemrrl_dds_Status& c, StatusMsg* m) {
+  Assign(c.run_id, &m->run_id);
+  Assign(c.process_id, &m->process_id);
+  Assign(c.role, &m->role);
+  m->pid = c.pid;
+  m->steps = c.steps;
+  m->updates = c.updates;
+  m->policy_version = c.policy_version;
+  std::copy(std::begin(c.rejects), std::end(c.rejects), m->rejects.by_cause.begin());
+  m->steps_per_s = c.steps_per_s;
+  m->updates_per_s = c.updates_per_s;
+}
+
+Status Write(dds_entity_t writer, const void* sample, const char* topic) {
+  return FromDds(dds_write(writer, sample), std::string("dds_write on ") + topic);
+}
+
+// Loaned take in chunks; invalid samples (dispose / unregister notices) are skipped.
+template <typename C, typename M>
+Result<size_t> TakeLoaned(dds_entity_t reader, size_t max, std::vector<M>* out) {
+  constexpr size_t kChunk = 64;
+  void* samples[kChunk];
+  dds_sample_info_t infos[kChunk];
+  size_t count = 0;
+  while (count < max) {
+    const size_t want = std::min(kChunk, max - count);
+    samples[0] = nullptr;
+    const dds_return_t n = dds_take(reader, samples, infos, want, static_cast<uint32_t>(want));
+    if (n < 0) return FromDds(n, std::string("dds_take on ") + TopicTraits<M>::kName);
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      if (out->size() <= count) out->emplace_back();
+      FromC(*static_cast<const C*>(samples[i]), &(*out)[count]);
+      ++count;
+    }
+    if (n > 0) (void)dds_return_loan(reader, samples, n);
+    if (static_cast<size_t>(n) < want) break;
+  }
+  out->resize(count);
+  return count;
+}
+
+}  // namespace
+
+const dds_topic_descriptor_t* Descriptor(TopicKind kind) {
+  switch (kind) {
+    case TopicKind::kTransition: return &cemrrl_dds_Transition_desc;
+    case TopicKind::kTrajectory: return &cemrrl_dds_Trajectory_desc;
+    case TopicKind::kPolicyWeights: return &cemrrl_dds_PolicyWeights_desc;
+    case TopicKind::kEpisodeStats: return &cemrrl_dds_EpisodeStats_desc;
+    case TopicKind::kStatus: return &cemrrl_dds_Status_desc;
+  }
+  return nullptr;
+}
+
+Status WriteSample(dds_entity_t writer, const TransitionMsg& m) {
+  cemrrl_dds_Transition c{};
+  c.run_id = View(m.run_id);
+  c.actor_id = m.actor_id;
+  c.env_id = m.env_id;
+  c.episode_id = m.episode_id;
+  c.step = ToC(m.step);
+  return Write(writer, &c, TopicTraits<TransitionMsg>::kName);
+}
+
+Status WriteSample(dds_entity_t writer, const TrajectoryMsg& m) {
+  std::vector<cemrrl_dds_Step> steps;
+  steps.reserve(m.steps.size());
+  for (const StepMsg& s : m.steps) steps.push_back(ToC(s));
+  cemrrl_dds_Trajectory c{};
+  c.run_id = View(m.run_id);
+  c.actor_id = m.actor_id;
+  c.env_id = m.env_id;
+  c.episode_id = m.episode_id;
+  c.intrinsic_version = m.intrinsic_version;
+  const auto n = static_cast<uint32_t>(steps.size());
+  c.steps = dds_sequence_cemrrl_dds_Step{n, n, steps.data(), false};
+  c.r_int = View(m.r_int);
+  return Write(writer, &c, TopicTraits<TrajectoryMsg>::kName);
+}
+
+Status WriteSample(dds_entity_t writer, const PolicyWeightsMsg& m) {
+  std::vector<cemrrl_dds_FloatSeq> params;
+  params.reserve(m.robot_params.size());
+  for (const std::vector<float>& p : m.robot_params) params.push_back(View(p));
+  cemrrl_dds_PolicyWeights c{};
+  c.run_id = View(m.run_id);
+  c.version = m.version;
+  c.architecture = m.architecture;
+  const auto n = static_cast<uint32_t>(params.size());
+  c.robot_params = dds_sequence_cemrrl_dds_FloatSeq{n, n, params.data(), false};
+  c.checksum = m.checksum;
+  return Write(writer, &c, TopicTraits<PolicyWeightsMsg>::kName);
+}
+
+Status WriteSample(dds_entity_t writer, const EpisodeStatsMsg& m) {
+  cemrrl_dds_EpisodeStats c{};
+  c.run_id = View(m.run_id);
+  c.actor_id = m.actor_id;
+  c.env_id = m.env_id;
+  c.episode_id = m.episode_id;
+  c.outcome = static_cast<uint8_t>(m.outcome);
+  c.nav_time = m.nav_time;
+  c.afe = m.afe;
+  c.return_ext = m.return_ext;
+  c.return_int = m.return_int;
+  c.policy_version = m.policy_version;
+  c.steps = m.steps;
+  return Write(writer, &c, TopicTraits<EpisodeStatsMsg>::kName);
+}
+
+Status WriteSample(dds_entity_t writer, const StatusMsg& m) {
+  cemrrl_dds_Status c{};
+  c.run_id = View(m.run_id);
+  c.process_id = View(m.process_id);
+  c.role = View(m.role);
+  c.pid = m.pid;
+  c.steps = m.steps;
+  c.updates = m.updates;
+  c.policy_version = m.policy_version;
+  std::copy(m.rejects.by_cause.begin(), m.rejects.by_cause.end(), std::begin(c.rejects));
+  c.steps_per_s = m.steps_per_s;
+  c.updates_per_s = m.updates_per_s;
+  return Write(writer, &c, TopicTraits<StatusMsg>::kName);
+}
+
+Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<TransitionMsg>* out) {
+  return TakeLoaned<cemrrl_dds_Transition>(r, max, out);
+}
+Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<TrajectoryMsg>* out) {
+  return TakeLoaned<cemrrl_dds_Trajectory>(r, max, out);
+}
+Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<PolicyWeightsMsg>* out) {
+  return TakeLoaned<cemrrl_dds_PolicyWeights>(r, max, out);
+}
+Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<EpisodeStatsMsg>* out) {
+  return TakeLoaned<cemrrl_dds_EpisodeStats>(r, max, out);
+}
+Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<StatusMsg>* out) {
+  return TakeLoaned<cemrrl_dds_Status>(r, max, out);
+}
+
+}  // namespace cemrrl::idl::detail

@@ -1,0 +1,169 @@
+// Topic<T>, Writer<T>, Reader<T>: entity creation with the §3 QoS, explicit instantiation
+// for the five message types. Sample (de)serialisation lives in convert.cc.
+#include "cemrrl/idl/endpoints.h"
+
+#include <dds/dds.h>
+
+#include <thread>
+
+#include "cemrrl/base/check.h"
+
+#include "convert.h"
+#include "qos.h"
+
+namespace cemrrl::idl {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// DDS partitions are glob patterns: a run id must be a plain name.
+Status CheckRunId(const std::string& run_id) {
+  if (run_id.empty()) return InvalidArgument("run id is empty (it is the DDS partition)");
+  if (run_id.find_first_of("*?[]\\") != std::string::npos) {
+    return InvalidArgument("run id '" + run_id + "': contains a partition wildcard (*?[]\\)");
+  }
+  return OkStatus();
+}
+
+// Polls a matched count until it reaches n; matching is asynchronous in DDS.
+template <typename CountFn>
+Status WaitForCount(CountFn count_fn, int n, std::chrono::milliseconds timeout,
+                    const char* what, const char* topic) {
+  const Clock::time_point deadline = Clock::now() + timeout;
+  while (true) {
+    CEMRRL_ASSIGN_OR_RETURN(int count, count_fn());
+    if (count >= n) return OkStatus();
+    if (Clock::now() >= deadline) {
+      return Unavailable(std::string(topic) + ": " + std::to_string(count) + " " + what +
+                         " matched, wanted " + std::to_string(n) + " within " +
+                         std::to_string(timeout.count()) + " ms");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+}  // namespace
+
+template <typename T>
+Result<Topic<T>> Topic<T>::Create(const Participant& participant) {
+  constexpr TopicKind kind = TopicTraits<T>::kKind;
+  detail::QosPtr qos = detail::EndpointQos(kind, EndpointOptions{});
+  const dds_entity_t topic = dds_create_topic(participant.handle(), detail::Descriptor(kind),
+                                              TopicTraits<T>::kName, qos.get(), nullptr);
+  CEMRRL_RETURN_IF_ERROR(
+      detail::FromDds(topic, std::string("dds_create_topic ") + TopicTraits<T>::kName));
+  Topic result;
+  result.topic_ = detail::Entity(topic);
+  return result;
+}
+
+template <typename T>
+Result<Writer<T>> Writer<T>::Create(const Participant& participant, const Topic<T>& topic,
+                                    const std::string& run_id, const EndpointOptions& options) {
+  CEMRRL_RETURN_IF_ERROR(CheckRunId(run_id));
+  const std::string where = std::string(" for ") + TopicTraits<T>::kName + " run " + run_id;
+  Writer result;
+  const dds_entity_t pub = dds_create_publisher(
+      participant.handle(), detail::PartitionQos(run_id).get(), nullptr);
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(pub, "dds_create_publisher" + where));
+  result.publisher_ = detail::Entity(pub);
+  detail::QosPtr qos = detail::EndpointQos(TopicTraits<T>::kKind, options);
+  const dds_entity_t wr = dds_create_writer(pub, topic.handle(), qos.get(), nullptr);
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(wr, "dds_create_writer" + where));
+  result.writer_ = detail::Entity(wr);
+  return result;
+}
+
+template <typename T>
+Status Writer<T>::Write(const T& msg) {
+  return detail::WriteSample(writer_.get(), msg);
+}
+
+template <typename T>
+Result<int> Writer<T>::MatchedReaders() const {
+  dds_publication_matched_status_t status;
+  CEMRRL_RETURN_IF_ERROR(
+      detail::FromDds(dds_get_publication_matched_status(writer_.get(), &status),
+                      std::string("publication matched status of ") + TopicTraits<T>::kName));
+  return static_cast<int>(status.current_count);
+}
+
+template <typename T>
+Status Writer<T>::WaitForReaders(int n, std::chrono::milliseconds timeout) const {
+  return WaitForCount([this] { return MatchedReaders(); }, n, timeout, "readers",
+                      TopicTraits<T>::kName);
+}
+
+template <typename T>
+Result<Reader<T>> Reader<T>::Create(const Participant& participant, const Topic<T>& topic,
+                                    const std::string& run_id, const EndpointOptions& options) {
+  CEMRRL_RETURN_IF_ERROR(CheckRunId(run_id));
+  const std::string where = std::string(" for ") + TopicTraits<T>::kName + " run " + run_id;
+  Reader result;
+  const dds_entity_t sub = dds_create_subscriber(
+      participant.handle(), detail::PartitionQos(run_id).get(), nullptr);
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(sub, "dds_create_subscriber" + where));
+  result.subscriber_ = detail::Entity(sub);
+  detail::QosPtr qos = detail::EndpointQos(TopicTraits<T>::kKind, options);
+  const dds_entity_t rd = dds_create_reader(sub, topic.handle(), qos.get(), nullptr);
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(rd, "dds_create_reader" + where));
+  result.reader_ = detail::Entity(rd);
+  // The read condition is a child of the reader; the wait-set only references it.
+  const dds_entity_t cond = dds_create_readcondition(rd, DDS_ANY_STATE);
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(cond, "dds_create_readcondition" + where));
+  const dds_entity_t ws = dds_create_waitset(participant.handle());
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(ws, "dds_create_waitset" + where));
+  result.waitset_ = detail::Entity(ws);
+  CEMRRL_RETURN_IF_ERROR(
+      detail::FromDds(dds_waitset_attach(ws, cond, rd), "dds_waitset_attach" + where));
+  return result;
+}
+
+template <typename T>
+Result<size_t> Reader<T>::Take(std::vector<T>* out, size_t max,
+                               std::chrono::milliseconds timeout) {
+  CEMRRL_CHECK(out != nullptr && max >= 1);
+  const Clock::time_point deadline = Clock::now() + timeout;
+  while (true) {
+    CEMRRL_ASSIGN_OR_RETURN(size_t n, detail::TakeSamples(reader_.get(), max, out));
+    const Clock::duration left = deadline - Clock::now();
+    if (n > 0 || left <= Clock::duration::zero()) return n;
+    const dds_return_t rc = dds_waitset_wait(
+        waitset_.get(), nullptr, 0,
+        std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
+    CEMRRL_RETURN_IF_ERROR(
+        detail::FromDds(rc, std::string("dds_waitset_wait on ") + TopicTraits<T>::kName));
+    if (rc == 0) {  // timed out: one last non-blocking take for a sample that just came
+      CEMRRL_ASSIGN_OR_RETURN(size_t late, detail::TakeSamples(reader_.get(), max, out));
+      return late;
+    }
+  }
+}
+
+template <typename T>
+Result<int> Reader<T>::MatchedWriters() const {
+  dds_subscription_matched_status_t status;
+  CEMRRL_RETURN_IF_ERROR(
+      detail::FromDds(dds_get_subscription_matched_status(reader_.get(), &status),
+                      std::string("subscription matched status of ") + TopicTraits<T>::kName));
+  return static_cast<int>(status.current_count);
+}
+
+template <typename T>
+Status Reader<T>::WaitForWriters(int n, std::chrono::milliseconds timeout) const {
+  return WaitForCount([this] { return MatchedWriters(); }, n, timeout, "writers",
+                      TopicTraits<T>::kName);
+}
+
+#define CEMRRL_INSTANTIATE_ENDPOINTS(M) \
+  template class Topic<M>;              \
+  template class Writer<M>;             \
+  template class Reader<M>;
+CEMRRL_INSTANTIATE_ENDPOINTS(TransitionMsg)
+CEMRRL_INSTANTIATE_ENDPOINTS(TrajectoryMsg)
+CEMRRL_INSTANTIATE_ENDPOINTS(PolicyWeightsMsg)
+CEMRRL_INSTANTIATE_ENDPOINTS(EpisodeStatsMsg)
+CEMRRL_INSTANTIATE_ENDPOINTS(StatusMsg)
+#undef CEMRRL_INSTANTIATE_ENDPOINTS
+
+}  // namespace cemrrl::idl

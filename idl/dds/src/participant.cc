@@ -1,0 +1,98 @@
+#include "cemrrl/idl/participant.h"
+
+#include <dds/dds.h>
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <map>
+#include <mutex>
+
+#include "loopback_xml.h"
+
+namespace cemrrl::idl {
+namespace {
+std::mutex g_domains_mu;
+}  // namespace
+
+namespace detail {
+
+// Deletes the explicitly created domain when its last participant in this process goes;
+// under the registry lock so a concurrent Create never sees a half-deleted domain.
+struct DomainRef {
+  Entity domain;
+  std::string config;
+  ~DomainRef() {
+    std::lock_guard<std::mutex> lock(g_domains_mu);
+    domain.Reset();
+  }
+};
+
+}  // namespace detail
+
+namespace {
+
+std::map<uint32_t, std::weak_ptr<detail::DomainRef>>& Domains() {
+  static auto* domains = new std::map<uint32_t, std::weak_ptr<detail::DomainRef>>();
+  return *domains;
+}
+
+// One domain per id and process, created with our configuration before any participant.
+Result<std::shared_ptr<detail::DomainRef>> AcquireDomain(uint32_t domain_id,
+                                                         const std::string& config) {
+  std::lock_guard<std::mutex> lock(g_domains_mu);
+  std::weak_ptr<detail::DomainRef>& slot = Domains()[domain_id];
+  if (std::shared_ptr<detail::DomainRef> existing = slot.lock()) {
+    if (existing->config != config) {
+      spdlog::warn("DDS domain {} already configured in this process; ignoring config {}",
+                   domain_id, config.substr(0, 80));
+    }
+    return existing;
+  }
+  auto ref = std::make_shared<detail::DomainRef>();
+  ref->config = config;
+  const dds_entity_t domain = dds_create_domain(domain_id, config.c_str());
+  if (domain == DDS_RETCODE_PRECONDITION_NOT_MET) {
+    // Created implicitly by code outside this wrapper: share it as configured there.
+    spdlog::warn("DDS domain {} existed before cemrrl configured it", domain_id);
+  } else if (domain < 0) {
+    return detail::FromDds(domain, "dds_create_domain(" + std::to_string(domain_id) +
+                                       ") with config " + config.substr(0, 80));
+  } else {
+    ref->domain = detail::Entity(domain);
+  }
+  slot = ref;
+  return ref;
+}
+
+}  // namespace
+
+std::string ResolveDdsConfig(const std::string& config) {
+  std::string chosen = config;
+  if (chosen.empty()) {
+    const char* env = std::getenv("CEMRRL_DDS_CONFIG");
+    if (env == nullptr || *env == '\0') return detail::kLoopbackXml;
+    chosen = env;
+  }
+  if (chosen.front() == '<' || chosen.rfind("file://", 0) == 0) return chosen;
+  return "file://" + chosen;
+}
+
+Result<Participant> Participant::Create(const ParticipantOptions& options) {
+  if (options.domain_id > 230) {
+    return InvalidArgument("ParticipantOptions.domain_id " + std::to_string(options.domain_id) +
+                           ": must be <= 230");
+  }
+  const std::string config = ResolveDdsConfig(options.config);
+  CEMRRL_ASSIGN_OR_RETURN(std::shared_ptr<detail::DomainRef> domain,
+                          AcquireDomain(options.domain_id, config));
+  const dds_entity_t participant = dds_create_participant(options.domain_id, nullptr, nullptr);
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(
+      participant, "dds_create_participant(domain " + std::to_string(options.domain_id) + ")"));
+  Participant result;
+  result.domain_ = std::move(domain);
+  result.participant_ = detail::Entity(participant);
+  result.domain_id_ = options.domain_id;
+  return result;
+}
+
+}  // namespace cemrrl::idl
