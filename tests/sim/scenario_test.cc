@@ -120,7 +120,9 @@ void RunConformance(const std::string& spec) {
   Env env(model, 1234);
   Rng actions(99);
   std::vector<float> mlp(env.mlp_obs_dim()), att(env.attention_obs_dim()), joint(kJointDim);
-  double worst_overlap = 0.0;
+  // ORCA agents that all reciprocate never overlap; next to a stopped pedestrian (who does
+  // not take its half of the avoidance) ORCA overlaps by up to ~0.1 m (1000 episodes, 9 peds).
+  double worst_overlap = 0.0, worst_overlap_stopped = 0.0;
   int episodes = 0;
   for (int t = 0; t < 400; ++t) {
     if (env.done()) {
@@ -146,12 +148,15 @@ void RunConformance(const std::string& spec) {
       ASSERT_TRUE(Finite(h[j]));
       for (size_t k = 0; k < j; ++k) {
         const double gap = Norm(h[j].position - h[k].position) - h[j].radius - h[k].radius;
-        worst_overlap = std::max(worst_overlap, -gap);
+        const bool stopped = env.state().human_stopped[j] || env.state().human_stopped[k];
+        double& worst = stopped ? worst_overlap_stopped : worst_overlap;
+        worst = std::max(worst, -gap);
       }
     }
   }
   EXPECT_GT(episodes, 0);
-  EXPECT_LT(worst_overlap, 0.05) << "ORCA pedestrians overlapped";
+  EXPECT_LT(worst_overlap, 0.01) << "ORCA pedestrians overlapped";
+  EXPECT_LT(worst_overlap_stopped, 0.15) << "pedestrians ran deep into a stopped one";
 }
 
 TEST(ScenarioTest, ConformanceOverEveryRegisteredScenario) {
@@ -160,6 +165,7 @@ TEST(ScenarioTest, ConformanceOverEveryRegisteredScenario) {
     RunConformance(name + "(profile=reference)");
   }
   RunConformance("circle_crossing(humans=9)");
+  RunConformance("sudden_stop(humans=9,stop_at=1.0)");
 }
 
 }  // namespace

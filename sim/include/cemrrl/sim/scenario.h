@@ -1,7 +1,13 @@
 // Scenarios register themselves and are created from a string (OpenSpiel style):
 //   circle_crossing(humans=7,profile=paper)
 //   circle_crossing(humans=5,stop_ped=2,stop_at=3.0)
-// Every WorldModel field may be set as a parameter; the profile preset is applied first.
+// Every WorldModel field may be set as a parameter; the profile preset is applied first,
+// then the scenario's defaults, then the given parameters (in any order). Names: the field
+// name (humans = num_humans, noise sets obs_noise and action_noise, time_limit in s →
+// max_steps), Vec2 fields as <name>_x / <name>_y, follower pairs as <name>1_x ... <name>2_y
+// (follower_start, formation, follower_goal), OrcaParams as orca_<field>, RewardParams as
+// reward_<field>. Built in: circle_crossing (humans=5), open_field (humans=0),
+// sudden_stop (pedestrian 0 stops at 2 s), reversal (pedestrian 0 turns back at 2 s).
 #pragma once
 
 #include <functional>

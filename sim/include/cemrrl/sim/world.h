@@ -119,14 +119,21 @@ struct StepResult {
 using JointAction = std::array<double, kNumRobots * kActionDim>;
 
 // Samples a new episode's start (pedestrians by rejection, robot layout) into *state.
+// Every agent starts at rest, heading toward its goal (our choice).
 void ResetWorld(const WorldModel& model, Rng& rng, WorldState* state);
 
 // One simulation step in the order of SPEC §2. `rng` supplies the action noise; `orca`
 // is the env's solver (scratch reuse). Must not be called once state->outcome != kRunning.
+// Actions are clipped to [−1, 1]; noise is added to the executed command and clipped again
+// to the bounds. A robot–robot collision ends the episode in both profiles. A NaN/Inf
+// action or velocity sets numerical_error, moves nothing and ends the episode (truncated).
+// No allocation in steady state (per-thread scratch).
 StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rng,
                      OrcaSolver* orca, WorldState* state);
 
-// Maps a policy-space action to the executed command (v, w) or (vx, vy) before noise.
+// Maps a policy-space action to the executed command before noise: unicycle
+// (v, w) = (a0·v_max, a1·w_max); holonomic (vx, vy) = ClipNorm(gain·v_max·(a0, a1), v_max),
+// i.e. the reference's 1.3·tanh(u) norm-clipped to 1, since a = tanh(u) already.
 Vec2 ActionToCommand(const WorldModel& model, double a0, double a1);
 
 // Formation error e^i = ‖p^i − p⁰ − f^i‖ for follower i ∈ {1, 2}.
