@@ -43,7 +43,6 @@ Verdict CheckSize(const std::vector<float>& v, size_t want, const char* field) {
 }
 
 Verdict CheckFinite(const std::vector<float>& v, const char* field) {
-  // Sum-free scan: one branch per float keeps the cost at memory speed.
   for (size_t i = 0; i < v.size(); ++i) {
     if (!std::isfinite(v[i])) {
       return Fail(RejectCause::kNonFinite, std::string(field) + "[" + std::to_string(i) +
@@ -135,8 +134,9 @@ std::optional<Rejection> Check(const PolicyWeightsMsg& msg, const ExpectedLayout
                                             ", computed " + std::to_string(sum));
   }
   // After the checksum: a NaN in correctly summed weights is the sender's training bug.
-  for (const std::vector<float>& p : msg.robot_params) {
-    if (Verdict v = CheckFinite(p, "robot_params")) return v;
+  for (size_t i = 0; i < msg.robot_params.size(); ++i) {
+    const std::string field = "robot_params[" + std::to_string(i) + "]";
+    if (Verdict v = CheckFinite(msg.robot_params[i], field.c_str())) return v;
   }
   return std::nullopt;
 }
