@@ -41,12 +41,16 @@ class OrcaSolver {
  public:
   explicit OrcaSolver(OrcaParams params = {});
 
-  // out[i] = new velocity of agent i; out.size() == agents.size(). `visible[j] == false`
-  // hides agent j from every other agent (still gets its own velocity); empty = all visible.
+  // out[i] = new velocity of agent i (‖out[i]‖ ≤ max_speed); out.size() == agents.size().
+  // Each agent considers its max_neighbors nearest others within neighbor_dist, with
+  // radii inflated by radius_padding. `visible[j] == false` hides agent j from every
+  // other agent (it still gets its own velocity); empty = all visible. (A contiguous
+  // bool buffer, e.g. std::array<bool, N>; std::vector<bool> does not convert.)
   void ComputeVelocities(std::span<const OrcaAgent> agents, std::span<Vec2> out,
                          std::span<const bool> visible = {});
 
-  // The new velocity of one agent given its neighbours (indices into `agents`).
+  // The new velocity of one agent given its neighbours (indices into `agents`, in the
+  // order their half-planes are added: nearest first as ComputeVelocities does).
   Vec2 ComputeVelocity(std::span<const OrcaAgent> agents, int self,
                        std::span<const int> neighbors);
 
