@@ -21,8 +21,9 @@ inline double Violation(const OrcaLine& line, Vec2 v) {
   return Det(line.direction, line.point - v);
 }
 
-// Line i = the line through a unit direction perpendicular to u, at velocity + u/2
-// (each agent takes half the responsibility, paper eq. 6).
+// ORCA half-plane from the smallest change u = push·unit_w of the relative velocity that
+// leaves the velocity obstacle: boundary through v + u/2 (each agent takes half the
+// responsibility, the paper's reciprocity), normal unit_w, allowed side along unit_w.
 inline OrcaLine HalfResponsibility(Vec2 velocity, Vec2 unit_w, double push) {
   const Vec2 u = unit_w * push;
   return {velocity + u * 0.5, Vec2{unit_w.y, -unit_w.x}};
@@ -188,8 +189,8 @@ OrcaSolver::OrcaSolver(OrcaParams params) : params_(params) {
 
 void OrcaSolver::FindNeighbors(std::span<const OrcaAgent> agents, int self,
                                std::span<const bool> visible) {
-  // Keeps dist_ sorted by squared distance, at most max_neighbors long (insertion sort:
-  // n is small, and this stays allocation-free).
+  // Keeps dist_ sorted by squared distance, at most max_neighbors long. A linear scan with
+  // insertion sort instead of RVO2's k-d tree: n ≤ ~20 here, and it is allocation-free.
   const size_t k = static_cast<size_t>(params_.max_neighbors);
   const double range_sq = params_.neighbor_dist * params_.neighbor_dist;
   const Vec2 p = agents[static_cast<size_t>(self)].position;
