@@ -27,13 +27,13 @@ void ActivationForwardInPlace(Activation act, Matrix<T>* x) {
 }
 
 template <typename T>
-void ActivationForward(Activation act, const ConstMatrixRef<T>& x, Matrix<T>* y) {
+void ActivationForward(Activation act, const In<T>& x, Matrix<T>* y) {
   if (y->data() != x.data()) *y = x;
   ActivationForwardInPlace(act, y);
 }
 
 template <typename T>
-void ActivationBackwardInPlace(Activation act, const ConstMatrixRef<T>& y, Matrix<T>* d) {
+void ActivationBackwardInPlace(Activation act, const In<T>& y, Matrix<T>* d) {
   CEMRRL_CHECK(y.rows() == d->rows() && y.cols() == d->cols());
   const T slope = static_cast<T>(kLeakyReluSlope);
   switch (act) {
@@ -51,7 +51,7 @@ void ActivationBackwardInPlace(Activation act, const ConstMatrixRef<T>& y, Matri
 }
 
 template <typename T>
-void ActivationBackward(Activation act, const ConstMatrixRef<T>& y, const ConstMatrixRef<T>& dy,
+void ActivationBackward(Activation act, const In<T>& y, const In<T>& dy,
                         Matrix<T>* dx) {
   if (dx->data() != dy.data()) *dx = dy;
   ActivationBackwardInPlace(act, y, dx);
@@ -59,11 +59,11 @@ void ActivationBackward(Activation act, const ConstMatrixRef<T>& y, const ConstM
 
 #define CEMRRL_NN_INSTANTIATE(T)                                                           \
   template void ActivationForwardInPlace<T>(Activation, Matrix<T>*);                       \
-  template void ActivationForward<T>(Activation, const ConstMatrixRef<T>&, Matrix<T>*);    \
-  template void ActivationBackwardInPlace<T>(Activation, const ConstMatrixRef<T>&,         \
+  template void ActivationForward<T>(Activation, const In<T>&, Matrix<T>*);    \
+  template void ActivationBackwardInPlace<T>(Activation, const In<T>&,         \
                                              Matrix<T>*);                                  \
-  template void ActivationBackward<T>(Activation, const ConstMatrixRef<T>&,                \
-                                      const ConstMatrixRef<T>&, Matrix<T>*);
+  template void ActivationBackward<T>(Activation, const In<T>&,                \
+                                      const In<T>&, Matrix<T>*);
 CEMRRL_NN_INSTANTIATE(float)
 CEMRRL_NN_INSTANTIATE(double)
 #undef CEMRRL_NN_INSTANTIATE

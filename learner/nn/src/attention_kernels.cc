@@ -1,220 +1,234 @@
 // Forward/backward maths of the post-norm transformer block (attention.h has the equations).
-// Big GEMMs run on the whole [B·R, ·] batch; only the R×R softmax is per (sample, head).
+// The projections and the FFN are single GEMMs over all B·R columns; only the R×R softmax
+// runs per (sample, head).
 #include "attention_kernels.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include "cemrrl/base/check.h"
+#include "cemrrl/nn/layer_norm.h"
 
 namespace cemrrl::nn::attention_internal {
 namespace {
 
-constexpr double kNormEps = 1e-5;  // PyTorch nn.LayerNorm default
-
-template <typename S>
-Rows<S> Top(Mat<S>& m, int n) {
-  return m.topRows(n);
+template <typename T>
+Cols<T> Left(Matrix<T>& m, int n) {
+  return m.leftCols(n);
 }
 
-template <typename S>
-void GrowRows(Mat<S>& m, int n, int cols) {
-  if (m.rows() < n || m.cols() != cols) m.resize(n, cols);
+template <typename T>
+void GrowCols(Matrix<T>* m, int rows, int cols) {
+  if (m->cols() < cols || m->rows() != rows) m->resize(rows, cols);
 }
 
-// y = x Wᵀ + b on all rows at once (one GEMM).
-template <typename S>
-void LinearForward(const LinearMaps<S>& l, const CRows<S>& x, Rows<S> y) {
-  y.noalias() = x * l.w.transpose();
-  y.rowwise() += l.b.transpose();
+// y = W x + b over all columns at once (one GEMM).
+template <typename T>
+void LinearForward(const LinearMaps<T>& l, const ConstCols<T>& x, Cols<T> y) {
+  y.noalias() = l.w * x;
+  y.colwise() += l.b.col(0);
 }
 
-// dW += dyᵀ x, db += Σ_rows dy; dx = dy W (skipped when dx has no rows).
-template <typename S>
-void LinearBackward(LinearMaps<S>& l, const CRows<S>& x, const CRows<S>& dy, Rows<S> dx) {
-  l.dw.noalias() += dy.transpose() * x;
-  l.db.noalias() += dy.colwise().sum().transpose();
-  if (dx.rows() > 0) dx.noalias() = dy * l.w;
+// dW += dy xᵀ, db += Σ_columns dy (when want_params); dx = Wᵀ dy (when dx has columns).
+template <typename T>
+void LinearBackward(LinearMaps<T>& l, bool want_params, const ConstCols<T>& x,
+                    const ConstCols<T>& dy, Cols<T> dx) {
+  if (want_params) {
+    l.dw.noalias() += dy * x.transpose();
+    l.db.col(0).noalias() += dy.rowwise().sum();
+  }
+  if (dx.cols() > 0) dx.noalias() = l.w.transpose() * dy;
 }
 
-// Row-wise LayerNorm: x̂ = (u − mean) · rstd, rstd = 1/sqrt(var + eps), h = x̂ ⊙ γ + β.
-template <typename S>
-void NormForward(const NormMaps<S>& p, const CRows<S>& u, Rows<S> xhat,
-                 Eigen::Ref<Vec<S>> rstd, Rows<S> h) {
-  const S inv_width = S(1) / static_cast<S>(u.cols());
-  rstd.noalias() = u.rowwise().sum() * inv_width;  // the row means, for now
-  xhat = u.colwise() - rstd;
-  rstd.noalias() = xhat.array().square().rowwise().sum().matrix() * inv_width;
-  rstd = (rstd.array() + S(kNormEps)).rsqrt().matrix();
-  xhat = rstd.asDiagonal() * xhat;
-  h.noalias() = xhat * p.gamma.asDiagonal();
-  h.rowwise() += p.beta.transpose();
+// Per column: x̂ = (u − mean) · rstd, rstd = 1/sqrt(var + eps) (biased var), h = x̂ ⊙ gain + bias.
+template <typename T>
+void NormForward(const NormMaps<T>& p, const ConstCols<T>& u, Cols<T> xhat,
+                 Eigen::Ref<RowVector<T>> rstd, Cols<T> h) {
+  const T inv_width = T(1) / static_cast<T>(u.rows());
+  rstd.noalias() = u.colwise().sum() * inv_width;  // the column means, for now
+  xhat = u.rowwise() - rstd;
+  rstd.noalias() = xhat.array().square().colwise().sum().matrix() * inv_width;
+  rstd = (rstd.array() + T(kLayerNormEps)).rsqrt().matrix();
+  xhat = xhat * rstd.asDiagonal();
+  h.noalias() = p.gain.col(0).asDiagonal() * xhat;
+  h.colwise() += p.bias.col(0);
 }
 
-// du = rstd ⊙ (g − mean(g) − x̂ ⊙ mean(g ⊙ x̂)) with g = dh ⊙ γ; accumulates dγ, dβ.
-// dh is overwritten with g; mean_g, mean_gx are n-row scratch.
-template <typename S>
-void NormBackward(NormMaps<S>& p, const CRows<S>& xhat, const Eigen::Ref<const Vec<S>>& rstd,
-                  Rows<S> dh, Rows<S> du, Eigen::Ref<Vec<S>> mean_g,
-                  Eigen::Ref<Vec<S>> mean_gx) {
-  const S inv_width = S(1) / static_cast<S>(xhat.cols());
-  p.dgamma.noalias() += dh.cwiseProduct(xhat).colwise().sum().transpose();
-  p.dbeta.noalias() += dh.colwise().sum().transpose();
-  dh = dh * p.gamma.asDiagonal();
-  mean_g.noalias() = dh.rowwise().sum() * inv_width;
-  mean_gx.noalias() = dh.cwiseProduct(xhat).rowwise().sum() * inv_width;
-  du = dh.colwise() - mean_g;
-  du -= mean_gx.asDiagonal() * xhat;
-  du = rstd.asDiagonal() * du;
+// du = rstd ⊙ (g − mean(g) − x̂ ⊙ mean(g ⊙ x̂)) with g = gain ⊙ dh, per column; accumulates
+// d gain, d bias when want_params. dh is overwritten with g.
+template <typename T>
+void NormBackward(NormMaps<T>& p, bool want_params, const ConstCols<T>& xhat,
+                  const Eigen::Ref<const RowVector<T>>& rstd, Cols<T> dh, Cols<T> du,
+                  Workspace<T>* ws) {
+  const int n = static_cast<int>(xhat.cols());
+  const T inv_width = T(1) / static_cast<T>(xhat.rows());
+  if (want_params) {
+    p.dgain.col(0).noalias() += dh.cwiseProduct(xhat).rowwise().sum();
+    p.dbias.col(0).noalias() += dh.rowwise().sum();
+  }
+  dh = p.gain.col(0).asDiagonal() * dh;
+  Eigen::Ref<RowVector<T>> mean_g = ws->col_a.head(n);
+  Eigen::Ref<RowVector<T>> mean_gx = ws->col_b.head(n);
+  mean_g.noalias() = dh.colwise().sum() * inv_width;
+  mean_gx.noalias() = dh.cwiseProduct(xhat).colwise().sum() * inv_width;
+  du = dh.rowwise() - mean_g;
+  du -= xhat * mean_gx.asDiagonal();
+  du = du * rstd.asDiagonal();
 }
 
-// Row-wise softmax in place, max-shifted for stability.
-template <typename S>
-void SoftmaxRows(MatMap<S>& s, Eigen::Ref<Vec<S>> scratch) {
-  scratch.noalias() = s.rowwise().maxCoeff();
-  s = (s.colwise() - scratch).array().exp().matrix();
-  scratch = s.rowwise().sum().cwiseInverse();
-  s = scratch.asDiagonal() * s;
+// Column-wise softmax in place, max-shifted for stability.
+template <typename T>
+void SoftmaxCols(MatrixMap<T>& s, Eigen::Ref<RowVector<T>> scratch) {
+  scratch.noalias() = s.colwise().maxCoeff();
+  s = (s.rowwise() - scratch).array().exp().matrix();
+  scratch = s.colwise().sum().cwiseInverse();
+  s = s * scratch.asDiagonal();
 }
 
-// Per (sample, head): P = softmax(Q_h K_hᵀ / sqrt(d_h)), O_h = P V_h.
-template <typename S>
-void AttendForward(int heads, int rows, Workspace<S>* ws, int n) {
-  const int d = static_cast<int>(ws->o.cols());
+template <typename T>
+MatrixMap<T> ProbsOf(Workspace<T>* ws, int sample, int head, int heads) {
+  const int r = ws->rows;
+  return MatrixMap<T>(ws->probs.data() + static_cast<size_t>(sample * heads + head) * r * r, r, r);
+}
+
+// Per (sample, head), keys j × queries i: Pᵀ = softmax_j(K_hᵀ Q_h / sqrt(d_h)), O_h = V_h Pᵀ.
+template <typename T>
+void AttendForward(int heads, Workspace<T>* ws) {
+  const int d = static_cast<int>(ws->o.rows());
   const int dh = d / heads;
-  const S scale = S(1) / std::sqrt(static_cast<S>(dh));
-  const int batch = n / rows;
-  for (int b = 0; b < batch; ++b) {
+  const int r = ws->rows;
+  const T scale = T(1) / std::sqrt(static_cast<T>(dh));
+  for (int b = 0; b < ws->n / r; ++b) {
     for (int h = 0; h < heads; ++h) {
-      const int r0 = b * rows;
-      MatMap<S> prob(ws->probs.data() + static_cast<size_t>(b * heads + h) * rows * rows,
-                     rows, rows);
-      prob.noalias() = (ws->qkv.block(r0, h * dh, rows, dh) *
-                        ws->qkv.block(r0, d + h * dh, rows, dh).transpose()) * scale;
-      SoftmaxRows<S>(prob, ws->row_a.head(rows));
-      ws->o.block(r0, h * dh, rows, dh).noalias() =
-          prob * ws->qkv.block(r0, 2 * d + h * dh, rows, dh);
+      MatrixMap<T> pt = ProbsOf(ws, b, h, heads);
+      pt.noalias() = (ws->qkv.block(d + h * dh, b * r, dh, r).transpose() *
+                      ws->qkv.block(h * dh, b * r, dh, r)) * scale;
+      SoftmaxCols<T>(pt, ws->col_a.head(r));
+      ws->o.block(h * dh, b * r, dh, r).noalias() = ws->qkv.block(2 * d + h * dh, b * r, dh, r) * pt;
     }
   }
 }
 
-// Per (sample, head): dP = dO_h V_hᵀ, dV_h = Pᵀ dO_h, dS = P ⊙ (dP − rowsum(P ⊙ dP)),
-// dQ_h = dS K_h / sqrt(d_h), dK_h = dSᵀ Q_h / sqrt(d_h).
-template <typename S>
-void AttendBackward(int heads, int rows, Workspace<S>* ws, int n) {
-  const int d = static_cast<int>(ws->o.cols());
+// Per (sample, head): dPᵀ = V_hᵀ dO_h, dV_h = dO_h P, dSᵀ = Pᵀ ⊙ (dPᵀ − colsum(Pᵀ ⊙ dPᵀ)),
+// dQ_h = K_h dSᵀ / sqrt(d_h), dK_h = Q_h dS / sqrt(d_h).
+template <typename T>
+void AttendBackward(int heads, Workspace<T>* ws) {
+  const int d = static_cast<int>(ws->o.rows());
   const int dh = d / heads;
-  const S scale = S(1) / std::sqrt(static_cast<S>(dh));
-  const int batch = n / rows;
-  MatMap<S> ds(ws->dscore.data(), rows, rows);
-  for (int b = 0; b < batch; ++b) {
+  const int r = ws->rows;
+  const T scale = T(1) / std::sqrt(static_cast<T>(dh));
+  MatrixMap<T> ds(ws->dscore.data(), r, r);
+  Eigen::Ref<RowVector<T>> col_dot = ws->col_a.head(r);
+  for (int b = 0; b < ws->n / r; ++b) {
     for (int h = 0; h < heads; ++h) {
-      const int r0 = b * rows;
-      const MatMap<S> prob(ws->probs.data() + static_cast<size_t>(b * heads + h) * rows * rows,
-                           rows, rows);
-      const Eigen::Block<Mat<S>> d_o = ws->dord.block(r0, h * dh, rows, dh);
-      ds.noalias() = d_o * ws->qkv.block(r0, 2 * d + h * dh, rows, dh).transpose();
-      ws->dqkv.block(r0, 2 * d + h * dh, rows, dh).noalias() = prob.transpose() * d_o;
-      Eigen::Ref<Vec<S>> row_dot = ws->row_a.head(rows);
-      row_dot.noalias() = prob.cwiseProduct(ds).rowwise().sum();
-      ds = prob.cwiseProduct(ds.colwise() - row_dot) * scale;
-      ws->dqkv.block(r0, h * dh, rows, dh).noalias() =
-          ds * ws->qkv.block(r0, d + h * dh, rows, dh);
-      ws->dqkv.block(r0, d + h * dh, rows, dh).noalias() =
-          ds.transpose() * ws->qkv.block(r0, h * dh, rows, dh);
+      const MatrixMap<T> pt = ProbsOf(ws, b, h, heads);
+      const Eigen::Block<Matrix<T>> d_o = ws->dord.block(h * dh, b * r, dh, r);
+      ds.noalias() = ws->qkv.block(2 * d + h * dh, b * r, dh, r).transpose() * d_o;
+      ws->dqkv.block(2 * d + h * dh, b * r, dh, r).noalias() = d_o * pt.transpose();
+      col_dot.noalias() = pt.cwiseProduct(ds).colwise().sum();
+      ds = pt.cwiseProduct(ds.rowwise() - col_dot) * scale;
+      ws->dqkv.block(h * dh, b * r, dh, r).noalias() = ws->qkv.block(d + h * dh, b * r, dh, r) * ds;
+      ws->dqkv.block(d + h * dh, b * r, dh, r).noalias() =
+          ws->qkv.block(h * dh, b * r, dh, r) * ds.transpose();
     }
   }
 }
 
 }  // namespace
 
-template <typename S>
-void Reserve(int n, int rows, int in_dim, int d, int f, int heads, Workspace<S>* ws) {
-  if (n > ws->capacity || ws->x.cols() != in_dim) {
+template <typename T>
+void Reserve(int n, int rows, int in_dim, int d, int f, int heads, Workspace<T>* ws) {
+  if (n > ws->capacity || ws->x.rows() != in_dim) {
     const int cap = std::max(n, ws->capacity);
-    for (Mat<S>* m : {&ws->e, &ws->o, &ws->u, &ws->xhat1, &ws->h1, &ws->xhat2, &ws->h2,
-                      &ws->dh, &ws->du, &ws->de, &ws->dord}) {
-      GrowRows(*m, cap, d);
+    for (Matrix<T>* m : {&ws->e, &ws->o, &ws->u, &ws->xhat1, &ws->h1, &ws->xhat2, &ws->h2,
+                         &ws->dh, &ws->du, &ws->de, &ws->dord}) {
+      GrowCols(m, d, cap);
     }
-    GrowRows(ws->x, cap, in_dim);
-    GrowRows(ws->qkv, cap, 3 * d);
-    GrowRows(ws->dqkv, cap, 3 * d);
-    GrowRows(ws->f1, cap, f);
-    GrowRows(ws->df1, cap, f);
-    for (Vec<S>* v : {&ws->rstd1, &ws->rstd2, &ws->row_a, &ws->row_b}) v->resize(cap);
+    GrowCols(&ws->x, in_dim, cap);
+    GrowCols(&ws->qkv, 3 * d, cap);
+    GrowCols(&ws->dqkv, 3 * d, cap);
+    GrowCols(&ws->f1, f, cap);
+    GrowCols(&ws->df1, f, cap);
+    for (RowVector<T>* v : {&ws->rstd1, &ws->rstd2, &ws->col_a, &ws->col_b}) v->resize(cap);
     ws->capacity = cap;
   }
   const size_t probs = static_cast<size_t>(n) * heads * rows;  // B·H·R·R
   if (probs > ws->probs.size()) ws->probs.resize(probs);
   const size_t square = static_cast<size_t>(rows) * rows;
   if (square > ws->dscore.size()) ws->dscore.resize(square);
+  ws->n = n;
+  ws->rows = rows;
 }
 
-template <typename S>
-void BlockForward(const BlockMaps<S>& p, int heads, const CRows<S>& x, int rows,
-                  Workspace<S>* ws, Eigen::Ref<Mat<S>> y) {
-  const int n = static_cast<int>(x.rows());
-  Top(ws->x, n) = x;
-  // E = ReLU(X Weᵀ + be), per row.
-  LinearForward<S>(p.embed, Top(ws->x, n), Top(ws->e, n));
-  Top(ws->e, n) = Top(ws->e, n).cwiseMax(S(0));
-  // [Q K V] = E Wqkvᵀ + bqkv, then the heads.
-  LinearForward<S>(p.qkv, Top(ws->e, n), Top(ws->qkv, n));
-  AttendForward<S>(heads, rows, ws, n);
-  // U1 = E + O Woᵀ + bo; H1 = LN1(U1).
-  LinearForward<S>(p.out, Top(ws->o, n), Top(ws->u, n));
-  Top(ws->u, n) += Top(ws->e, n);
-  NormForward<S>(p.norm1, Top(ws->u, n), Top(ws->xhat1, n), ws->rstd1.head(n), Top(ws->h1, n));
-  // U2 = H1 + ReLU(H1 W1ᵀ + b1) W2ᵀ + b2; H2 = LN2(U2).
-  LinearForward<S>(p.ffn1, Top(ws->h1, n), Top(ws->f1, n));
-  Top(ws->f1, n) = Top(ws->f1, n).cwiseMax(S(0));
-  LinearForward<S>(p.ffn2, Top(ws->f1, n), Top(ws->u, n));
-  Top(ws->u, n) += Top(ws->h1, n);
-  NormForward<S>(p.norm2, Top(ws->u, n), Top(ws->xhat2, n), ws->rstd2.head(n), Top(ws->h2, n));
+template <typename T>
+void BlockForward(const BlockMaps<T>& p, int heads, const ConstCols<T>& x, int rows,
+                  Workspace<T>* ws, Eigen::Ref<Matrix<T>> y) {
+  const int n = ws->n;
+  CEMRRL_CHECK(x.cols() == n && ws->rows == rows);
+  Left(ws->x, n) = x;
+  // E = ReLU(We x + be), per row of the set.
+  LinearForward<T>(p.embed, Left(ws->x, n), Left(ws->e, n));
+  Left(ws->e, n) = Left(ws->e, n).cwiseMax(T(0));
+  // [Q; K; V] = Wqkv E + bqkv, then the heads.
+  LinearForward<T>(p.qkv, Left(ws->e, n), Left(ws->qkv, n));
+  AttendForward<T>(heads, ws);
+  // U1 = E + Wo O + bo; H1 = LN1(U1).
+  LinearForward<T>(p.out, Left(ws->o, n), Left(ws->u, n));
+  Left(ws->u, n) += Left(ws->e, n);
+  NormForward<T>(p.norm1, Left(ws->u, n), Left(ws->xhat1, n), ws->rstd1.head(n), Left(ws->h1, n));
+  // U2 = H1 + W2 ReLU(W1 H1 + b1) + b2; H2 = LN2(U2).
+  LinearForward<T>(p.ffn1, Left(ws->h1, n), Left(ws->f1, n));
+  Left(ws->f1, n) = Left(ws->f1, n).cwiseMax(T(0));
+  LinearForward<T>(p.ffn2, Left(ws->f1, n), Left(ws->u, n));
+  Left(ws->u, n) += Left(ws->h1, n);
+  NormForward<T>(p.norm2, Left(ws->u, n), Left(ws->xhat2, n), ws->rstd2.head(n), Left(ws->h2, n));
   // y_b = mean over the sample's rows.
-  const S inv_rows = S(1) / static_cast<S>(rows);
+  const T inv_rows = T(1) / static_cast<T>(rows);
   for (int b = 0; b < n / rows; ++b) {
-    y.row(b).noalias() = ws->h2.middleRows(b * rows, rows).colwise().sum() * inv_rows;
+    y.col(b).noalias() = ws->h2.middleCols(b * rows, rows).rowwise().sum() * inv_rows;
   }
 }
 
-template <typename S>
-void BlockBackward(BlockMaps<S>& p, int heads, int rows, const Eigen::Ref<const Mat<S>>& dy,
-                   Workspace<S>* ws, Eigen::Ref<Mat<S>> dx) {
-  const int batch = static_cast<int>(dy.rows());
-  const int n = batch * rows;
-  CEMRRL_CHECK(n <= ws->capacity);
-  // dH2 row = dy_b / R (mean over rows).
-  const S inv_rows = S(1) / static_cast<S>(rows);
-  for (int b = 0; b < batch; ++b) {
-    ws->dh.middleRows(b * rows, rows).rowwise() = dy.row(b) * inv_rows;
+template <typename T>
+void BlockBackward(BlockMaps<T>& p, int heads, bool want_params, const ConstCols<T>& dy,
+                   Workspace<T>* ws, Eigen::Ref<Matrix<T>> dx) {
+  const int n = ws->n;
+  const int rows = ws->rows;
+  CEMRRL_CHECK(dy.cols() * rows == n);
+  const bool wp = want_params;
+  // dH2 column = dy_b / R (mean over rows).
+  const T inv_rows = T(1) / static_cast<T>(rows);
+  for (int b = 0; b < n / rows; ++b) {
+    ws->dh.middleCols(b * rows, rows).colwise() = dy.col(b) * inv_rows;
   }
-  NormBackward<S>(p.norm2, Top(ws->xhat2, n), ws->rstd2.head(n), Top(ws->dh, n), Top(ws->du, n),
-                  ws->row_a.head(n), ws->row_b.head(n));
-  // FFN: dF1 = (dU2 W2) ⊙ [F1 > 0]; dH1 = dU2 + dF1 W1.
-  LinearBackward<S>(p.ffn2, Top(ws->f1, n), Top(ws->du, n), Top(ws->df1, n));
-  Top(ws->df1, n) = (Top(ws->f1, n).array() > S(0)).select(Top(ws->df1, n), S(0));
-  LinearBackward<S>(p.ffn1, Top(ws->h1, n), Top(ws->df1, n), Top(ws->dh, n));
-  Top(ws->dh, n) += Top(ws->du, n);
-  NormBackward<S>(p.norm1, Top(ws->xhat1, n), ws->rstd1.head(n), Top(ws->dh, n), Top(ws->du, n),
-                  ws->row_a.head(n), ws->row_b.head(n));
-  // dU1 flows to the attention output and (residual) to E.
-  LinearBackward<S>(p.out, Top(ws->o, n), Top(ws->du, n), Top(ws->dord, n));
-  AttendBackward<S>(heads, rows, ws, n);
-  LinearBackward<S>(p.qkv, Top(ws->e, n), Top(ws->dqkv, n), Top(ws->de, n));
-  Top(ws->de, n) += Top(ws->du, n);
-  Top(ws->de, n) = (Top(ws->e, n).array() > S(0)).select(Top(ws->de, n), S(0));
-  // dX = dZe We, skipped when the caller passes an empty dx.
-  LinearBackward<S>(p.embed, Top(ws->x, n), Top(ws->de, n), dx);
+  NormBackward<T>(p.norm2, wp, Left(ws->xhat2, n), ws->rstd2.head(n), Left(ws->dh, n),
+                  Left(ws->du, n), ws);
+  // FFN: dF1 = (W2ᵀ dU2) ⊙ [F1 > 0]; dH1 = dU2 + W1ᵀ dF1.
+  LinearBackward<T>(p.ffn2, wp, Left(ws->f1, n), Left(ws->du, n), Left(ws->df1, n));
+  Left(ws->df1, n) = (Left(ws->f1, n).array() > T(0)).select(Left(ws->df1, n), T(0));
+  LinearBackward<T>(p.ffn1, wp, Left(ws->h1, n), Left(ws->df1, n), Left(ws->dh, n));
+  Left(ws->dh, n) += Left(ws->du, n);
+  NormBackward<T>(p.norm1, wp, Left(ws->xhat1, n), ws->rstd1.head(n), Left(ws->dh, n),
+                  Left(ws->du, n), ws);
+  // dU1 flows to the attention output and, through the residual, to E.
+  LinearBackward<T>(p.out, wp, Left(ws->o, n), Left(ws->du, n), Left(ws->dord, n));
+  AttendBackward<T>(heads, ws);
+  LinearBackward<T>(p.qkv, wp, Left(ws->e, n), Left(ws->dqkv, n), Left(ws->de, n));
+  Left(ws->de, n) += Left(ws->du, n);
+  Left(ws->de, n) = (Left(ws->e, n).array() > T(0)).select(Left(ws->de, n), T(0));
+  // dX = Weᵀ dZe (skipped when dx has no columns).
+  LinearBackward<T>(p.embed, wp, Left(ws->x, n), Left(ws->de, n), dx);
 }
 
 template void Reserve<float>(int, int, int, int, int, int, Workspace<float>*);
 template void Reserve<double>(int, int, int, int, int, int, Workspace<double>*);
-template void BlockForward<float>(const BlockMaps<float>&, int, const CRows<float>&, int,
-                                  Workspace<float>*, Eigen::Ref<Mat<float>>);
-template void BlockForward<double>(const BlockMaps<double>&, int, const CRows<double>&, int,
-                                   Workspace<double>*, Eigen::Ref<Mat<double>>);
-template void BlockBackward<float>(BlockMaps<float>&, int, int, const Eigen::Ref<const Mat<float>>&,
-                                   Workspace<float>*, Eigen::Ref<Mat<float>>);
-template void BlockBackward<double>(BlockMaps<double>&, int, int,
-                                    const Eigen::Ref<const Mat<double>>&, Workspace<double>*,
-                                    Eigen::Ref<Mat<double>>);
+template void BlockForward<float>(const BlockMaps<float>&, int, const ConstCols<float>&, int,
+                                  Workspace<float>*, Eigen::Ref<Matrix<float>>);
+template void BlockForward<double>(const BlockMaps<double>&, int, const ConstCols<double>&, int,
+                                   Workspace<double>*, Eigen::Ref<Matrix<double>>);
+template void BlockBackward<float>(BlockMaps<float>&, int, bool, const ConstCols<float>&,
+                                   Workspace<float>*, Eigen::Ref<Matrix<float>>);
+template void BlockBackward<double>(BlockMaps<double>&, int, bool, const ConstCols<double>&,
+                                    Workspace<double>*, Eigen::Ref<Matrix<double>>);
 
 }  // namespace cemrrl::nn::attention_internal

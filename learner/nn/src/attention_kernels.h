@@ -1,81 +1,75 @@
-// Private kernels of the attention encoder (attention.h): forward and backward of one
-// post-norm transformer block on [N = B·R, width] column-major activations, batch rows
-// sample-major (rows b·R .. b·R + R − 1 are sample b). Parameters arrive as Eigen maps so
-// the kernels do not care where the storage lives (the ParamBuffer in attention.cc).
+// Private kernels of the attention encoder (attention.h has the equations): forward and
+// backward of one post-norm transformer block on column-major [features, N = B·R]
+// activations (cemrrl_nn's layout); columns b·R .. b·R + R − 1 are the rows of sample b.
+// Parameters arrive as maps into a ParamBuffer, so the kernels do not own storage.
 #pragma once
 
-#include <Eigen/Core>
-
-#include <cmath>
 #include <vector>
 
-#include "cemrrl/base/check.h"
+#include "cemrrl/nn/types.h"
 
 namespace cemrrl::nn::attention_internal {
 
-template <typename S>
-using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
-template <typename S>
-using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
-template <typename S>
-using MatMap = Eigen::Map<Mat<S>>;
-template <typename S>
-using VecMap = Eigen::Map<Vec<S>>;
-// Top rows of a capacity-sized workspace matrix (outer stride = capacity).
-template <typename S>
-using Rows = Eigen::Ref<Mat<S>, 0, Eigen::OuterStride<>>;
-template <typename S>
-using CRows = Eigen::Ref<const Mat<S>, 0, Eigen::OuterStride<>>;
+// Columns [0, n) of a capacity-sized workspace matrix (contiguous).
+template <typename T>
+using Cols = Eigen::Ref<Matrix<T>>;
+template <typename T>
+using ConstCols = Eigen::Ref<const Matrix<T>>;
 
-// y = x Wᵀ + b with W [out, in] (PyTorch layout); value and gradient side by side.
-template <typename S>
+// y = W x + b with W [out, in] and b [out, 1]; gradients side by side (empty maps in a
+// forward-only view).
+template <typename T>
 struct LinearMaps {
-  MatMap<S> w, dw;
-  VecMap<S> b, db;
+  ConstMatrixMap<T> w, b;
+  MatrixMap<T> dw, db;
 };
 
-// LayerNorm affine part: h = x̂ ⊙ γ + β.
-template <typename S>
+// LayerNorm affine part: h = x̂ ⊙ gain + bias, both [features, 1].
+template <typename T>
 struct NormMaps {
-  VecMap<S> gamma, dgamma, beta, dbeta;
+  ConstMatrixMap<T> gain, bias;
+  MatrixMap<T> dgain, dbias;
 };
 
-template <typename S>
+template <typename T>
 struct BlockMaps {
-  LinearMaps<S> embed;  // D_in → d
-  LinearMaps<S> qkv;    // d → 3d: rows [0,d) Q, [d,2d) K, [2d,3d) V
-  LinearMaps<S> out;    // d → d, output projection of the heads
-  NormMaps<S> norm1;
-  LinearMaps<S> ffn1;   // d → f
-  LinearMaps<S> ffn2;   // f → d
-  NormMaps<S> norm2;
+  LinearMaps<T> embed;  // D_in → d
+  LinearMaps<T> qkv;    // d → 3d: output rows [0,d) Q, [d,2d) K, [2d,3d) V
+  LinearMaps<T> out;    // d → d, output projection of the concatenated heads
+  NormMaps<T> norm1;
+  LinearMaps<T> ffn1;   // d → f
+  LinearMaps<T> ffn2;   // f → d
+  NormMaps<T> norm2;
 };
 
-// Activations kept for backward, plus backward scratch. Matrices are allocated with a
-// row capacity and used through their top N rows, so a smaller or equal N never allocates.
-template <typename S>
+// Activations kept for backward plus backward scratch. Matrices are allocated with a
+// column capacity and used through their first N columns, so N <= capacity never allocates.
+template <typename T>
 struct Workspace {
-  int capacity = 0;         // rows allocated
-  int score_capacity = 0;   // entries allocated in `probs`
-  Mat<S> x, e, qkv, o, u, xhat1, h1, f1, xhat2, h2;
-  Vec<S> rstd1, rstd2;
-  std::vector<S> probs;     // softmax P per (sample, head), R×R column-major each
-  Mat<S> dh, du, df1, dqkv, de, dord;  // backward scratch
-  Vec<S> row_a, row_b;      // per-row statistics scratch (capacity rows)
-  std::vector<S> dscore;    // R×R scratch, reused per (sample, head)
+  int capacity = 0;  // columns allocated
+  int n = 0;         // columns of the last forward (B·R)
+  int rows = 0;      // R of the last forward
+  Matrix<T> x, e, qkv, o, u, xhat1, h1, f1, xhat2;
+  RowVector<T> rstd1, rstd2;
+  std::vector<T> probs;  // softmax Pᵀ per (sample, head): R×R, column i = query i
+  Matrix<T> h2, dh, du, df1, dqkv, de, dord;  // h2 forward-only; the rest backward scratch
+  RowVector<T> col_a, col_b;  // per-column statistics scratch
+  std::vector<T> dscore;      // R×R scratch reused per (sample, head)
 };
 
-// Grows the workspace to hold n = B·R rows of R-row samples; never shrinks.
-template <typename S>
-void Reserve(int n, int rows, int in_dim, int d, int f, int heads, Workspace<S>* ws);
+// Grows ws to hold n = B·R columns of R-row samples; never shrinks.
+template <typename T>
+void Reserve(int n, int rows, int in_dim, int d, int f, int heads, Workspace<T>* ws);
 
-template <typename S>
-void BlockForward(const BlockMaps<S>& p, int heads, const CRows<S>& x, int rows,
-                  Workspace<S>* ws, Eigen::Ref<Mat<S>> y);
+// y [d, B] = mean over each sample's columns of the block output; fills ws for backward.
+template <typename T>
+void BlockForward(const BlockMaps<T>& p, int heads, const ConstCols<T>& x, int rows,
+                  Workspace<T>* ws, Eigen::Ref<Matrix<T>> y);
 
-// Accumulates parameter gradients into the maps' d* members; writes dx (if non-empty).
-template <typename S>
-void BlockBackward(BlockMaps<S>& p, int heads, int rows, const Eigen::Ref<const Mat<S>>& dy,
-                   Workspace<S>* ws, Eigen::Ref<Mat<S>> dx);
+// Accumulates parameter gradients into p's d* maps when want_params; writes dx [D_in, N]
+// when it has columns. Uses ws as scratch.
+template <typename T>
+void BlockBackward(BlockMaps<T>& p, int heads, bool want_params, const ConstCols<T>& dy,
+                   Workspace<T>* ws, Eigen::Ref<Matrix<T>> dx);
 
 }  // namespace cemrrl::nn::attention_internal

@@ -17,17 +17,17 @@ std::string_view ActivationName(Activation act);
 
 // *y = act(x); y may alias x (in-place), else it is resized.
 template <typename T>
-void ActivationForward(Activation act, const ConstMatrixRef<T>& x, Matrix<T>* y);
+void ActivationForward(Activation act, const In<T>& x, Matrix<T>* y);
 // In-place variant: x <- act(x).
 template <typename T>
 void ActivationForwardInPlace(Activation act, Matrix<T>* x);
 
 // *dx = dy * act'(.) computed from the forward output y; dx may alias dy.
 template <typename T>
-void ActivationBackward(Activation act, const ConstMatrixRef<T>& y, const ConstMatrixRef<T>& dy,
+void ActivationBackward(Activation act, const In<T>& y, const In<T>& dy,
                         Matrix<T>* dx);
 // In-place variant: d <- d * act'(.) from y.
 template <typename T>
-void ActivationBackwardInPlace(Activation act, const ConstMatrixRef<T>& y, Matrix<T>* d);
+void ActivationBackwardInPlace(Activation act, const In<T>& y, Matrix<T>* d);
 
 }  // namespace cemrrl::nn

@@ -8,28 +8,28 @@ namespace cemrrl::nn {
 
 // PyTorch F.mse_loss: mean over ALL elements of (pred - target)^2.
 template <typename T>
-T MseLoss(const ConstMatrixRef<T>& pred, const ConstMatrixRef<T>& target, Matrix<T>* grad);
+T MseLoss(const In<T>& pred, const In<T>& target, Matrix<T>* grad);
 
 // E ||pred - target||_2^2 (sum over features, mean over batch), e.g. L_g of SPEC §5.
 template <typename T>
-T SquaredErrorLoss(const ConstMatrixRef<T>& pred, const ConstMatrixRef<T>& target,
+T SquaredErrorLoss(const In<T>& pred, const In<T>& target,
                    Matrix<T>* grad);
 
 // E ||pred - target||_2, the RND loss L_f = E[N_s]. *norms (optional) gets the per-sample
 // N_s [1, batch]. The gradient (pred - target) / (||.|| B) is taken as 0 where ||.|| == 0.
 template <typename T>
-T L2NormLoss(const ConstMatrixRef<T>& pred, const ConstMatrixRef<T>& target, Matrix<T>* grad,
+T L2NormLoss(const In<T>& pred, const In<T>& target, Matrix<T>* grad,
              RowVector<T>* norms = nullptr);
 
 // Twin-Q critic loss: mean_b (Q1 - y)^2 + mean_b (Q2 - y)^2 for q [2, B], y [1, B]
 // (CleanRL's qf1_loss + qf2_loss). grad is [2, B].
 template <typename T>
-T TwinQLoss(const ConstMatrixRef<T>& q, const Eigen::Ref<const RowVector<T>>& y,
+T TwinQLoss(const In<T>& q, const RowIn<T>& y,
             Matrix<T>* grad);
 
 // Mean of per-sample terms, E[x], with gradient 1/B per sample: helper for losses that
 // are plain means of per-sample terms (actor loss, temperature losses). grad is [1, B].
 template <typename T>
-T MeanLoss(const Eigen::Ref<const RowVector<T>>& per_sample, RowVector<T>* grad);
+T MeanLoss(const RowIn<T>& per_sample, RowVector<T>* grad);
 
 }  // namespace cemrrl::nn

@@ -34,7 +34,7 @@ void FillStandardNormal(Rng* rng, Matrix<T>* eps);
 
 // Reparameterised sample and its log-prob from trunk [2A, batch] and eps [A, batch].
 template <typename T>
-void SquashedGaussianSample(const ConstMatrixRef<T>& trunk, const ConstMatrixRef<T>& eps,
+void SquashedGaussianSample(const In<T>& trunk, const In<T>& eps,
                             SquashedGaussianCache<T>* cache);
 
 // Backward of a loss L(action, log_prob) through the sample path: given dL/d action [A, B]
@@ -43,19 +43,19 @@ void SquashedGaussianSample(const ConstMatrixRef<T>& trunk, const ConstMatrixRef
 // to mean zero.
 template <typename T>
 void SquashedGaussianBackward(const SquashedGaussianCache<T>& cache,
-                              const ConstMatrixRef<T>& d_action,
-                              const Eigen::Ref<const RowVector<T>>& d_log_prob,
+                              const In<T>& d_action,
+                              const RowIn<T>& d_log_prob,
                               Matrix<T>* d_trunk);
 
 // Deterministic action tanh(mu) [A, batch] (evaluation, SPEC §6).
 template <typename T>
-void SquashedGaussianMode(const ConstMatrixRef<T>& trunk, Matrix<T>* action);
+void SquashedGaussianMode(const In<T>& trunk, Matrix<T>* action);
 
 // log pi of a given pre-tanh u [A, batch] (e.g. atanh of a stored action) under the trunk's
 // (mu, sigma): *log_prob [1, batch]. If d_trunk is non-null also returns d log pi / d trunk
 // (per sample, u held fixed; zero for clamped log sigma).
 template <typename T>
-void SquashedGaussianLogProb(const ConstMatrixRef<T>& trunk, const ConstMatrixRef<T>& u,
+void SquashedGaussianLogProb(const In<T>& trunk, const In<T>& u,
                              RowVector<T>* log_prob, Matrix<T>* d_trunk = nullptr);
 
 }  // namespace cemrrl::nn

@@ -16,12 +16,12 @@ MlpConfig TwinQConfig(int in, const std::vector<int>& hidden = {256, 256});
 
 // *min_q [1, batch] = min(Q1, Q2) per sample for q [2, batch].
 template <typename T>
-void MinQ(const ConstMatrixRef<T>& q, RowVector<T>* min_q);
+void MinQ(const In<T>& q, RowVector<T>* min_q);
 
 // *d_q [2, batch]: routes d_min [1, batch] to the smaller head of each sample (ties -> Q1),
 // the subgradient of min.
 template <typename T>
-void MinQBackward(const ConstMatrixRef<T>& q, const Eigen::Ref<const RowVector<T>>& d_min,
+void MinQBackward(const In<T>& q, const RowIn<T>& d_min,
                   Matrix<T>* d_q);
 
 }  // namespace cemrrl::nn

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <type_traits>
 
 namespace cemrrl::nn {
 
@@ -34,6 +35,14 @@ using ConstVectorMap = Eigen::Map<const Vector<T>>;
 // without copying (other expressions are evaluated into a temporary).
 template <typename T>
 using ConstMatrixRef = Eigen::Ref<const Matrix<T>>;
+
+// The same, in a non-deduced context: free function templates take inputs as In<T> so that
+// T is deduced from their output argument (Matrix<T>*) and any matrix expression converts;
+// spell T out (e.g. MseLoss<float>(...)) when the output is nullptr.
+template <typename T>
+using In = std::type_identity_t<ConstMatrixRef<T>>;
+template <typename T>
+using RowIn = std::type_identity_t<Eigen::Ref<const RowVector<T>>>;
 
 // Which gradients a Backward call computes. kInputOnly serves the actor's dQ/da path
 // (critic parameters untouched); kParamsOnly skips the first layer's input gradient.
