@@ -1,0 +1,73 @@
+// The scripted, non-learning formation baseline ("traditional method"): ORCA for the
+// robots plus a leader-follower formation law. It is a *privileged* controller: it reads
+// the true world state (env.state()), not the noisy perceptions the learned policies get;
+// the env still adds its action noise to what it commands.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/sim/env.h"
+#include "cemrrl/sim/evaluation.h"
+#include "cemrrl/sim/orca.h"
+
+namespace cemrrl::sim {
+
+struct BaselineParams {
+  double leader_speed = 1.0;    // m/s: leader's preferred cruise speed (≤ v_max)
+  double slot_time = 1.0;       // s: followers close their slot error over this time
+  // The leader slows by 1 / (1 + slow_gain·max(0, e − slow_error)) when the larger
+  // follower formation error e is large, so followers (no faster than it) can catch up.
+  double slow_error = 0.3;      // m
+  double slow_gain = 2.0;       // 1/m
+  // Pedestrians do not see the robots, so ORCA's shared responsibility is an illusion:
+  // their radii are inflated by this margin in the robots' solve.
+  double human_margin = 0.3;    // m
+  double robot_margin = 0.05;   // m: added to the robots' own radii
+  double reverse_speed = 0.0;   // fraction of v_max, see VelocityToAction
+  OrcaParams orca{10.0, 10, 5.0, 0.01, 0.25};  // the robots' solver (Δt set from the model)
+};
+
+// Policy-space action (each component in [−1, 1]) whose command tracks the world-frame
+// velocity u for `robot`: unicycle turns toward u (w = angle error / Δt, clipped) and
+// drives the projection of u on the current heading — except that a u behind the robot
+// slower than reverse_speed·v_max is backed up to (turning toward −u); holonomic inverts
+// ActionToCommand.
+std::array<double, kActionDim> VelocityToAction(const WorldModel& model, const Agent& robot,
+                                                Vec2 u, double reverse_speed = 0.0);
+
+class FormationBaseline {
+ public:
+  explicit FormationBaseline(const WorldModel& model, BaselineParams params = {});
+
+  // The joint action for the env's current (true) state. Precondition: !env.done().
+  JointAction Act(const Env& env);
+
+  // ORCA velocities of the three robots (world frame) for `state`; exposed for tests.
+  std::array<Vec2, kNumRobots> DesiredVelocities(const WorldState& state);
+
+  const BaselineParams& params() const { return params_; }
+
+ private:
+  Vec2 LeaderPreferred(const WorldState& state) const;
+  Vec2 FollowerPreferred(const WorldState& state, int follower) const;
+
+  WorldModel model_;
+  BaselineParams params_;
+  OrcaSolver solver_;              // separate from the env's pedestrian solver
+  std::vector<OrcaAgent> agents_;  // robots first, then pedestrians (scratch)
+  std::vector<Vec2> velocities_;
+};
+
+// Plays `episodes` episodes of circle_crossing(humans=h,profile=...) for every h with the
+// baseline (scenario h's episodes seeded seed + h·1'000'000 + k, so the default seed gives
+// EvalSeed(h)) and returns one row per h, method "ORCA-formation". Errors: a bad profile.
+Result<std::vector<EvalRow>> EvaluateBaseline(const std::vector<int>& humans_list, int episodes,
+                                              uint64_t seed = kEvalSeedBase,
+                                              const std::string& profile = "paper",
+                                              const BaselineParams& params = {});
+
+}  // namespace cemrrl::sim

@@ -1,0 +1,137 @@
+// Scripted ORCA formation baseline: preferred velocities from a leader-follower law, made
+// collision-free by one ORCA solve over robots + pedestrians, then mapped to commands.
+#include "cemrrl/sim/baseline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "cemrrl/base/check.h"
+#include "cemrrl/sim/scenario.h"
+
+namespace cemrrl::sim {
+namespace {
+
+double WrapPi(double a) {
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  a = std::fmod(a + std::numbers::pi, kTwoPi);
+  if (a < 0.0) a += kTwoPi;
+  return a - std::numbers::pi;
+}
+
+double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
+
+// SPEC §1's preferred-velocity rule with a speed: toward `target` at `speed`, or exactly
+// the remaining displacement (per second) when closer than that.
+Vec2 Toward(Vec2 from, Vec2 target, double speed) {
+  const Vec2 d = target - from;
+  const double n = Norm(d);
+  return n <= speed ? d : d * (speed / n);
+}
+
+}  // namespace
+
+std::array<double, kActionDim> VelocityToAction(const WorldModel& model, const Agent& robot,
+                                                Vec2 u, double reverse_speed) {
+  if (model.kinematics == Kinematics::kHolonomic) {
+    // ActionToCommand is ClipNorm(a·gain·v_max, v_max); |u| ≤ v_max inverts it exactly.
+    const Vec2 a = ClipNorm(u, model.v_max) / (model.holonomic_gain * model.v_max);
+    return {Clamp1(a.x), Clamp1(a.y)};
+  }
+  if (AbsSq(u) < 1e-12) return {0.0, 0.0};
+  // Turn toward u (or, for a slow u pointing behind, toward −u and back up: a differential
+  // drive need not turn around for a small correction); drive the part of u along the heading held during this step.
+  double err = WrapPi(std::atan2(u.y, u.x) - robot.heading);
+  if (std::abs(err) > 0.5 * std::numbers::pi && Norm(u) < reverse_speed * model.v_max) {
+    err = WrapPi(err + std::numbers::pi);
+  }
+  const double w = std::clamp(err / model.time_step, -model.w_max, model.w_max);
+  const double v = Dot(u, Vec2{std::cos(robot.heading), std::sin(robot.heading)});
+  return {Clamp1(v / model.v_max), Clamp1(w / model.w_max)};
+}
+
+FormationBaseline::FormationBaseline(const WorldModel& model, BaselineParams params)
+    : model_(model), params_(params), solver_([&] {
+        OrcaParams p = params.orca;
+        p.time_step = model.time_step;
+        return p;
+      }()) {
+  CEMRRL_CHECK(params_.slot_time > 0.0 && params_.leader_speed > 0.0);
+}
+
+Vec2 FormationBaseline::LeaderPreferred(const WorldState& state) const {
+  const double worst = std::max(FormationError(state, 1), FormationError(state, 2));
+  const double excess = std::max(0.0, worst - params_.slow_error);
+  const double speed = std::min(params_.leader_speed, model_.v_max) /
+                       (1.0 + params_.slow_gain * excess);
+  const Agent& leader = state.robots[0];
+  return Toward(leader.position, leader.goal, speed);
+}
+
+Vec2 FormationBaseline::FollowerPreferred(const WorldState& state, int follower) const {
+  // Feed-forward the leader's velocity, feed back the slot error p⁰ + f^i − p^i: the slot
+  // is reached in slot_time if the leader keeps its velocity (a look-ahead target).
+  const Agent& leader = state.robots[0];
+  const Vec2 slot = leader.position + state.formation_world[follower - 1];
+  const Vec2 u = leader.velocity + (slot - state.robots[follower].position) / params_.slot_time;
+  return ClipNorm(u, model_.v_max);
+}
+
+std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldState& state) {
+  const size_t n = kNumRobots + state.humans.size();
+  agents_.resize(n);
+  velocities_.resize(n);
+  for (int i = 0; i < kNumRobots; ++i) {
+    const Agent& r = state.robots[i];
+    OrcaAgent& a = agents_[i];
+    a.position = r.position;
+    a.velocity = r.velocity;
+    a.pref_velocity = i == 0 ? LeaderPreferred(state) : FollowerPreferred(state, i);
+    a.radius = r.radius + params_.robot_margin;
+    a.max_speed = model_.v_max;
+  }
+  // Pedestrians are predicted to keep their velocity (their own solve is discarded).
+  for (size_t j = 0; j < state.humans.size(); ++j) {
+    const Agent& h = state.humans[j];
+    OrcaAgent& a = agents_[kNumRobots + j];
+    a.position = h.position;
+    a.velocity = h.velocity;
+    a.pref_velocity = h.velocity;
+    a.radius = h.radius + params_.human_margin;
+    a.max_speed = h.v_pref;
+  }
+  solver_.ComputeVelocities(agents_, velocities_);
+  return {velocities_[0], velocities_[1], velocities_[2]};
+}
+
+JointAction FormationBaseline::Act(const Env& env) {
+  CEMRRL_CHECK(!env.done());
+  const WorldState& state = env.state();
+  const std::array<Vec2, kNumRobots> u = DesiredVelocities(state);
+  JointAction action{};
+  for (int i = 0; i < kNumRobots; ++i) {
+    const std::array<double, kActionDim> a = VelocityToAction(model_, state.robots[i], u[i], params_.reverse_speed);
+    action[i * kActionDim] = a[0];
+    action[i * kActionDim + 1] = a[1];
+  }
+  return action;
+}
+
+Result<std::vector<EvalRow>> EvaluateBaseline(const std::vector<int>& humans_list, int episodes,
+                                              uint64_t seed, const std::string& profile,
+                                              const BaselineParams& params) {
+  std::vector<EvalRow> rows;
+  for (int humans : humans_list) {
+    const std::string spec = "circle_crossing(humans=" + std::to_string(humans) +
+                             ",profile=" + profile + ")";
+    CEMRRL_ASSIGN_OR_RETURN(const WorldModel model, MakeScenario(spec));
+    FormationBaseline baseline(model, params);
+    const uint64_t scenario_seed = seed + static_cast<uint64_t>(humans) * kEvalSeedsPerScenario;
+    const std::vector<EpisodeMetrics> metrics = RunEpisodes(
+        model, episodes, scenario_seed, [&](const Env& env) { return baseline.Act(env); });
+    rows.push_back(Summarize("ORCA-formation", humans, metrics));
+  }
+  return rows;
+}
+
+}  // namespace cemrrl::sim

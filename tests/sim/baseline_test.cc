@@ -1,0 +1,128 @@
+#include "cemrrl/sim/baseline.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "cemrrl/sim/scenario.h"
+
+namespace cemrrl::sim {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+WorldModel MakeModel(const std::string& spec) {
+  Result<WorldModel> m = MakeScenario(spec);
+  EXPECT_TRUE(m.ok()) << m.status().ToString();
+  return m.ok() ? *m : WorldModel{};
+}
+
+Agent RobotFacing(double heading) {
+  Agent a;
+  a.heading = heading;
+  return a;
+}
+
+TEST(Baseline, UnicycleTurnsTowardTheVelocityAndDrivesItsProjection) {
+  const WorldModel m = MakeModel("circle_crossing(humans=5)");
+  ASSERT_EQ(m.kinematics, Kinematics::kUnicycle);
+  // Straight ahead: full projection, no turn.
+  std::array<double, 2> a = VelocityToAction(m, RobotFacing(0.0), {0.5, 0.0});
+  EXPECT_NEAR(a[0], 0.5 / m.v_max, 1e-12);
+  EXPECT_NEAR(a[1], 0.0, 1e-12);
+  // 90° to the left: no forward part, turn left at the clipped rate.
+  a = VelocityToAction(m, RobotFacing(0.0), {0.0, 1.0});
+  EXPECT_NEAR(a[0], 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(a[1], 1.0);
+  // Small angle: w = error / Δt, unclipped; heading wraps across ±π.
+  a = VelocityToAction(m, RobotFacing(kPi - 0.05), {-1.0, -0.05});
+  const double err = std::atan2(-0.05, -1.0) - (kPi - 0.05) + 2 * kPi;
+  EXPECT_NEAR(a[1], err / m.time_step / m.w_max, 1e-9);
+  EXPECT_GT(a[1], 0.0);
+  EXPECT_NEAR(a[0], std::cos(err) * std::hypot(1.0, 0.05) / m.v_max, 1e-9);
+  // Behind: drives backwards while turning.
+  a = VelocityToAction(m, RobotFacing(0.0), {-0.6, -0.1});
+  EXPECT_LT(a[0], 0.0);
+  EXPECT_EQ(std::abs(a[1]), 1.0);
+}
+
+TEST(Baseline, HolonomicActionReproducesTheVelocity) {
+  const WorldModel m = MakeModel("circle_crossing(humans=5,profile=reference)");
+  ASSERT_EQ(m.kinematics, Kinematics::kHolonomic);
+  Rng rng(3);
+  for (int k = 0; k < 100; ++k) {
+    const Vec2 u = ClipNorm({rng.Uniform(-1, 1), rng.Uniform(-1, 1)}, m.v_max);
+    const std::array<double, 2> a = VelocityToAction(m, RobotFacing(rng.Uniform(-3, 3)), u);
+    EXPECT_LE(std::abs(a[0]), 1.0);
+    const Vec2 cmd = ActionToCommand(m, a[0], a[1]);
+    EXPECT_NEAR(cmd.x, u.x, 1e-9);
+    EXPECT_NEAR(cmd.y, u.y, 1e-9);
+  }
+}
+
+TEST(Baseline, WithoutPedestriansReachesTheGoalInFormation) {
+  WorldModel m = MakeModel("circle_crossing(humans=0)");
+  for (Profile profile : {Profile::kPaper, Profile::kReference}) {
+    m = MakeModel(profile == Profile::kPaper ? "circle_crossing(humans=0)"
+                                             : "circle_crossing(humans=0,profile=reference)");
+    FormationBaseline baseline(m);
+    const std::vector<EpisodeMetrics> eps =
+        RunEpisodes(m, 10, 77, [&](const Env& env) { return baseline.Act(env); });
+    for (const EpisodeMetrics& e : eps) {
+      EXPECT_EQ(e.outcome, Outcome::kSuccess);
+      EXPECT_LT(e.nav_time, 14.0);
+      EXPECT_LT(e.afe, 0.8);
+    }
+  }
+}
+
+TEST(Baseline, FollowersTrackASteadyLeader) {
+  const WorldModel m = MakeModel("circle_crossing(humans=0)");
+  FormationBaseline baseline(m);
+  Env env(m, 5);
+  for (int t = 0; t < 24 && !env.done(); ++t) env.Step(baseline.Act(env));
+  ASSERT_FALSE(env.done());
+  EXPECT_LT(FormationError(env.state(), 1), 0.35);
+  EXPECT_LT(FormationError(env.state(), 2), 0.35);
+  // Free space: the leader's ORCA velocity is its preferred one, toward the goal.
+  const std::array<Vec2, kNumRobots> u = baseline.DesiredVelocities(env.state());
+  const Agent& leader = env.state().robots[0];
+  EXPECT_GT(Dot(Normalized(u[0]), Normalized(leader.goal - leader.position)), 0.99);
+}
+
+TEST(Baseline, MostlySucceedsWithFivePedestriansAndStaysFinite) {
+  const WorldModel m = MakeModel("circle_crossing(humans=5)");
+  FormationBaseline baseline(m);
+  const std::vector<EpisodeMetrics> eps = RunEpisodes(
+      m, 100, EvalSeed(5), [&](const Env& env) {
+        const JointAction a = baseline.Act(env);
+        for (double x : a) EXPECT_TRUE(std::isfinite(x) && std::abs(x) <= 1.0);
+        return a;
+      });
+  const EvalRow row = Summarize("ORCA-formation", 5, eps);
+  // Measured ≈ 0.8 over 1000 episodes; 0.6 leaves room for simulator changes.
+  EXPECT_GT(row.success, 0.6);
+  EXPECT_TRUE(std::isfinite(row.nav_time));
+  EXPECT_TRUE(std::isfinite(row.afe));
+  for (const EpisodeMetrics& e : eps) {
+    EXPECT_EQ(e.numerical_errors, 0);
+    EXPECT_TRUE(std::isfinite(e.afe));
+    for (double len : e.path_length) EXPECT_TRUE(std::isfinite(len));
+  }
+}
+
+TEST(Baseline, EvaluateBaselineRowsAndBadProfile) {
+  Result<std::vector<EvalRow>> rows = EvaluateBaseline({5, 7}, 20, kEvalSeedBase);
+  ASSERT_TRUE(rows.ok()) << rows.status().ToString();
+  ASSERT_EQ(rows->size(), 2u);
+  EXPECT_EQ((*rows)[0].humans, 5);
+  EXPECT_EQ((*rows)[1].humans, 7);
+  EXPECT_EQ((*rows)[1].episodes, 20);
+  EXPECT_EQ((*rows)[0].method, "ORCA-formation");
+  EXPECT_NEAR((*rows)[0].success + (*rows)[0].collision + (*rows)[0].timeout, 1.0, 1e-12);
+  EXPECT_FALSE(EvaluateBaseline({5}, 1, kEvalSeedBase, "bogus").ok());
+}
+
+}  // namespace
+}  // namespace cemrrl::sim
