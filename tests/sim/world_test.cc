@@ -83,6 +83,17 @@ TEST(WorldTest, ActionNoiseKeepsCommandsInBounds) {
   }
 }
 
+TEST(WorldTest, HolonomicNoiseKeepsSpeedBounded) {
+  WorldModel m = QuietModel(0, Profile::kReference);
+  m.action_noise = 0.5;
+  World w(m);
+  for (int t = 0; t < 20 && w.s.outcome == Outcome::kRunning; ++t) {
+    w.Step({0.0, 1.0, 0.0, 0.0, 0.0, 0.0});
+    EXPECT_LE(Norm(w.s.robots[0].velocity), 1.0 + 1e-12);
+    EXPECT_LE(Norm(w.s.robots[1].velocity), 1.0 + 1e-12);
+  }
+}
+
 TEST(WorldTest, HolonomicCommandIsGainThenNormClip) {
   WorldModel m = QuietModel(0, Profile::kReference);
   const Vec2 diag = ActionToCommand(m, 1.0, 1.0);  // 1.3·(1, 1) clipped to norm 1
@@ -115,6 +126,40 @@ TEST(WorldTest, SweepCatchesFastPassThrough) {
   EXPECT_FALSE(r.truncated);
   EXPECT_NEAR(r.d_min[0], -0.6, 1e-12);  // passes through the centre: 0 − 0.3 − 0.3
   EXPECT_DOUBLE_EQ(r.rewards[0], -0.25);
+}
+
+// Leader and follower 1 head-on, 0.7 m apart, closing at 2 m/s (0.5 m per step): they
+// touch mid-step and end 0.2 m apart, d = 0.2 − 0.6 = −0.4.
+void HeadOnRobots(World* w) {
+  w->s.robots[0].position = Vec2{0.0, 0.0};
+  w->s.robots[0].heading = 0.0;
+  w->s.robots[1].position = Vec2{0.7, 0.0};
+  w->s.robots[1].heading = kPi;
+  w->s.robots[2].position = Vec2{0.0, -10.0};
+}
+
+TEST(WorldTest, RobotRobotSweepCountsInPaperDmin) {
+  World w(QuietModel(1));
+  PinHuman(&w.s, 0, Vec2{0.0, 20.0});
+  HeadOnRobots(&w);
+  const StepResult r = w.Step({1.0, 0.0, 1.0, 0.0, 0.0, 0.0});
+  EXPECT_EQ(r.outcome, Outcome::kCollision);
+  EXPECT_NEAR(r.d_min[0], -0.4, 1e-12);
+  EXPECT_NEAR(r.d_min[1], -0.4, 1e-12);
+  EXPECT_DOUBLE_EQ(r.rewards[0], -0.25);
+}
+
+TEST(WorldTest, ReferenceDminIgnoresRobotsButRobotCollisionStillEnds) {
+  WorldModel m = QuietModel(1, Profile::kReference);
+  m.kinematics = Kinematics::kUnicycle;  // reuse the head-on set-up
+  World w(m);
+  PinHuman(&w.s, 0, Vec2{0.0, 20.0});
+  HeadOnRobots(&w);
+  const StepResult r = w.Step({1.0, 0.0, 1.0, 0.0, 0.0, 0.0});
+  EXPECT_EQ(r.outcome, Outcome::kCollision);
+  EXPECT_NEAR(r.d_min[0], 20.0 - 0.6, 1e-9);  // pedestrians only
+  EXPECT_NEAR(r.d_min[2], Norm(Vec2{0.0, -10.0} - Vec2{0.0, 20.0}) - 0.6, 1e-9);
+  EXPECT_DOUBLE_EQ(r.rewards[0], -5.0);  // the collision still costs
 }
 
 TEST(WorldTest, CollisionBeatsSuccessInTheSameStep) {
