@@ -1,0 +1,44 @@
+// Loading the run configuration (idl/proto/config.proto) from a text-format .pbtxt file with
+// `--set a.b=value` overrides. Every error is one line naming the file, the line/column where
+// known, and the field path, e.g.
+//   "deploy/configs/x.pbtxt:12:3: no field named \"batchsize\" (field path sac.batchsize)".
+// The CLI maps any non-OK Status from here to exit code 2.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/proto/config.pb.h"
+
+namespace cemrrl::idl {
+
+using proto::RunConfig;
+
+// Reads and parses `path`, applies `overrides` in order ("a.b=value" or "--set a.b=value"),
+// fills empty repeated fields with their paper defaults and validates.
+// Missing/unreadable file -> NotFound naming the path; parse, override or range errors ->
+// InvalidArgument.
+Result<RunConfig> LoadConfig(const std::string& path,
+                             std::span<const std::string> overrides = {});
+
+// As LoadConfig, from text already in memory; `source` names it in messages.
+Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
+                              std::span<const std::string> overrides = {});
+
+// Applies one "a.b.c=value" assignment: nested messages by name, enums by value name,
+// bools true/false, repeated fields as a comma list (replacing the old contents).
+Status ApplyOverride(RunConfig* config, std::string_view assignment);
+
+// Paper defaults for repeated fields left empty (proto2 has no repeated defaults).
+void FillRepeatedDefaults(RunConfig* config);
+
+// Semantic checks (batch > 0, 0 < gamma < 1, capacities >= batch, ...). Errors read
+// "<source>: field <path>: <rule>, got <value>".
+Status ValidateConfig(const RunConfig& config, std::string_view source);
+
+// Text-format rendering (for logs and for writing the effective config of a run).
+std::string ConfigToText(const RunConfig& config);
+
+}  // namespace cemrrl::idl

@@ -1,0 +1,193 @@
+#include "cemrrl/idl/config.h"
+
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/stubs/strutil.h>
+#include <google/protobuf/text_format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include "config_internal.h"
+
+namespace cemrrl::idl {
+
+namespace pb = google::protobuf;
+
+namespace {
+
+// Keeps the first error only: later ones are usually consequences of it.
+class FirstErrorCollector : public pb::io::ErrorCollector {
+ public:
+  void AddError(int line, pb::io::ColumnNumber column, const std::string& message) override {
+    if (has_error) return;
+    has_error = true;
+    this->line = line;
+    this->column = column;
+    this->message = message;
+  }
+  bool has_error = false;
+  int line = 0, column = 0;
+  std::string message;
+};
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string> SplitComma(std::string_view s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t comma = s.find(',', start);
+    const size_t end = comma == std::string_view::npos ? s.size() : comma;
+    out.emplace_back(Trim(s.substr(start, end - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+// Parses one value into `field` of `msg` (adds an element when repeated).
+bool ParseValue(const std::string& value, const pb::FieldDescriptor* field, pb::Message* msg) {
+  std::string text = value;
+  if (field->type() == pb::FieldDescriptor::TYPE_STRING && (text.empty() || text[0] != '"')) {
+    // Bare strings are the common case on a command line: quote them for the parser.
+    std::string quoted(1, '"');
+    quoted.append(pb::CEscape(text)).push_back('"');
+    text.swap(quoted);
+  }
+  FirstErrorCollector errors;
+  pb::TextFormat::Parser parser;
+  parser.RecordErrorsTo(&errors);
+  return parser.ParseFieldValueFromString(text, field, msg);
+}
+
+void FillIfEmpty(pb::RepeatedField<int32_t>* f, std::initializer_list<int32_t> values) {
+  if (f->empty()) f->Add(values.begin(), values.end());
+}
+
+}  // namespace
+
+Status ApplyOverride(RunConfig* config, std::string_view assignment) {
+  std::string_view a = Trim(assignment);
+  if (a.substr(0, 5) == "--set") a = Trim(a.substr(5));
+  const std::string shown = "--set " + std::string(a);
+  const size_t eq = a.find('=');
+  if (eq == std::string_view::npos || eq == 0) {
+    return InvalidArgument(shown + ": expected FIELD.PATH=VALUE");
+  }
+  const std::string path(Trim(a.substr(0, eq)));
+  const std::string value(Trim(a.substr(eq + 1)));
+  pb::Message* msg = config;
+  std::string_view rest = path;
+  while (true) {
+    const size_t dot = rest.find('.');
+    const std::string name(rest.substr(0, dot));
+    const pb::FieldDescriptor* field = msg->GetDescriptor()->FindFieldByName(name);
+    if (field == nullptr) {
+      return InvalidArgument(shown + ": no field \"" + name + "\" in " +
+                             msg->GetDescriptor()->name() + " (field path " + path + ")");
+    }
+    const bool is_message = field->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE;
+    if (dot != std::string_view::npos) {
+      if (!is_message || field->is_repeated()) {
+        return InvalidArgument(shown + ": \"" + name + "\" is not a message (field path " +
+                               path + ")");
+      }
+      msg = msg->GetReflection()->MutableMessage(msg, field);
+      rest = rest.substr(dot + 1);
+      continue;
+    }
+    if (is_message) {
+      return InvalidArgument(shown + ": \"" + name + "\" is a message; set one of its fields" +
+                             " (field path " + path + ")");
+    }
+    if (field->is_repeated()) msg->GetReflection()->ClearField(msg, field);
+    const std::vector<std::string> items =
+        field->is_repeated() ? SplitComma(value) : std::vector<std::string>{value};
+    for (const std::string& item : items) {
+      if (!ParseValue(item, field, msg)) {
+        return InvalidArgument(shown + ": bad value \"" + item + "\" for " +
+                               field->type_name() + " field (field path " + path + ")");
+      }
+    }
+    return OkStatus();
+  }
+}
+
+void FillRepeatedDefaults(RunConfig* config) {
+  proto::NetworkConfig* n = config->mutable_networks();
+  FillIfEmpty(n->mutable_actor_hidden(), {256, 256});
+  FillIfEmpty(n->mutable_critic_hidden(), {256, 256});
+  FillIfEmpty(n->mutable_rnd_hidden(), {128});
+  FillIfEmpty(n->mutable_embedding_hidden(), {128, 128, 128});
+  FillIfEmpty(n->mutable_inverse_hidden(), {128, 128, 128});
+  FillIfEmpty(config->mutable_eval()->mutable_humans(), {5, 7, 9});
+}
+
+Status ValidateConfig(const RunConfig& config, std::string_view source) {
+  const std::string src(source);
+  return internal::Validate(config, [&src](std::string_view) { return src; });
+}
+
+Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
+                              std::span<const std::string> overrides) {
+  RunConfig config;
+  FirstErrorCollector errors;
+  pb::TextFormat::ParseInfoTree tree;
+  pb::TextFormat::Parser parser;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&tree);
+  const std::string owned(text);
+  if (!parser.ParseFromString(owned, &config)) {
+    int line = errors.line, col = errors.column;
+    internal::RefineErrorLocation(text, errors.message, &line, &col);
+    const std::string path = internal::FieldPathAt(text, line, col);
+    return InvalidArgument(std::string(source) + ":" + std::to_string(line + 1) + ":" +
+                           std::to_string(col + 1) + ": " + errors.message +
+                           " (field path " + (path.empty() ? "<top>" : path) + ")");
+  }
+  std::set<std::string, std::less<>> overridden;
+  for (const std::string& o : overrides) {
+    CEMRRL_RETURN_IF_ERROR(ApplyOverride(&config, o));
+    const std::string_view a = o;
+    const size_t eq = a.find('=');
+    std::string p(Trim(a.substr(0, eq)));
+    if (p.rfind("--set", 0) == 0) p = std::string(Trim(std::string_view(p).substr(5)));
+    overridden.insert(p);
+  }
+  FillRepeatedDefaults(&config);
+  const std::string src(source);
+  const internal::Locator locate = [&](std::string_view path) -> std::string {
+    if (overridden.count(path) > 0) return src + " (--set " + std::string(path) + ")";
+    return internal::LocateField(&tree, config, src, path);
+  };
+  CEMRRL_RETURN_IF_ERROR(internal::Validate(config, locate));
+  return config;
+}
+
+Result<RunConfig> LoadConfig(const std::string& path, std::span<const std::string> overrides) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return NotFound("config file " + path + ": not found (or not a regular file)");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return NotFound("config file " + path + ": cannot open for reading");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseConfig(text.str(), path, overrides);
+}
+
+std::string ConfigToText(const RunConfig& config) {
+  std::string out;
+  pb::TextFormat::PrintToString(config, &out);
+  return out;
+}
+
+}  // namespace cemrrl::idl

@@ -1,0 +1,155 @@
+#include "cemrrl/idl/config.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace cemrrl::idl {
+namespace {
+
+std::string ConfigPath(const std::string& name) {
+  return std::string(CEMRRL_SOURCE_DIR) + "/deploy/configs/" + name;
+}
+
+// Writes `text` to a fresh temp file and returns its path.
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+bool Contains(const std::string& haystack, const std::string& needle) {
+  return haystack.find(needle) != std::string::npos;
+}
+
+TEST(ProtoConfig, EveryShippedConfigLoadsAndValidates) {
+  for (const char* name : {"paper.pbtxt", "reference.pbtxt", "smoke.pbtxt", "default.pbtxt"}) {
+    const Result<RunConfig> cfg = LoadConfig(ConfigPath(name));
+    ASSERT_TRUE(cfg.ok()) << name << ": " << cfg.status().ToString();
+    EXPECT_FALSE(cfg->run_id().empty()) << name;
+    EXPECT_FALSE(cfg->networks().actor_hidden().empty()) << name;
+  }
+}
+
+TEST(ProtoConfig, ProfilesCarryTheirSpecValues) {
+  const Result<RunConfig> paper = LoadConfig(ConfigPath("paper.pbtxt"));
+  const Result<RunConfig> ref = LoadConfig(ConfigPath("reference.pbtxt"));
+  ASSERT_TRUE(paper.ok() && ref.ok());
+  EXPECT_DOUBLE_EQ(paper->sac().initial_alpha(), 0.01);
+  EXPECT_DOUBLE_EQ(ref->sac().initial_alpha(), 1.0);
+  EXPECT_DOUBLE_EQ(paper->step_size().base(), 5e-4);
+  EXPECT_DOUBLE_EQ(ref->step_size().base(), 5e-10);
+  EXPECT_EQ(paper->sac().sampling(), proto::SacConfig::TRAJECTORY_UNIFORM);
+  EXPECT_EQ(ref->sac().sampling(), proto::SacConfig::TRANSITION_UNIFORM);
+  EXPECT_EQ(ref->networks().rnd_hidden_size(), 4);
+}
+
+TEST(ProtoConfig, SchemaDefaultsAreThePaperValues) {
+  const Result<RunConfig> cfg = ParseConfig("run_id: \"x\"", "mem");
+  ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
+  EXPECT_EQ(cfg->sac().batch_size(), 256);
+  EXPECT_EQ(cfg->sac().replay_capacity(), 200000);
+  EXPECT_DOUBLE_EQ(cfg->intrinsic().lambda(), 0.1);
+  EXPECT_EQ(cfg->train().warmup_episodes(), 10);
+  ASSERT_EQ(cfg->eval().humans_size(), 3);  // filled by FillRepeatedDefaults
+  EXPECT_EQ(cfg->eval().humans(2), 9);
+  EXPECT_EQ(cfg->networks().embedding_hidden_size(), 3);
+}
+
+TEST(ProtoConfig, WrongFieldNameGivesFileLineAndPath) {
+  const std::string path =
+      WriteTemp("bad_name.pbtxt", "run_id: \"x\"\nsac {\n  batch_size: 8\n  batchsize: 8\n}\n");
+  const Result<RunConfig> cfg = LoadConfig(path);
+  ASSERT_FALSE(cfg.ok());
+  const std::string& msg = cfg.status().message();
+  EXPECT_EQ(cfg.status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_TRUE(Contains(msg, path + ":4:")) << msg;
+  EXPECT_TRUE(Contains(msg, "batchsize")) << msg;
+  EXPECT_TRUE(Contains(msg, "field path sac.batchsize")) << msg;
+  EXPECT_FALSE(Contains(msg, "\n")) << "one line: " << msg;
+}
+
+TEST(ProtoConfig, WrongValueTypeIsAnError) {
+  const Result<RunConfig> cfg =
+      ParseConfig("train {\n  episodes: \"many\"\n}\n", "cfg.pbtxt");
+  ASSERT_FALSE(cfg.ok());
+  EXPECT_TRUE(Contains(cfg.status().message(), "cfg.pbtxt:2:")) << cfg.status().message();
+  EXPECT_TRUE(Contains(cfg.status().message(), "train.episodes")) << cfg.status().message();
+  const Result<RunConfig> bad_enum = ParseConfig("profile: PAPR\n", "cfg.pbtxt");
+  ASSERT_FALSE(bad_enum.ok());
+  EXPECT_TRUE(Contains(bad_enum.status().message(), "PAPR")) << bad_enum.status().message();
+  // protobuf reports enum errors at the next token; we point at the value's own line.
+  EXPECT_TRUE(Contains(bad_enum.status().message(), "cfg.pbtxt:1:10:"))
+      << bad_enum.status().message();
+}
+
+TEST(ProtoConfig, OutOfRangeValueNamesFileAndFieldPath) {
+  const std::string path = WriteTemp("bad_gamma.pbtxt", "run_id: \"x\"\nsac {\n  gamma: 1.5\n}\n");
+  const Result<RunConfig> cfg = LoadConfig(path);
+  ASSERT_FALSE(cfg.ok());
+  const std::string& msg = cfg.status().message();
+  EXPECT_TRUE(Contains(msg, path + ":3:")) << msg;
+  EXPECT_TRUE(Contains(msg, "sac.gamma")) << msg;
+  EXPECT_TRUE(Contains(msg, "1.5")) << msg;
+  const Result<RunConfig> batch = ParseConfig("sac { batch_size: 0 }", "b.pbtxt");
+  ASSERT_FALSE(batch.ok());
+  EXPECT_TRUE(Contains(batch.status().message(), "sac.batch_size")) << batch.status().message();
+}
+
+TEST(ProtoConfig, OverridesApplyByFieldPath) {
+  const std::vector<std::string> overrides = {
+      "sac.batch_size=64", "--set profile=REFERENCE", "networks.actor_hidden=32, 16,8",
+      "distributed.lockstep=true", "distributed.num_actors=1", "run_id=my-run",
+      "scenario=open_field(humans=0)"};
+  const Result<RunConfig> cfg = LoadConfig(ConfigPath("paper.pbtxt"), overrides);
+  ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
+  EXPECT_EQ(cfg->sac().batch_size(), 64);
+  EXPECT_EQ(cfg->profile(), RunConfig::REFERENCE);
+  ASSERT_EQ(cfg->networks().actor_hidden_size(), 3);
+  EXPECT_EQ(cfg->networks().actor_hidden(1), 16);
+  EXPECT_TRUE(cfg->distributed().lockstep());
+  EXPECT_EQ(cfg->run_id(), "my-run");
+  EXPECT_EQ(cfg->scenario(), "open_field(humans=0)");
+}
+
+TEST(ProtoConfig, BadOverridesNameThePath) {
+  const auto err = [](const std::string& o) {
+    const std::vector<std::string> overrides = {o};
+    const Result<RunConfig> cfg = LoadConfig(ConfigPath("smoke.pbtxt"), overrides);
+    EXPECT_FALSE(cfg.ok()) << o;
+    return cfg.ok() ? std::string() : cfg.status().message();
+  };
+  EXPECT_TRUE(Contains(err("sac.batchsize=3"), "sac.batchsize"));
+  EXPECT_TRUE(Contains(err("sac.batch_size=abc"), "abc"));
+  EXPECT_TRUE(Contains(err("sac.batch_size=abc"), "sac.batch_size"));
+  EXPECT_TRUE(Contains(err("profile=NOPE"), "profile"));
+  EXPECT_TRUE(Contains(err("sac=3"), "is a message"));
+  EXPECT_TRUE(Contains(err("seed.x=3"), "not a message"));
+  EXPECT_TRUE(Contains(err("no_equals_sign"), "FIELD.PATH=VALUE"));
+  // Valid syntax, invalid value: validation blames the override.
+  const std::string range = err("sac.gamma=0");
+  EXPECT_TRUE(Contains(range, "sac.gamma")) << range;
+  EXPECT_TRUE(Contains(range, "--set")) << range;
+}
+
+TEST(ProtoConfig, MissingFileIsNotFound) {
+  const std::string path = ::testing::TempDir() + "/does_not_exist.pbtxt";
+  const Result<RunConfig> cfg = LoadConfig(path);
+  ASSERT_FALSE(cfg.ok());
+  EXPECT_EQ(cfg.status().code(), ErrorCode::kNotFound);
+  EXPECT_TRUE(Contains(cfg.status().message(), path));
+}
+
+TEST(ProtoConfig, TextRoundTrip) {
+  const Result<RunConfig> cfg = LoadConfig(ConfigPath("reference.pbtxt"));
+  ASSERT_TRUE(cfg.ok());
+  const Result<RunConfig> again = ParseConfig(ConfigToText(*cfg), "roundtrip");
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_EQ(again->SerializeAsString(), cfg->SerializeAsString());
+}
+
+}  // namespace
+}  // namespace cemrrl::idl
