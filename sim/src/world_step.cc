@@ -145,7 +145,11 @@ void Move(const WorldModel& m, const std::array<Vec2, kNumRobots>& rv,
   s->time += dt;
 }
 
-bool AllFinite(const std::array<Vec2, kNumRobots>& rv, std::span<const Vec2> hv) {
+bool AllFinite(const JointAction& action, const std::array<Vec2, kNumRobots>& rv,
+               std::span<const Vec2> hv) {
+  for (double a : action) {
+    if (!std::isfinite(a)) return false;
+  }
   for (const Vec2& v : rv) {
     if (!IsFinite(v)) return false;
   }
@@ -153,6 +157,17 @@ bool AllFinite(const std::array<Vec2, kNumRobots>& rv, std::span<const Vec2> hv)
     if (!IsFinite(v)) return false;
   }
   return true;
+}
+
+// Numerical trouble: nothing moves, the episode ends as truncated (MuJoCo-style: count it
+// and carry on rather than crash).
+void EndOnNumericalTrouble(const WorldModel& m, WorldState* s, StepResult* res) {
+  s->step += 1;
+  s->time += m.time_step;
+  s->outcome = Outcome::kTimeout;
+  res->numerical_error = true;
+  res->truncated = true;
+  res->outcome = Outcome::kTimeout;
 }
 
 // (7) Rewards. Reference followers use the pre-move formation error.
@@ -199,15 +214,8 @@ StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rn
     RobotCommand(model, state->robots[i], action[i * kActionDim], action[i * kActionDim + 1],
                  rng, &rv[i], &heading[i]);
   }
-  if (!AllFinite(rv, hv) || !std::all_of(action.begin(), action.end(),
-                                         [](double a) { return std::isfinite(a); })) {
-    // Numerical trouble: nothing moves, the episode ends as truncated (MuJoCo-style).
-    state->step += 1;
-    state->time += model.time_step;
-    state->outcome = Outcome::kTimeout;
-    res.numerical_error = true;
-    res.truncated = true;
-    res.outcome = Outcome::kTimeout;
+  if (!AllFinite(action, rv, hv)) {
+    EndOnNumericalTrouble(model, state, &res);
     return res;
   }
 
@@ -224,13 +232,10 @@ StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rn
   const bool reached = dist_after < state->robots[0].radius;
 
   // (6) termination: collision > success > timeout.
-  if (sep.collision) {
-    res.outcome = Outcome::kCollision;
-  } else if (reached) {
-    res.outcome = Outcome::kSuccess;
-  } else if (state->step >= model.max_steps) {
-    res.outcome = Outcome::kTimeout;
-  }
+  res.outcome = sep.collision                    ? Outcome::kCollision
+                : reached                        ? Outcome::kSuccess
+                : state->step >= model.max_steps ? Outcome::kTimeout
+                                                 : Outcome::kRunning;
   res.terminated = res.outcome == Outcome::kCollision || res.outcome == Outcome::kSuccess;
   res.truncated = res.outcome == Outcome::kTimeout;
   state->outcome = res.outcome;

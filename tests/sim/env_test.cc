@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <vector>
 
@@ -94,6 +95,22 @@ TEST(EnvTest, MetricsAccumulateOverTheEpisode) {
   env.Reset();
   EXPECT_EQ(env.metrics().steps, 0);
   EXPECT_EQ(env.metrics().outcome, Outcome::kRunning);
+}
+
+TEST(EnvTest, NumericalTroubleIsCountedAndEndsTheEpisode) {
+  Env env(*MakeScenario("circle_crossing"), 2);
+  JointAction bad{};
+  bad[3] = std::numeric_limits<double>::infinity();
+  const StepResult r = env.Step(bad);
+  EXPECT_TRUE(r.numerical_error);
+  EXPECT_TRUE(env.done());
+  EXPECT_EQ(env.metrics().numerical_errors, 1);
+  std::vector<float> obs(env.mlp_obs_dim());
+  env.MlpObs(0, obs);  // the state did not move, so the last observation stays finite
+  for (float x : obs) EXPECT_TRUE(std::isfinite(x));
+  env.Reset();
+  EXPECT_FALSE(env.done());
+  EXPECT_EQ(env.metrics().numerical_errors, 0);
 }
 
 TEST(EnvTest, ObservationsHaveTheDocumentedSizes) {
