@@ -2,5 +2,5 @@
 file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 foreach(src ${tests})
   get_filename_component(name ${src} NAME_WE)
-  cemrrl_add_test(nn_${name} ${src} LIBS cemrrl_nn)
+  cemrrl_add_test(nn_${name} ${src} LIBS cemrrl_nn TIMEOUT 60)
 endforeach()
