@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "cemrrl/base/check.h"
@@ -27,6 +28,17 @@ Vec2 Toward(Vec2 from, Vec2 target, double speed) {
   const Vec2 d = target - from;
   const double n = Norm(d);
   return n <= speed ? d : d * (speed / n);
+}
+
+// Smallest t ≥ 0 with |p + w t| = r (p relative position, w relative velocity); 0 when
+// already overlapping, ∞ when never.
+double TimeToCollision(Vec2 p, Vec2 w, double r) {
+  const double c = AbsSq(p) - r * r;
+  if (c <= 0.0) return 0.0;
+  const double a = AbsSq(w), b = Dot(p, w);
+  const double disc = b * b - a * c;
+  if (b >= 0.0 || disc <= 0.0) return std::numeric_limits<double>::infinity();
+  return (-b - std::sqrt(disc)) / a;
 }
 
 }  // namespace
@@ -62,8 +74,9 @@ FormationBaseline::FormationBaseline(const WorldModel& model, BaselineParams par
 Vec2 FormationBaseline::LeaderPreferred(const WorldState& state) const {
   const double worst = std::max(FormationError(state, 1), FormationError(state, 2));
   const double excess = std::max(0.0, worst - params_.slow_error);
-  const double speed = std::min(params_.leader_speed, model_.v_max) /
-                       (1.0 + params_.slow_gain * excess);
+  const double cruise = std::min(params_.leader_speed, model_.v_max);
+  const double speed =
+      std::max(params_.min_leader_speed * cruise, cruise / (1.0 + params_.slow_gain * excess));
   const Agent& leader = state.robots[0];
   return Toward(leader.position, leader.goal, speed);
 }
@@ -104,13 +117,58 @@ std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldSta
   return {velocities_[0], velocities_[1], velocities_[2]};
 }
 
+double FormationBaseline::SafeForwardAction(const WorldState& state, int robot,
+                                            double a0) const {
+  // This step a unicycle moves along its current heading only, so ORCA's guarantee does
+  // not carry over to the executed motion: among forward speeds v = a·v_max (a on a grid
+  // of step 0.1), keep those whose time to collision is ≥ safety_ttc and take the one
+  // closest to a0; if none is safe, the one that collides latest.
+  const Agent& self = state.robots[robot];
+  const Vec2 heading{std::cos(self.heading), std::sin(self.heading)};
+  double best_a = a0, best_cost = 1e300, latest_ttc = -1.0, latest_a = a0;
+  for (int k = -10; k <= 10; ++k) {
+    const double a = 0.1 * k;
+    const double ttc = MinTimeToCollision(state, robot, heading * (a * model_.v_max));
+    if (ttc >= params_.safety_ttc && std::abs(a - a0) < best_cost) {
+      best_cost = std::abs(a - a0);
+      best_a = a;
+    }
+    if (ttc > latest_ttc) latest_ttc = ttc, latest_a = a;
+  }
+  if (best_cost > 1e299) return latest_a;
+  // Keep a0 itself when it is safe (the grid is only for the fallback).
+  return MinTimeToCollision(state, robot, heading * (a0 * model_.v_max)) >= params_.safety_ttc
+             ? a0
+             : best_a;
+}
+
+double FormationBaseline::MinTimeToCollision(const WorldState& state, int robot,
+                                             Vec2 velocity) const {
+  const Agent& self = state.robots[robot];
+  double ttc = std::numeric_limits<double>::infinity();
+  const auto check = [&](const Agent& other, double margin) {
+    ttc = std::min(ttc, TimeToCollision(other.position - self.position,
+                                        other.velocity - velocity,
+                                        self.radius + other.radius + margin));
+  };
+  for (const Agent& h : state.humans) check(h, params_.safety_margin);
+  for (int j = 0; j < kNumRobots; ++j) {
+    if (j != robot) check(state.robots[j], 0.0);
+  }
+  return ttc;
+}
+
 JointAction FormationBaseline::Act(const Env& env) {
   CEMRRL_CHECK(!env.done());
   const WorldState& state = env.state();
   const std::array<Vec2, kNumRobots> u = DesiredVelocities(state);
   JointAction action{};
   for (int i = 0; i < kNumRobots; ++i) {
-    const std::array<double, kActionDim> a = VelocityToAction(model_, state.robots[i], u[i], params_.reverse_speed);
+    std::array<double, kActionDim> a =
+        VelocityToAction(model_, state.robots[i], u[i], params_.reverse_speed);
+    if (model_.kinematics == Kinematics::kUnicycle && params_.safety_ttc > 0.0) {
+      a[0] = SafeForwardAction(state, i, a[0]);
+    }
     action[i * kActionDim] = a[0];
     action[i * kActionDim + 1] = a[1];
   }

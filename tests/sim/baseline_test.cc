@@ -91,6 +91,29 @@ TEST(Baseline, FollowersTrackASteadyLeader) {
   EXPECT_GT(Dot(Normalized(u[0]), Normalized(leader.goal - leader.position)), 0.99);
 }
 
+TEST(Baseline, SafetyFilterBacksAwayFromAHeadOnPedestrian) {
+  const WorldModel m = MakeModel("circle_crossing(humans=1)");
+  Env env(m, 9);
+  WorldState& s = env.mutable_state();
+  s.robots[0].position = {0, 0};
+  s.robots[0].velocity = {0.5, 0};
+  s.robots[0].heading = 0.0;
+  s.robots[0].goal = {6, 0};
+  s.robots[1].position = {-4, 4};
+  s.robots[2].position = {-4, -4};
+  s.humans[0].position = {1.0, 0.0};  // 0.4 m gap, closing at ≥ 1 m/s
+  s.humans[0].velocity = {-1.0, 0.0};
+  FormationBaseline baseline(m);
+  const JointAction a = baseline.Act(env);
+  EXPECT_LT(a[0], -0.5);  // backs up: every forward speed collides within safety_ttc
+  // The filter is what keeps it off the pedestrian: without it ORCA's velocity is
+  // projected on the heading and the time to collision is short.
+  BaselineParams no_filter;
+  no_filter.safety_ttc = 0.0;
+  FormationBaseline unfiltered(m, no_filter);
+  EXPECT_GT(unfiltered.Act(env)[0], a[0]);
+}
+
 TEST(Baseline, MostlySucceedsWithFivePedestriansAndStaysFinite) {
   const WorldModel m = MakeModel("circle_crossing(humans=5)");
   FormationBaseline baseline(m);
@@ -101,7 +124,7 @@ TEST(Baseline, MostlySucceedsWithFivePedestriansAndStaysFinite) {
         return a;
       });
   const EvalRow row = Summarize("ORCA-formation", 5, eps);
-  // Measured ≈ 0.8 over 1000 episodes; 0.6 leaves room for simulator changes.
+  // Measured ≈ 0.85 over 1000 episodes; 0.6 leaves room for simulator changes.
   EXPECT_GT(row.success, 0.6);
   EXPECT_TRUE(std::isfinite(row.nav_time));
   EXPECT_TRUE(std::isfinite(row.afe));

@@ -23,11 +23,17 @@ struct BaselineParams {
   // follower formation error e is large, so followers (no faster than it) can catch up.
   double slow_error = 0.3;      // m
   double slow_gain = 2.0;       // 1/m
+  double min_leader_speed = 0.3;  // fraction of the cruise speed the leader never goes below
   // Pedestrians do not see the robots, so ORCA's shared responsibility is an illusion:
   // their radii are inflated by this margin in the robots' solve.
   double human_margin = 0.3;    // m
   double robot_margin = 0.05;   // m: added to the robots' own radii
   double reverse_speed = 0.0;   // fraction of v_max, see VelocityToAction
+  // Unicycle safety filter on the executed forward speed (ORCA plans holonomic velocities
+  // the robot can only turn toward): time-to-collision threshold, s (0 disables), and the
+  // clearance added to pedestrians in it, m.
+  double safety_ttc = 1.0;
+  double safety_margin = 0.05;
   OrcaParams orca{10.0, 10, 5.0, 0.01, 0.25};  // the robots' solver (Δt set from the model)
 };
 
@@ -54,6 +60,8 @@ class FormationBaseline {
  private:
   Vec2 LeaderPreferred(const WorldState& state) const;
   Vec2 FollowerPreferred(const WorldState& state, int follower) const;
+  double SafeForwardAction(const WorldState& state, int robot, double a0) const;
+  double MinTimeToCollision(const WorldState& state, int robot, Vec2 velocity) const;
 
   WorldModel model_;
   BaselineParams params_;
