@@ -120,26 +120,27 @@ std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldSta
 double FormationBaseline::SafeForwardAction(const WorldState& state, int robot,
                                             double a0) const {
   // This step a unicycle moves along its current heading only, so ORCA's guarantee does
-  // not carry over to the executed motion: among forward speeds v = a·v_max (a on a grid
-  // of step 0.1), keep those whose time to collision is ≥ safety_ttc and take the one
-  // closest to a0; if none is safe, the one that collides latest.
+  // not carry over to the executed motion. Keep a0 if its time to collision is at least
+  // safety_ttc; else the safe forward action a = 0.1·k (k = −10..10) closest to a0; if
+  // none is safe, the one that collides latest.
   const Agent& self = state.robots[robot];
-  const Vec2 heading{std::cos(self.heading), std::sin(self.heading)};
-  double best_a = a0, best_cost = 1e300, latest_ttc = -1.0, latest_a = a0;
+  const Vec2 heading = Vec2{std::cos(self.heading), std::sin(self.heading)} * model_.v_max;
+  if (MinTimeToCollision(state, robot, heading * a0) >= params_.safety_ttc) return a0;
+  double best_a = 0.0, best_dist = std::numeric_limits<double>::infinity();
+  double latest_a = 0.0, latest_ttc = -1.0;
   for (int k = -10; k <= 10; ++k) {
     const double a = 0.1 * k;
-    const double ttc = MinTimeToCollision(state, robot, heading * (a * model_.v_max));
-    if (ttc >= params_.safety_ttc && std::abs(a - a0) < best_cost) {
-      best_cost = std::abs(a - a0);
+    const double ttc = MinTimeToCollision(state, robot, heading * a);
+    if (ttc >= params_.safety_ttc && std::abs(a - a0) < best_dist) {
+      best_dist = std::abs(a - a0);
       best_a = a;
     }
-    if (ttc > latest_ttc) latest_ttc = ttc, latest_a = a;
+    if (ttc > latest_ttc) {
+      latest_ttc = ttc;
+      latest_a = a;
+    }
   }
-  if (best_cost > 1e299) return latest_a;
-  // Keep a0 itself when it is safe (the grid is only for the fallback).
-  return MinTimeToCollision(state, robot, heading * (a0 * model_.v_max)) >= params_.safety_ttc
-             ? a0
-             : best_a;
+  return std::isfinite(best_dist) ? best_a : latest_a;
 }
 
 double FormationBaseline::MinTimeToCollision(const WorldState& state, int robot,
