@@ -17,7 +17,7 @@ add_library(cemrrl_nn
 target_include_directories(cemrrl_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cemrrl_nn PUBLIC cemrrl_base Eigen3::Eigen)
 
-# cemrrl_add_bench(nn_bench bench/nn_bench.cc LIBS cemrrl_nn)
+cemrrl_add_bench(nn_bench bench/nn_bench.cc LIBS cemrrl_nn)
 
 # Attention encoder (SPEC §5 -Att), owned by "attn".
 target_sources(cemrrl_nn PRIVATE src/attention.cc src/attention_kernels.cc)
