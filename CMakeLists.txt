@@ -16,6 +16,10 @@ option(CEMRRL_BUILD_TESTS "Build the gtest suite" ON)
 option(CEMRRL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# GCC 12 reports false positives inside its own AVX-512 intrinsics headers (via Eigen).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
 if(CEMRRL_NATIVE)
   add_compile_options(-march=native)
 endif()
