@@ -1,0 +1,45 @@
+// Configuration and per-update statistics of the multi-robot SAC learner (SPEC §5), shared
+// by MR-SAC, CEMRRL and the ablations: they differ only in `entropy_in_reward` and in what
+// the caller puts into Batch::r_int.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "cemrrl/learner/batch.h"
+#include "cemrrl/nn/adam.h"
+#include "cemrrl/nn/attention.h"
+
+namespace cemrrl::learner {
+
+struct SacOptions {
+  Dims dims;                               // obs_dim (+ att_rows, self_dim, row_dim)
+  std::vector<int> actor_hidden = {256, 256};
+  std::vector<int> critic_hidden = {256, 256};
+  bool attention = false;                  // -Att: encoders in actor and critic (own weights)
+  nn::AttentionShape attention_shape;      // d = 64, 4 heads, FFN 256
+  double gamma_step = 0.99;                // per-step discount: 0.99^0.25 (paper) / 0.99 (ref)
+  double tau = 0.005;                      // Polyak rate of the target critics
+  double reward_scale = 1.0;               // s: 1 (paper) / 10 (reference)
+  double initial_alpha = 0.01;             // alpha_i init: 0.01 (paper) / 1.0 (reference)
+  double target_entropy = -2.0;            // H-bar per robot (2 action dims)
+  // CEMRRL: the entropy bonus is already inside r_int (c_s = -beta log pi), so the critic
+  // target has no -alpha log pi term, the actor loss uses beta, and alpha is not learned.
+  // false: MR-SAC and the NF-EB ablation (SAC's own temperature).
+  bool entropy_in_reward = false;
+  double intrinsic_coef = 1.0;             // c in r_ext + c r_int: 1 (paper) / 0.1 (reference)
+  uint64_t seed = 0;                       // network init and policy noise
+  nn::AdamConfig adam;                     // PyTorch defaults
+};
+
+// What one robot's update did (losses before the step).
+struct SacStats {
+  double critic_loss = 0;    // mean (Q1 - y)^2 + mean (Q2 - y)^2
+  double actor_loss = 0;     // E[coef log pi - min Q]
+  double alpha_loss = 0;     // -log alpha E[log pi + H-bar]; 0 when entropy_in_reward
+  double alpha = 0;          // temperature used in this update (beta when entropy_in_reward)
+  double mean_log_prob = 0;  // E[log pi^i(a~ | o^i)] on the batch
+  double mean_q = 0;         // E[min(Q1, Q2)(o, a)] on the stored actions
+};
+
+}  // namespace cemrrl::learner
