@@ -29,5 +29,5 @@ target_compile_definitions(cemrrl_idl PRIVATE
   CEMRRL_LOOPBACK_XML_PATH="${CEMRRL_LOOPBACK_XML}")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/transport_bench.cc)
-  cemrrl_add_bench(transport_bench bench/transport_bench.cc LIBS cemrrl_idl Threads::Threads)
+  cemrrl_add_bench(transport_bench bench/transport_bench.cc LIBS cemrrl_idl CLI11::CLI11 Threads::Threads)
 endif()

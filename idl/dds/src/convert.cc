@@ -9,6 +9,18 @@
 #include "cemrrl_topics.h"
 
 namespace cemrrl::idl::detail {
+
+constexpr size_t kTakeChunk = 64;
+
+void TakeCache::Grow(size_t n) {
+  while (samples.size() < n) samples.push_back(dds_alloc(desc->m_size));  // zeroed
+  if (infos.size() < n) infos.resize(n);
+}
+
+TakeCache::~TakeCache() {
+  for (void* s : samples) dds_sample_free(s, desc, DDS_FREE_ALL);
+}
+
 namespace {
 
 // ---- C++ -> C (borrowing views) ----
@@ -126,25 +138,24 @@ Status Write(dds_entity_t writer, const void* sample, const char* topic) {
   return FromDds(dds_write(writer, sample), std::string("dds_write on ") + topic);
 }
 
-// Loaned take in chunks; invalid samples (dispose / unregister notices) are skipped.
+// Takes in chunks into the cache's samples; invalid samples (dispose / unregister
+// notices) are skipped.
 template <typename C, typename M>
-Result<size_t> TakeLoaned(dds_entity_t reader, size_t max, std::vector<M>* out) {
-  constexpr size_t kChunk = 64;
-  void* samples[kChunk];
-  dds_sample_info_t infos[kChunk];
+Result<size_t> TakeInto(dds_entity_t reader, TakeCache* cache, size_t max, std::vector<M>* out) {
+  const size_t chunk = std::min(kTakeChunk, max);
+  cache->Grow(chunk);
   size_t count = 0;
   while (count < max) {
-    const size_t want = std::min(kChunk, max - count);
-    samples[0] = nullptr;
-    const dds_return_t n = dds_take(reader, samples, infos, want, static_cast<uint32_t>(want));
+    const size_t want = std::min(chunk, max - count);
+    const dds_return_t n = dds_take(reader, cache->samples.data(), cache->infos.data(), want,
+                                    static_cast<uint32_t>(want));
     if (n < 0) return FromDds(n, std::string("dds_take on ") + TopicTraits<M>::kName);
     for (dds_return_t i = 0; i < n; ++i) {
-      if (!infos[i].valid_data) continue;
+      if (!cache->infos[i].valid_data) continue;
       if (out->size() <= count) out->emplace_back();
-      FromC(*static_cast<const C*>(samples[i]), &(*out)[count]);
+      FromC(*static_cast<const C*>(cache->samples[i]), &(*out)[count]);
       ++count;
     }
-    if (n > 0) (void)dds_return_loan(reader, samples, n);
     if (static_cast<size_t>(n) < want) break;
   }
   out->resize(count);
@@ -164,13 +175,22 @@ const dds_topic_descriptor_t* Descriptor(TopicKind kind) {
   return nullptr;
 }
 
-Status WriteSample(dds_entity_t writer, const TransitionMsg& m) {
+Status WriteSample(dds_entity_t writer, InstanceCache* instances, const TransitionMsg& m) {
   cemrrl_dds_Transition c{};
   c.run_id = View(m.run_id);
   c.actor_id = m.actor_id;
   c.env_id = m.env_id;
   c.episode_id = m.episode_id;
   c.step = ToC(m.step);
+  const uint64_t key = (uint64_t{m.actor_id} << 32) | m.env_id;
+  std::vector<uint64_t>& keys = instances->keys;
+  if (keys.size() < InstanceCache::kMaxRegistered &&
+      std::find(keys.begin(), keys.end(), key) == keys.end()) {
+    dds_instance_handle_t handle;
+    CEMRRL_RETURN_IF_ERROR(FromDds(dds_register_instance(writer, &handle, &c),
+                                   "dds_register_instance on cemrrl/transition"));
+    keys.push_back(key);
+  }
   return Write(writer, &c, TopicTraits<TransitionMsg>::kName);
 }
 
@@ -235,20 +255,25 @@ Status WriteSample(dds_entity_t writer, const StatusMsg& m) {
   return Write(writer, &c, TopicTraits<StatusMsg>::kName);
 }
 
-Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<TransitionMsg>* out) {
-  return TakeLoaned<cemrrl_dds_Transition>(r, max, out);
+Result<size_t> TakeSamples(dds_entity_t r, TakeCache* cache, size_t max,
+                           std::vector<TransitionMsg>* out) {
+  return TakeInto<cemrrl_dds_Transition>(r, cache, max, out);
 }
-Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<TrajectoryMsg>* out) {
-  return TakeLoaned<cemrrl_dds_Trajectory>(r, max, out);
+Result<size_t> TakeSamples(dds_entity_t r, TakeCache* cache, size_t max,
+                           std::vector<TrajectoryMsg>* out) {
+  return TakeInto<cemrrl_dds_Trajectory>(r, cache, max, out);
 }
-Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<PolicyWeightsMsg>* out) {
-  return TakeLoaned<cemrrl_dds_PolicyWeights>(r, max, out);
+Result<size_t> TakeSamples(dds_entity_t r, TakeCache* cache, size_t max,
+                           std::vector<PolicyWeightsMsg>* out) {
+  return TakeInto<cemrrl_dds_PolicyWeights>(r, cache, max, out);
 }
-Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<EpisodeStatsMsg>* out) {
-  return TakeLoaned<cemrrl_dds_EpisodeStats>(r, max, out);
+Result<size_t> TakeSamples(dds_entity_t r, TakeCache* cache, size_t max,
+                           std::vector<EpisodeStatsMsg>* out) {
+  return TakeInto<cemrrl_dds_EpisodeStats>(r, cache, max, out);
 }
-Result<size_t> TakeSamples(dds_entity_t r, size_t max, std::vector<StatusMsg>* out) {
-  return TakeLoaned<cemrrl_dds_Status>(r, max, out);
+Result<size_t> TakeSamples(dds_entity_t r, TakeCache* cache, size_t max,
+                           std::vector<StatusMsg>* out) {
+  return TakeInto<cemrrl_dds_Status>(r, cache, max, out);
 }
 
 }  // namespace cemrrl::idl::detail

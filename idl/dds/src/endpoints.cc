@@ -5,6 +5,7 @@
 #include <dds/dds.h>
 
 #include <thread>
+#include <type_traits>
 
 #include "cemrrl/base/check.h"
 
@@ -71,12 +72,24 @@ Result<Writer<T>> Writer<T>::Create(const Participant& participant, const Topic<
   const dds_entity_t wr = dds_create_writer(pub, topic.handle(), qos.get(), nullptr);
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(wr, "dds_create_writer" + where));
   result.writer_ = detail::Entity(wr);
+  result.instances_ = std::make_unique<detail::InstanceCache>();
   return result;
 }
 
 template <typename T>
+Writer<T>::Writer(Writer&&) noexcept = default;
+template <typename T>
+Writer<T>& Writer<T>::operator=(Writer&&) noexcept = default;
+template <typename T>
+Writer<T>::~Writer() = default;
+
+template <typename T>
 Status Writer<T>::Write(const T& msg) {
-  return detail::WriteSample(writer_.get(), msg);
+  if constexpr (std::is_same_v<T, TransitionMsg>) {
+    return detail::WriteSample(writer_.get(), instances_.get(), msg);
+  } else {
+    return detail::WriteSample(writer_.get(), msg);
+  }
 }
 
 template <typename T>
@@ -108,6 +121,7 @@ Result<Reader<T>> Reader<T>::Create(const Participant& participant, const Topic<
   const dds_entity_t rd = dds_create_reader(sub, topic.handle(), qos.get(), nullptr);
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(rd, "dds_create_reader" + where));
   result.reader_ = detail::Entity(rd);
+  result.cache_ = std::make_unique<detail::TakeCache>(TopicTraits<T>::kKind);
   // The read condition is a child of the reader; the wait-set only references it.
   const dds_entity_t cond = dds_create_readcondition(rd, DDS_ANY_STATE);
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(cond, "dds_create_readcondition" + where));
@@ -120,12 +134,19 @@ Result<Reader<T>> Reader<T>::Create(const Participant& participant, const Topic<
 }
 
 template <typename T>
+Reader<T>::Reader(Reader&&) noexcept = default;
+template <typename T>
+Reader<T>& Reader<T>::operator=(Reader&&) noexcept = default;
+template <typename T>
+Reader<T>::~Reader() = default;
+
+template <typename T>
 Result<size_t> Reader<T>::Take(std::vector<T>* out, size_t max,
                                std::chrono::milliseconds timeout) {
   CEMRRL_CHECK(out != nullptr && max >= 1);
   const Clock::time_point deadline = Clock::now() + timeout;
   while (true) {
-    CEMRRL_ASSIGN_OR_RETURN(size_t n, detail::TakeSamples(reader_.get(), max, out));
+    CEMRRL_ASSIGN_OR_RETURN(size_t n, detail::TakeSamples(reader_.get(), cache_.get(), max, out));
     const Clock::duration left = deadline - Clock::now();
     if (n > 0 || left <= Clock::duration::zero()) return n;
     const dds_return_t rc = dds_waitset_wait(
@@ -134,7 +155,7 @@ Result<size_t> Reader<T>::Take(std::vector<T>* out, size_t max,
     CEMRRL_RETURN_IF_ERROR(
         detail::FromDds(rc, std::string("dds_waitset_wait on ") + TopicTraits<T>::kName));
     if (rc == 0) {  // timed out: one last non-blocking take for a sample that just came
-      CEMRRL_ASSIGN_OR_RETURN(size_t late, detail::TakeSamples(reader_.get(), max, out));
+      CEMRRL_ASSIGN_OR_RETURN(size_t late, detail::TakeSamples(reader_.get(), cache_.get(), max, out));
       return late;
     }
   }

@@ -32,8 +32,8 @@ struct DomainRef {
 namespace {
 
 std::map<uint32_t, std::weak_ptr<detail::DomainRef>>& Domains() {
-  static auto* domains = new std::map<uint32_t, std::weak_ptr<detail::DomainRef>>();
-  return *domains;
+  static std::map<uint32_t, std::weak_ptr<detail::DomainRef>> domains;
+  return domains;
 }
 
 // One domain per id and process, created with our configuration before any participant.

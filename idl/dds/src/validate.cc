@@ -42,7 +42,20 @@ Verdict CheckSize(const std::vector<float>& v, size_t want, const char* field) {
                                       " floats, expected " + std::to_string(want));
 }
 
+// Exponent bits all ones <=> NaN or Inf; a branch-free OR over the bits vectorises, the
+// slow per-element search runs only for a bad vector.
+bool AllFinite(const std::vector<float>& v) {
+  uint32_t bad = 0;
+  for (float x : v) {
+    uint32_t bits;
+    std::memcpy(&bits, &x, sizeof(bits));
+    bad |= static_cast<uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return bad == 0;
+}
+
 Verdict CheckFinite(const std::vector<float>& v, const char* field) {
+  if (AllFinite(v)) return std::nullopt;
   for (size_t i = 0; i < v.size(); ++i) {
     if (!std::isfinite(v[i])) {
       return Fail(RejectCause::kNonFinite, std::string(field) + "[" + std::to_string(i) +

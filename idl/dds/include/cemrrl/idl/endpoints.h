@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,10 @@
 #include "cemrrl/idl/topic.h"
 
 namespace cemrrl::idl {
+namespace detail {
+struct TakeCache;      // reusable C samples of one reader (src/convert.h)
+struct InstanceCache;  // instances a writer registered (src/convert.h)
+}
 
 // Move-only. One thread at a time per Writer (Cyclone itself is thread-safe).
 template <typename T>
@@ -21,6 +26,9 @@ class Writer {
   // Errors: kInvalidArgument for an empty run id or inconsistent options.
   static Result<Writer> Create(const Participant& participant, const Topic<T>& topic,
                                const std::string& run_id, const EndpointOptions& options = {});
+  Writer(Writer&&) noexcept;
+  Writer& operator=(Writer&&) noexcept;
+  ~Writer();
 
   // Publishes msg. On a reliable keep-all topic whose reader is full this blocks up to
   // options.max_blocking (back-pressure, ARCHITECTURE §5), then returns kUnavailable;
@@ -36,7 +44,8 @@ class Writer {
  private:
   Writer() = default;
   detail::Entity publisher_;
-  detail::Entity writer_;  // declared last: deleted first
+  detail::Entity writer_;  // deleted before the publisher
+  std::unique_ptr<detail::InstanceCache> instances_;
 };
 
 // Move-only. One thread at a time per Reader.
@@ -45,6 +54,9 @@ class Reader {
  public:
   static Result<Reader> Create(const Participant& participant, const Topic<T>& topic,
                                const std::string& run_id, const EndpointOptions& options = {});
+  Reader(Reader&&) noexcept;
+  Reader& operator=(Reader&&) noexcept;
+  ~Reader();
 
   // Waits up to `timeout` for data, then takes up to `max` samples (max >= 1) in arrival
   // order into *out; out->size() becomes the count, which is 0 on timeout. Elements
@@ -60,7 +72,8 @@ class Reader {
   Reader() = default;
   detail::Entity subscriber_;
   detail::Entity reader_;
-  detail::Entity waitset_;  // declared last: deleted first
+  detail::Entity waitset_;  // deleted before the reader
+  std::unique_ptr<detail::TakeCache> cache_;
 };
 
 }  // namespace cemrrl::idl
