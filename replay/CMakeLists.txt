@@ -4,3 +4,5 @@ add_library(cemrrl_replay
   src/rate_limiter.cc)
 target_include_directories(cemrrl_replay PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cemrrl_replay PUBLIC cemrrl_base Threads::Threads)
+
+cemrrl_add_bench(replay_bench bench/replay_bench.cc LIBS cemrrl_replay)
