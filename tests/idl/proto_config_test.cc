@@ -1,5 +1,6 @@
 #include "cemrrl/idl/config.h"
 
+#include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -9,6 +10,8 @@
 
 namespace cemrrl::idl {
 namespace {
+
+using google::protobuf::util::MessageDifferencer;
 
 std::string ConfigPath(const std::string& name) {
   return std::string(CEMRRL_SOURCE_DIR) + "/deploy/configs/" + name;
@@ -54,9 +57,39 @@ TEST(ProtoConfig, SchemaDefaultsAreThePaperValues) {
   EXPECT_EQ(cfg->sac().replay_capacity(), 200000);
   EXPECT_DOUBLE_EQ(cfg->intrinsic().lambda(), 0.1);
   EXPECT_EQ(cfg->train().warmup_episodes(), 10);
-  ASSERT_EQ(cfg->eval().humans_size(), 3);  // filled by FillRepeatedDefaults
+  ASSERT_EQ(cfg->eval().humans_size(), 3);  // filled by ApplyProfileDefaults
   EXPECT_EQ(cfg->eval().humans(2), 9);
   EXPECT_EQ(cfg->networks().embedding_hidden_size(), 3);
+}
+
+TEST(ProtoConfig, ReferenceProfileIsAPresetThatExplicitFieldsOverride) {
+  const Result<RunConfig> cfg = ParseConfig(
+      "profile: REFERENCE\nsac { reward_scale: 3 }\nnetworks { rnd_hidden: [64] }\n", "mem");
+  ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
+  EXPECT_DOUBLE_EQ(cfg->sac().initial_alpha(), 1.0);  // preset
+  EXPECT_DOUBLE_EQ(cfg->sac().reward_scale(), 3.0);   // explicit wins
+  EXPECT_DOUBLE_EQ(cfg->step_size().base(), 5e-10);
+  EXPECT_EQ(cfg->sac().discount_rule(), proto::SacConfig::PER_STEP);
+  EXPECT_TRUE(cfg->sac().timeouts_terminal());
+  EXPECT_EQ(cfg->networks().embedding_hidden_size(), 2);
+  ASSERT_EQ(cfg->networks().rnd_hidden_size(), 1);
+  EXPECT_EQ(cfg->networks().rnd_hidden(0), 64);
+  EXPECT_NE(cfg->scenario().find("profile=reference"), std::string::npos);
+  // The reference.pbtxt spelled out in full equals the bare preset on those fields.
+  const Result<RunConfig> file = LoadConfig(ConfigPath("reference.pbtxt"));
+  const Result<RunConfig> preset = ParseConfig("profile: REFERENCE", "mem");
+  ASSERT_TRUE(file.ok() && preset.ok());
+  EXPECT_TRUE(MessageDifferencer::Equivalent(file->sac(), preset->sac()));
+  EXPECT_TRUE(MessageDifferencer::Equivalent(file->step_size(), preset->step_size()));
+  EXPECT_TRUE(MessageDifferencer::Equivalent(file->intrinsic(), preset->intrinsic()));
+}
+
+TEST(ProtoConfig, ScenarioProfileMustAgree) {
+  const Result<RunConfig> cfg =
+      ParseConfig("profile: REFERENCE\nscenario: \"circle_crossing(profile=paper)\"", "p.pbtxt");
+  ASSERT_FALSE(cfg.ok());
+  EXPECT_TRUE(Contains(cfg.status().message(), "p.pbtxt:2:")) << cfg.status().message();
+  EXPECT_TRUE(Contains(cfg.status().message(), "field scenario")) << cfg.status().message();
 }
 
 TEST(ProtoConfig, WrongFieldNameGivesFileLineAndPath) {

@@ -121,15 +121,39 @@ Status ApplyOverride(RunConfig* config, std::string_view assignment) {
   }
 }
 
-void FillRepeatedDefaults(RunConfig* config) {
+// Sets a field of `msg` only when the file and the overrides left it unset.
+#define CEMRRL_PRESET(msg, field, value) \
+  if (!(msg)->has_##field()) (msg)->set_##field(value)
+
+void ApplyProfileDefaults(RunConfig* config) {
   proto::NetworkConfig* n = config->mutable_networks();
+  FillIfEmpty(config->mutable_eval()->mutable_humans(), {5, 7, 9});
   FillIfEmpty(n->mutable_actor_hidden(), {256, 256});
   FillIfEmpty(n->mutable_critic_hidden(), {256, 256});
-  FillIfEmpty(n->mutable_rnd_hidden(), {128});
-  FillIfEmpty(n->mutable_embedding_hidden(), {128, 128, 128});
-  FillIfEmpty(n->mutable_inverse_hidden(), {128, 128, 128});
-  FillIfEmpty(config->mutable_eval()->mutable_humans(), {5, 7, 9});
+  if (config->profile() == RunConfig::PAPER) {
+    FillIfEmpty(n->mutable_rnd_hidden(), {128});
+    FillIfEmpty(n->mutable_embedding_hidden(), {128, 128, 128});
+    FillIfEmpty(n->mutable_inverse_hidden(), {128, 128, 128});
+    return;  // the schema's singular defaults are the paper profile
+  }
+  // SPEC §5 reference profile (the authors' code).
+  FillIfEmpty(n->mutable_rnd_hidden(), {128, 128, 128, 128});
+  FillIfEmpty(n->mutable_embedding_hidden(), {128, 128});
+  FillIfEmpty(n->mutable_inverse_hidden(), {128, 128});
+  CEMRRL_PRESET(n, intrinsic_style, proto::NetworkConfig::RELU_ORTHOGONAL);
+  proto::SacConfig* sac = config->mutable_sac();
+  CEMRRL_PRESET(sac, discount_rule, proto::SacConfig::PER_STEP);
+  CEMRRL_PRESET(sac, reward_scale, 10.0);
+  CEMRRL_PRESET(sac, critic_intrinsic_coef, 0.1);
+  CEMRRL_PRESET(sac, initial_alpha, 1.0);
+  CEMRRL_PRESET(sac, timeouts_terminal, true);
+  CEMRRL_PRESET(sac, sampling, proto::SacConfig::TRANSITION_UNIFORM);
+  CEMRRL_PRESET(config->mutable_intrinsic(), novelty_loss, proto::IntrinsicConfig::MSE);
+  CEMRRL_PRESET(config->mutable_step_size(), base, 5e-10);
+  if (!config->has_scenario()) config->set_scenario("circle_crossing(humans=5,profile=reference)");
 }
+
+#undef CEMRRL_PRESET
 
 Status ValidateConfig(const RunConfig& config, std::string_view source) {
   const std::string src(source);
@@ -162,7 +186,7 @@ Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
     if (p.rfind("--set", 0) == 0) p = std::string(Trim(std::string_view(p).substr(5)));
     overridden.insert(p);
   }
-  FillRepeatedDefaults(&config);
+  ApplyProfileDefaults(&config);
   const std::string src(source);
   const internal::Locator locate = [&](std::string_view path) -> std::string {
     if (overridden.count(path) > 0) return src + " (--set " + std::string(path) + ")";

@@ -50,6 +50,13 @@ void CheckTop(const proto::RunConfig& c, Checker& k) {
   k.Require(IsIdentifier(c.run_id()), "run_id", "must be non-empty [A-Za-z0-9_-]",
             "\"" + c.run_id() + "\"");
   k.Require(!c.scenario().empty(), "scenario", "must be non-empty", "\"\"");
+  // A profile named inside the scenario string must agree with the run's profile.
+  const bool paper = c.profile() == proto::RunConfig::PAPER;
+  const std::string other = paper ? "profile=reference" : "profile=paper";
+  k.Require(c.scenario().find(other) == std::string::npos, "scenario",
+            std::string("names ") + other + " but profile is " +
+                proto::RunConfig::Profile_Name(c.profile()),
+            "\"" + c.scenario() + "\"");
   const bool cemrrl = c.algorithm() == proto::RunConfig::CEMRRL ||
                       c.algorithm() == proto::RunConfig::CEMRRL_ATT;
   k.Require(cemrrl || c.ablation() == proto::RunConfig::NONE, "ablation",

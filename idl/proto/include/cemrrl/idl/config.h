@@ -17,7 +17,7 @@ namespace cemrrl::idl {
 using proto::RunConfig;
 
 // Reads and parses `path`, applies `overrides` in order ("a.b=value" or "--set a.b=value"),
-// fills empty repeated fields with their paper defaults and validates.
+// then ApplyProfileDefaults, then validates.
 // Missing/unreadable file -> NotFound naming the path; parse, override or range errors ->
 // InvalidArgument.
 Result<RunConfig> LoadConfig(const std::string& path,
@@ -31,8 +31,11 @@ Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
 // bools true/false, repeated fields as a comma list (replacing the old contents).
 Status ApplyOverride(RunConfig* config, std::string_view assignment);
 
-// Paper defaults for repeated fields left empty (proto2 has no repeated defaults).
-void FillRepeatedDefaults(RunConfig* config);
+// The profile is a preset: every profile-dependent field left unset (proto2 has_x() false)
+// takes the value of config->profile() (the schema defaults are the paper's; REFERENCE
+// substitutes SPEC's reference values), and empty repeated fields get the profile's sizes.
+// Fields written in the file or by --set always win.
+void ApplyProfileDefaults(RunConfig* config);
 
 // Semantic checks (batch > 0, 0 < gamma < 1, capacities >= batch, ...). Errors read
 // "<source>: field <path>: <rule>, got <value>".
