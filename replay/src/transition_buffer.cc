@@ -117,6 +117,13 @@ void TransitionBuffer::EndEpisode(uint64_t episode_id) {
   complete_.push_back(e);
 }
 
+void TransitionBuffer::AbandonEpisode(uint64_t episode_id) {
+  const auto it = by_id_.find(episode_id);
+  if (it == by_id_.end() || episodes_[it->second].ended) return;
+  if (!episodes_[it->second].partial) ++dropped_episodes_;
+  FreeEpisode(it->second);
+}
+
 void TransitionBuffer::InsertEpisode(uint64_t episode_id, std::span<const float> records) {
   CEMRRL_CHECK(!records.empty() && records.size() % record_dim_ == 0);
   const size_t len = records.size() / record_dim_;

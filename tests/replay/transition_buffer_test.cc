@@ -136,6 +136,26 @@ TEST(TransitionBuffer, GapsAndOversizedEpisodesAreNotIndexed) {
   EXPECT_EQ(buf.size(), 6u);
 }
 
+TEST(TransitionBuffer, AbandonedEpisodesLeaveTheIndexButKeepTheirData) {
+  TransitionBuffer buf(16, kDim);
+  buf.Insert(1, 0, Rec(1, 0));
+  buf.Insert(2, 0, Rec(2, 0));
+  EXPECT_EQ(buf.num_open_episodes(), 2u);
+  buf.AbandonEpisode(1);
+  EXPECT_EQ(buf.num_open_episodes(), 1u);
+  buf.Insert(2, 1, Rec(2, 1));
+  buf.EndEpisode(2);
+  buf.EndEpisode(1);  // already forgotten: ignored
+  EXPECT_EQ(buf.num_open_episodes(), 0u);
+  EXPECT_EQ(buf.num_episodes(), 1u);
+  EXPECT_EQ(buf.size(), 3u);
+  EXPECT_EQ(buf.dropped_episodes(), 1u);
+  Rng rng(1);
+  std::vector<size_t> idx(200);
+  buf.SampleTrajectoryUniform(idx.size(), rng, idx);
+  for (size_t i : idx) EXPECT_EQ(buf.episode_id(i), 2u);
+}
+
 TEST(TransitionBuffer, TransitionUniformHitsEverySlotEqually) {
   constexpr size_t kCap = 1000, kDraws = 200000;
   TransitionBuffer buf(kCap, kDim);

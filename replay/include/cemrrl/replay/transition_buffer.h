@@ -37,6 +37,11 @@ class TransitionBuffer {
   // Closes an open episode; from now on it is sampled by SampleTrajectoryUniform if it was
   // fully retained. Unknown ids (e.g. already dropped) are ignored.
   void EndEpisode(uint64_t episode_id);
+  // Forgets an open episode that will never end (e.g. its actor died): its transitions stay
+  // for transition sampling, it is never indexed. Unknown or ended ids are ignored.
+  void AbandonEpisode(uint64_t episode_id);
+  // Episodes begun but neither ended nor abandoned (each holds index bookkeeping).
+  size_t num_open_episodes() const { return by_id_.size() - complete_.size(); }
   // Inserts a whole episode: records.size() == L * record_dim, L > 0, steps 0..L-1.
   void InsertEpisode(uint64_t episode_id, std::span<const float> records);
 
