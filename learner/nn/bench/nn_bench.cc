@@ -125,6 +125,32 @@ void BM_IntrinsicUpdate(benchmark::State& state) {
 BENCHMARK(BM_IntrinsicUpdate)->Arg(1)->ArgName("paper")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IntrinsicUpdate)->Arg(0)->ArgName("reference")->Unit(benchmark::kMicrosecond);
 
+// One network alone: forward + loss gradient + backward (no dx) + Adam, batch 256.
+// range(0) selects the net, range(1) = 1 for Linear -> LayerNorm -> LeakyReLU, 0 for ReLU.
+const std::vector<int>& NetSizes(int64_t which) {
+  static const std::vector<std::vector<int>> kSizes = {
+      {kJoint, 128, 16}, {kJoint, 128, 128, 128, 16}, {32, 128, 128, 128, 6}};
+  return kSizes.at(which);
+}
+
+void BM_MlpUpdate(benchmark::State& state) {
+  const std::vector<int>& sizes = NetSizes(state.range(0));
+  Net net(state.range(1) == 1 ? Paper(sizes) : Reference(sizes), 20);
+  Rng rng(21);
+  const MatF x = Random(&rng, sizes.front(), kBatch);
+  const MatF dy = Random(&rng, sizes.back(), kBatch);
+  for (auto _ : state) {
+    net.mlp.Forward(net.p, x, &net.cache);
+    net.p.ZeroGrad();
+    net.mlp.Backward(&net.p, &net.cache, dy, nullptr, GradMode::kParamsOnly);
+    net.adam.Step(&net.p, 1e-4);
+    benchmark::DoNotOptimize(net.p.values().data());
+  }
+  SetFlops(state, net.TrainFlops(kBatch, false));
+}
+BENCHMARK(BM_MlpUpdate)->ArgsProduct({{0, 1, 2}, {1, 0}})->ArgNames({"net", "ln"})
+    ->Unit(benchmark::kMicrosecond);
+
 // ---- GEMM baseline: the Linear products of a forward + backward on plain matrices. ----
 
 struct GemmLayer {
