@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -27,7 +28,8 @@ extern char** environ;
 namespace cemrrl::idl {
 namespace {
 
-EndpointOptions g_writer_opts, g_reader_opts;  // --writer-depth / --reader-depth
+EndpointOptions g_writer_opts, g_reader_opts;  // --writer-depth / --reader-depth / --batch
+int g_flush_every = 1;                          // --batch N: Flush() after N writes
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
@@ -162,11 +164,13 @@ uint64_t ProduceTransitions(Writer<TransitionMsg>& writer, const std::string& ru
       m.episode_id = written / 200;
       Status s = writer.Write(m);
       if (s.ok()) ++written;  // a timeout is back-pressure: retry
+      if (written % g_flush_every == 0) writer.Flush();
     }
   }
   m.episode_id = kStopEpisode;
   while (!writer.Write(m).ok()) {
   }
+  writer.Flush();
   return written;
 }
 
@@ -209,7 +213,8 @@ int RunXproc(uint32_t domain, double seconds) {
   Topic<TransitionMsg> t = OrDie(Topic<TransitionMsg>::Create(p), "topic");
   Writer<TransitionMsg> writer = OrDie(Writer<TransitionMsg>::Create(p, t, run, g_writer_opts), "writer");
   const pid_t child = Spawn({"sub", "--domain", std::to_string(domain), "--run", run,
-                             "--reader-depth", std::to_string(g_reader_opts.max_samples)});
+                             "--reader-depth", std::to_string(g_reader_opts.max_samples),
+                             "--coalesce-us", std::to_string(g_reader_opts.coalesce.count())});
   OrDie(writer.WaitForReaders(1, milliseconds(10000)), "match");
   ProduceTransitions(writer, run, seconds);
   return WaitChild(child);
@@ -217,33 +222,38 @@ int RunXproc(uint32_t domain, double seconds) {
 
 // ---- weight push ----
 
-// Receives `pushes` weights; prints "latency_us ..." (publish -> validated here).
-// The publisher puts its steady_clock ns in `version` (increasing, so a fair version).
-std::vector<double> ReceiveWeights(Reader<PolicyWeightsMsg>& reader, const std::string& run,
-                                   int pushes) {
+// Receives weights until `pushes` arrived or 3 s pass without any (keep-last 1 lets a
+// newer push supersede one a slow reader had not taken yet). The publisher puts its
+// steady_clock ns in `version` (increasing, so a fair version); returns
+// (version, publish -> validated here in us) pairs.
+std::vector<std::pair<uint64_t, double>> ReceiveWeights(Reader<PolicyWeightsMsg>& reader,
+                                                        const std::string& run, int pushes) {
   Validator validator(Layout(run));
   std::vector<PolicyWeightsMsg> batch;
-  std::vector<double> latency_us;
-  while (static_cast<int>(latency_us.size()) < pushes) {
-    const size_t n = OrDie(reader.Take(&batch, 1, milliseconds(10000)), "take weights");
+  std::vector<std::pair<uint64_t, double>> got;
+  while (static_cast<int>(got.size()) < pushes) {
+    const size_t n = OrDie(reader.Take(&batch, 1, milliseconds(3000)), "take weights");
     if (n == 0) break;
     if (!validator.Accept(batch[0])) continue;
-    latency_us.push_back(static_cast<double>(NowNs() - static_cast<int64_t>(batch[0].version)) /
-                         1e3);
+    const double us = static_cast<double>(NowNs() - static_cast<int64_t>(batch[0].version)) / 1e3;
+    got.emplace_back(batch[0].version, us);
   }
-  return latency_us;
+  return got;
 }
 
 int RunWeightsSub(uint32_t domain, const std::string& run, int pushes) {
   Participant p = OrDie(Participant::Create({domain, ""}), "participant");
   Topic<PolicyWeightsMsg> t = OrDie(Topic<PolicyWeightsMsg>::Create(p), "topic");
   Reader<PolicyWeightsMsg> reader = OrDie(Reader<PolicyWeightsMsg>::Create(p, t, run), "reader");
-  for (double us : ReceiveWeights(reader, run, pushes)) std::printf("%.1f ", us);
+  for (const auto& [version, us] : ReceiveWeights(reader, run, pushes)) {
+    std::printf("%lu %.1f ", static_cast<unsigned long>(version), us);
+  }
   std::printf("\n");
   return 0;
 }
 
-std::vector<double> ParseLine(const std::string& line) {
+std::vector<std::pair<uint64_t, double>> ParseLine(const std::string& line) {
+  std::vector<std::pair<uint64_t, double>> pairs;
   std::vector<double> v;
   size_t pos = 0;
   while (pos < line.size()) {
@@ -255,7 +265,10 @@ std::vector<double> ParseLine(const std::string& line) {
     }
     pos += used;
   }
-  return v;
+  for (size_t i = 0; i + 1 < v.size(); i += 2) {
+    pairs.emplace_back(static_cast<uint64_t>(v[i]), v[i + 1]);
+  }
+  return pairs;
 }
 
 std::string ReadAll(int fd) {
@@ -279,7 +292,7 @@ int RunWeights(uint32_t domain, int readers, int pushes, size_t params, bool xpr
   Participant p = OrDie(Participant::Create({domain, ""}), "participant");
   Topic<PolicyWeightsMsg> t = OrDie(Topic<PolicyWeightsMsg>::Create(p), "topic");
   Writer<PolicyWeightsMsg> writer = OrDie(Writer<PolicyWeightsMsg>::Create(p, t, run), "writer");
-  std::vector<std::vector<double>> per_reader(readers);
+  std::vector<std::vector<std::pair<uint64_t, double>>> per_reader(readers);
   std::vector<pid_t> children;
   std::vector<int> pipes;
   std::vector<std::thread> threads;
@@ -307,8 +320,10 @@ int RunWeights(uint32_t domain, int readers, int pushes, size_t params, bool xpr
   w.architecture = l.architectures[0];
   for (uint32_t r = 0; r < l.num_robots; ++r) w.robot_params.push_back(Fill(params, 0.1f * r));
   std::vector<double> write_us;
+  std::vector<uint64_t> versions;
   for (int k = 0; k < pushes; ++k) {
     w.version = static_cast<uint64_t>(NowNs());
+    versions.push_back(w.version);
     w.checksum = WeightsChecksum(w);  // part of the publisher's cost, as in a learner
     OrDie(writer.Write(w), "write weights");
     write_us.push_back(static_cast<double>(NowNs() - static_cast<int64_t>(w.version)) / 1e3);
@@ -320,22 +335,35 @@ int RunWeights(uint32_t domain, int readers, int pushes, size_t params, bool xpr
     close(pipes[i]);
     WaitChild(children[i]);
   }
-  std::vector<double> all_have;  // per push: the slowest reader
-  for (int k = 0; k < pushes; ++k) {
+  // Per push every reader got: when the slowest had it. Versions parse back through a
+  // double, so match them to the published ones within 1 us.
+  std::vector<double> all_have;
+  int superseded = 0;
+  for (uint64_t version : versions) {
     double worst = 0.0;
-    for (const std::vector<double>& r : per_reader) {
-      if (static_cast<int>(r.size()) != pushes) {
-        std::fprintf(stderr, "a reader received %zu of %d pushes\n", r.size(), pushes);
-        return 1;
+    bool everyone = true;
+    for (const auto& r : per_reader) {
+      auto it = std::find_if(r.begin(), r.end(), [&](const auto& p) {
+        return std::abs(static_cast<double>(p.first) - static_cast<double>(version)) < 1e3;
+      });
+      if (it == r.end()) {
+        everyone = false;
+        break;
       }
-      worst = std::max(worst, r[k]);
+      worst = std::max(worst, it->second);
     }
-    all_have.push_back(worst);
+    if (everyone) all_have.push_back(worst);
+    superseded += everyone ? 0 : 1;
+  }
+  if (all_have.empty()) {
+    std::fprintf(stderr, "no push reached every reader\n");
+    return 1;
   }
   const double mb = 4.0 * static_cast<double>(params * l.num_robots) / 1e6;
-  std::printf("weights %.2f MB to %d %s readers, %d pushes: all readers have it after "
-              "median %.2f ms, p90 %.2f ms, max %.2f ms; dds_write+checksum median %.2f ms\n",
-              mb, readers, xproc ? "cross-process" : "in-process", pushes,
+  std::printf("weights %.2f MB to %d %s readers, %d pushes (%d superseded by the next): "
+              "all readers have it after median %.2f ms, p90 %.2f ms, max %.2f ms; "
+              "dds_write+checksum median %.2f ms\n",
+              mb, readers, xproc ? "cross-process" : "in-process", pushes, superseded,
               Percentile(all_have, 0.5) / 1e3, Percentile(all_have, 0.9) / 1e3,
               Percentile(all_have, 1.0) / 1e3, Percentile(write_us, 0.5) / 1e3);
   return 0;
@@ -354,6 +382,7 @@ int main(int argc, char** argv) {
   int readers = 4, pushes = 20;
   size_t params = 25000;  // per robot: 3 x 25000 floats = 0.3 MB
   bool xproc = false;
+  int64_t coalesce_us = 0;
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   CLI::App* inproc = app.add_subcommand("inproc", "transition throughput, threads");
   CLI::App* xp = app.add_subcommand("xproc", "transition throughput, two processes");
@@ -363,9 +392,11 @@ int main(int argc, char** argv) {
   for (CLI::App* c : {inproc, xp}) {
     c->add_option("--seconds", seconds)->capture_default_str();
     c->add_option("--writer-depth", g_writer_opts.max_samples, "0 = topic default");
+    c->add_option("--batch", g_flush_every, "batch writes, Flush() every N (1 = unbatched)");
   }
   for (CLI::App* c : {inproc, xp, sub}) {
     c->add_option("--reader-depth", g_reader_opts.max_samples, "0 = topic default");
+    c->add_option("--coalesce-us", coalesce_us, "reader coalescing (EndpointOptions)");
   }
   for (CLI::App* c : {sub, wsub}) {
     c->add_option("--run", run)->required();
@@ -376,6 +407,8 @@ int main(int argc, char** argv) {
   weights->add_option("--params", params, "floats per robot")->capture_default_str();
   weights->add_flag("--xproc", xproc, "readers in child processes");
   CLI11_PARSE(app, argc, argv);
+  g_writer_opts.batch_writes = g_flush_every > 1;
+  g_reader_opts.coalesce = std::chrono::microseconds(coalesce_us);
   if (*inproc) return RunInproc(domain, seconds);
   if (*xp) return RunXproc(domain, seconds);
   if (*sub) return RunSub(domain, run);

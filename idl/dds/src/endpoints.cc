@@ -4,6 +4,8 @@
 
 #include <dds/dds.h>
 
+#include <atomic>
+#include <mutex>
 #include <thread>
 #include <type_traits>
 
@@ -16,6 +18,19 @@ namespace cemrrl::idl {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Cyclone 0.10.2 has only a process-wide switch for write batching
+// (dds_write_set_batch). Once a batching writer exists, every other writer flushes after
+// each write, so only batching writers ever hold samples back.
+std::atomic<bool> g_batching_on{false};
+
+void EnableBatching() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    g_batching_on = true;
+    dds_write_set_batch(true);
+  });
+}
 
 // DDS partitions are glob patterns: a run id must be a plain name.
 Status CheckRunId(const std::string& run_id) {
@@ -73,6 +88,8 @@ Result<Writer<T>> Writer<T>::Create(const Participant& participant, const Topic<
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(wr, "dds_create_writer" + where));
   result.writer_ = detail::Entity(wr);
   result.instances_ = std::make_unique<detail::InstanceCache>();
+  result.batch_ = options.batch_writes;
+  if (result.batch_) EnableBatching();
   return result;
 }
 
@@ -85,11 +102,19 @@ Writer<T>::~Writer() = default;
 
 template <typename T>
 Status Writer<T>::Write(const T& msg) {
+  Status status;
   if constexpr (std::is_same_v<T, TransitionMsg>) {
-    return detail::WriteSample(writer_.get(), instances_.get(), msg);
+    status = detail::WriteSample(writer_.get(), instances_.get(), msg);
   } else {
-    return detail::WriteSample(writer_.get(), msg);
+    status = detail::WriteSample(writer_.get(), msg);
   }
+  if (!batch_ && g_batching_on.load(std::memory_order_relaxed)) dds_write_flush(writer_.get());
+  return status;
+}
+
+template <typename T>
+void Writer<T>::Flush() {
+  if (batch_) dds_write_flush(writer_.get());
 }
 
 template <typename T>
@@ -122,6 +147,7 @@ Result<Reader<T>> Reader<T>::Create(const Participant& participant, const Topic<
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(rd, "dds_create_reader" + where));
   result.reader_ = detail::Entity(rd);
   result.cache_ = std::make_unique<detail::TakeCache>(TopicTraits<T>::kKind);
+  result.coalesce_ = options.coalesce;
   // The read condition is a child of the reader; the wait-set only references it.
   const dds_entity_t cond = dds_create_readcondition(rd, DDS_ANY_STATE);
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(cond, "dds_create_readcondition" + where));
@@ -157,6 +183,9 @@ Result<size_t> Reader<T>::Take(std::vector<T>* out, size_t max,
     if (rc == 0) {  // timed out: one last non-blocking take for a sample that just came
       CEMRRL_ASSIGN_OR_RETURN(size_t late, detail::TakeSamples(reader_.get(), cache_.get(), max, out));
       return late;
+    }
+    if (coalesce_.count() > 0) {
+      std::this_thread::sleep_for(std::min<Clock::duration>(coalesce_, deadline - Clock::now()));
     }
   }
 }

@@ -36,6 +36,10 @@ class Writer {
   // call it off the training thread.
   Status Write(const T& msg);
 
+  // Sends what batch_writes buffered (no-op otherwise); call after each burst, e.g.
+  // once per vectorised env step, and before waiting for anything.
+  void Flush();
+
   // Number of readers currently matched (same topic and partition).
   Result<int> MatchedReaders() const;
   // Waits until at least n readers matched; kUnavailable on timeout.
@@ -46,6 +50,7 @@ class Writer {
   detail::Entity publisher_;
   detail::Entity writer_;  // deleted before the publisher
   std::unique_ptr<detail::InstanceCache> instances_;
+  bool batch_ = false;
 };
 
 // Move-only. One thread at a time per Reader.
@@ -74,6 +79,7 @@ class Reader {
   detail::Entity reader_;
   detail::Entity waitset_;  // deleted before the reader
   std::unique_ptr<detail::TakeCache> cache_;
+  std::chrono::microseconds coalesce_{0};
 };
 
 }  // namespace cemrrl::idl

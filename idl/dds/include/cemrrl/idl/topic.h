@@ -52,6 +52,14 @@ struct EndpointOptions {
   int32_t max_samples = 0;
   std::chrono::milliseconds max_blocking{1000};  // how long Write may block (reliable)
   std::chrono::milliseconds lease{3000};         // automatic liveliness lease
+  // Writer only: pack consecutive writes into large datagrams (Cyclone write batching,
+  // what ddsperf uses) until Writer::Flush(). Several times the samples/s of unbatched
+  // ~1.5 KB transitions across processes; a sample is not sent before the next Flush.
+  bool batch_writes = false;
+  // Reader only: when Take had to wait, it sleeps this long after the first sample
+  // arrives so a burst is taken in one call (fewer wake-ups; ~2x samples/s across
+  // processes on a loaded 2-core host at 1 ms). Adds up to this much latency.
+  std::chrono::microseconds coalesce{0};
 };
 
 // Default keep-all depth of a topic (0 for keep-last topics).
