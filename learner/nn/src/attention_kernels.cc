@@ -22,11 +22,17 @@ void GrowCols(Matrix<T>* m, int rows, int cols) {
   if (m->cols() < cols || m->rows() != rows) m->resize(rows, cols);
 }
 
-// y = W x + b over all columns at once (one GEMM).
+// y = W x + b over all columns at once (one GEMM). Starting from b and accumulating
+// saves the zero-fill Eigen does before an assigning GEMM. With add_residual, y += W x + b.
 template <typename T>
-void LinearForward(const LinearMaps<T>& l, const ConstCols<T>& x, Cols<T> y) {
-  y.noalias() = l.w * x;
-  y.colwise() += l.b.col(0);
+void LinearForward(const LinearMaps<T>& l, const ConstCols<T>& x, Cols<T> y,
+                   bool add_residual = false) {
+  if (add_residual) {
+    y.colwise() += l.b.col(0);
+  } else {
+    y.colwise() = l.b.col(0);
+  }
+  y.noalias() += l.w * x;
 }
 
 // dW += dy xᵀ, db += Σ_columns dy (when want_params); dx = Wᵀ dy (when dx has columns).
@@ -173,14 +179,14 @@ void BlockForward(const BlockMaps<T>& p, int heads, const ConstCols<T>& x, int r
   LinearForward<T>(p.qkv, Left(ws->e, n), Left(ws->qkv, n));
   AttendForward<T>(heads, ws);
   // U1 = E + Wo O + bo; H1 = LN1(U1).
-  LinearForward<T>(p.out, Left(ws->o, n), Left(ws->u, n));
-  Left(ws->u, n) += Left(ws->e, n);
+  Left(ws->u, n) = Left(ws->e, n);
+  LinearForward<T>(p.out, Left(ws->o, n), Left(ws->u, n), /*add_residual=*/true);
   NormForward<T>(p.norm1, Left(ws->u, n), Left(ws->xhat1, n), ws->rstd1.head(n), Left(ws->h1, n));
   // U2 = H1 + W2 ReLU(W1 H1 + b1) + b2; H2 = LN2(U2).
   LinearForward<T>(p.ffn1, Left(ws->h1, n), Left(ws->f1, n));
   Left(ws->f1, n) = Left(ws->f1, n).cwiseMax(T(0));
-  LinearForward<T>(p.ffn2, Left(ws->f1, n), Left(ws->u, n));
-  Left(ws->u, n) += Left(ws->h1, n);
+  Left(ws->u, n) = Left(ws->h1, n);
+  LinearForward<T>(p.ffn2, Left(ws->f1, n), Left(ws->u, n), /*add_residual=*/true);
   NormForward<T>(p.norm2, Left(ws->u, n), Left(ws->xhat2, n), ws->rstd2.head(n), Left(ws->h2, n));
   // y_b = mean over the sample's rows.
   const T inv_rows = T(1) / static_cast<T>(rows);
