@@ -1,0 +1,395 @@
+// MultiRobotSac and its losses (SPEC §5): hand-recomputed critic targets, finite-difference
+// gradients (double), temperature direction, Polyak, the CEMRRL entropy-in-reward switch,
+// determinism and a one-step bandit that must be learned.
+#include "cemrrl/learner/sac.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "cemrrl/nn/policy.h"
+
+namespace cemrrl::learner {
+namespace {
+
+using MatD = nn::Matrix<double>;
+using RowD = nn::RowVector<double>;
+
+SacOptions TinyOptions(bool attention = false) {
+  SacOptions o;
+  o.dims.obs_dim = attention ? 9 + 2 * 10 : 3;
+  o.dims.att_rows = attention ? 2 : 0;
+  o.attention = attention;
+  o.attention_shape = {10, 8, 2, 16};
+  o.actor_hidden = {5, 4};
+  o.critic_hidden = {6, 5};
+  o.gamma_step = 0.9;
+  o.reward_scale = 2.0;
+  o.initial_alpha = 0.3;
+  o.intrinsic_coef = 0.5;
+  return o;
+}
+
+std::array<SacAgent<double>, kRobots> MakeAgents(const SacOptions& o, uint64_t seed) {
+  Rng rng(seed);
+  std::array<SacAgent<double>, kRobots> agents;
+  for (SacAgent<double>& a : agents) a = MakeSacAgent<double>(o, &rng);
+  return agents;
+}
+
+MatD Random(Rng* rng, int rows, int cols, double lo, double hi) {
+  MatD m(rows, cols);
+  for (int j = 0; j < cols; ++j)
+    for (int i = 0; i < rows; ++i) m(i, j) = rng->Uniform(lo, hi);
+  return m;
+}
+
+SacInputs<double> MakeInputs(const SacOptions& o, int b, uint64_t seed) {
+  Rng rng(seed);
+  SacInputs<double> in;
+  in.obs = Random(&rng, o.dims.obs_dim, kRobots * b, -1, 1);
+  in.next_obs = Random(&rng, o.dims.obs_dim, kRobots * b, -1, 1);
+  in.action = Random(&rng, kJointAction, b, -0.9, 0.9);
+  in.reward = Random(&rng, kRobots, b, -1, 1);
+  in.r_int = Random(&rng, 1, b, 0, 1);
+  in.terminated = RowD::Zero(b);
+  for (int j = 0; j < b; j += 2) in.terminated(j) = 1.0;
+  in.next_action = Random(&rng, kJointAction, b, -0.9, 0.9);
+  in.next_log_prob = Random(&rng, kRobots, b, -3, 1);
+  return in;
+}
+
+// Straightforward MLP critic (no cemrrl_nn code): Q1, Q2 of sample j, reading the weights by
+// name from the layout.
+std::array<double, 2> ManualQ(const nn::ParamBuffer<double>& p, const MatD& obs,
+                              const MatD& action, int j) {
+  const int b = static_cast<int>(action.cols());
+  Eigen::VectorXd x(kRobots * obs.rows() + kJointAction);
+  for (int k = 0; k < kRobots; ++k) x.segment(k * obs.rows(), obs.rows()) = obs.col(k * b + j);
+  x.tail(kJointAction) = action.col(j);
+  for (int l = 0;; ++l) {
+    const int w = p.layout().Find("critic.mlp.l" + std::to_string(l) + ".weight");
+    if (w < 0) break;
+    const int bias = p.layout().Find("critic.mlp.l" + std::to_string(l) + ".bias");
+    Eigen::VectorXd y = Eigen::VectorXd::Zero(p.value(w).rows());
+    for (int r = 0; r < y.size(); ++r) {
+      y(r) = p.value(bias)(r, 0);
+      for (int c = 0; c < x.size(); ++c) y(r) += p.value(w)(r, c) * x(c);
+    }
+    const bool last = p.layout().Find("critic.mlp.l" + std::to_string(l + 1) + ".weight") < 0;
+    if (!last) y = y.cwiseMax(0.0);
+    x = y;
+  }
+  return {x(0), x(1)};
+}
+
+Eigen::VectorXd NumericGrad(const std::function<double()>& f, Eigen::VectorXd* x) {
+  Eigen::VectorXd g(x->size());
+  const double h = 1e-6;
+  for (Eigen::Index i = 0; i < x->size(); ++i) {
+    const double keep = (*x)(i);
+    (*x)(i) = keep + h;
+    const double up = f();
+    (*x)(i) = keep - h;
+    const double down = f();
+    (*x)(i) = keep;
+    g(i) = (up - down) / (2 * h);
+  }
+  return g;
+}
+
+double MaxRelError(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  double worst = 0;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const double scale = std::max({1.0, std::abs(a(i)), std::abs(b(i))});
+    worst = std::max(worst, std::abs(a(i) - b(i)) / scale);
+  }
+  return worst;
+}
+
+// ------------------------------------------------------------------ critic target
+
+void CheckCriticTarget(bool entropy_in_reward) {
+  SacOptions o = TinyOptions();
+  o.entropy_in_reward = entropy_in_reward;
+  auto agents = MakeAgents(o, 1);
+  // A target that differs from the online critic, so the test sees which one is used.
+  agents[1].target_params.values() *= 1.3;
+  const SacInputs<double> in = MakeInputs(o, 4, 2);
+  SacScratch<double> s;
+  double mean_q = 0;
+  const double loss = CriticLoss<double>(o, 1, in, &agents[1], &s, &mean_q);
+
+  double want_loss = 0, want_mean_q = 0;
+  for (int j = 0; j < 4; ++j) {
+    const auto qn = ManualQ(agents[1].target_params, in.next_obs, in.next_action, j);
+    double next_value = std::min(qn[0], qn[1]);
+    if (!entropy_in_reward) next_value -= 0.3 * in.next_log_prob(1, j);  // alpha_1 = 0.3
+    const double y = 2.0 * (in.reward(1, j) + 0.5 * in.r_int(j)) +
+                     (1.0 - in.terminated(j)) * 0.9 * next_value;
+    EXPECT_NEAR(s.target_q(j), y, 1e-12) << "sample " << j;
+    const auto q = ManualQ(agents[1].critic_params, in.obs, in.action, j);
+    want_loss += ((q[0] - y) * (q[0] - y) + (q[1] - y) * (q[1] - y)) / 4;
+    want_mean_q += std::min(q[0], q[1]) / 4;
+  }
+  EXPECT_NEAR(loss, want_loss, 1e-12);
+  EXPECT_NEAR(mean_q, want_mean_q, 1e-12);
+}
+
+TEST(SacCriticLoss, TargetMatchesHandRecomputationSac) { CheckCriticTarget(false); }
+TEST(SacCriticLoss, TargetMatchesHandRecomputationEntropyInReward) { CheckCriticTarget(true); }
+
+TEST(SacCriticLoss, EntropyInRewardDropsExactlyTheAlphaLogPiTerm) {
+  SacOptions sac = TinyOptions();
+  SacOptions cem = sac;
+  cem.entropy_in_reward = true;
+  auto agents = MakeAgents(sac, 3);
+  const SacInputs<double> in = MakeInputs(sac, 6, 4);
+  SacScratch<double> s1, s2;
+  double q = 0;
+  CriticLoss<double>(sac, 2, in, &agents[2], &s1, &q);
+  CriticLoss<double>(cem, 2, in, &agents[2], &s2, &q);
+  for (int j = 0; j < 6; ++j) {
+    // y_cem - y_sac = (1 - d) gamma alpha log pi'
+    const double diff = (1 - in.terminated(j)) * 0.9 * 0.3 * in.next_log_prob(2, j);
+    EXPECT_NEAR(s2.target_q(j) - s1.target_q(j), diff, 1e-12);
+  }
+}
+
+TEST(SacCriticLoss, TruncatedIsNotTerminal) {
+  const SacOptions o = TinyOptions();
+  auto agents = MakeAgents(o, 5);
+  SacInputs<double> in = MakeInputs(o, 4, 6);
+  in.terminated.setZero();
+  SacScratch<double> s;
+  double q = 0;
+  CriticLoss<double>(o, 0, in, &agents[0], &s, &q);
+  // Without termination every target bootstraps: y - s r differs from 0.
+  for (int j = 0; j < 4; ++j) {
+    EXPECT_GT(std::abs(s.target_q(j) - 2.0 * (in.reward(0, j) + 0.5 * in.r_int(j))), 1e-6);
+  }
+}
+
+void CheckCriticGradient(bool attention) {
+  const SacOptions o = TinyOptions(attention);
+  auto agents = MakeAgents(o, 7);
+  const SacInputs<double> in = MakeInputs(o, 5, 8);
+  SacScratch<double> s;
+  double q = 0;
+  SacAgent<double>& a = agents[0];
+  CriticLoss<double>(o, 0, in, &a, &s, &q);
+  const Eigen::VectorXd analytic = a.critic_params.grads();
+  const Eigen::VectorXd numeric = NumericGrad(
+      [&] { return CriticLoss<double>(o, 0, in, &a, &s, &q); }, &a.critic_params.values());
+  EXPECT_LT(MaxRelError(analytic, numeric), 1e-6);
+}
+
+TEST(SacCriticLoss, GradientMatchesFiniteDifferencesMlp) { CheckCriticGradient(false); }
+TEST(SacCriticLoss, GradientMatchesFiniteDifferencesAttention) { CheckCriticGradient(true); }
+
+// ------------------------------------------------------------------ actor loss
+
+void CheckActorLoss(bool attention) {
+  const SacOptions o = TinyOptions(attention);
+  auto agents = MakeAgents(o, 9);
+  const SacInputs<double> in = MakeInputs(o, 5, 10);
+  Rng rng(11);
+  const MatD eps = Random(&rng, kActionDim, 5, -1.5, 1.5);
+  SacScratch<double> s;
+  SacAgent<double>& a = agents[2];
+  a.critic_params.grads().setConstant(7.0);  // must stay untouched (critic frozen)
+  const double coef = 0.25;
+  double mean_lp = 0;
+  const double loss = ActorLoss<double>(2, in, eps, coef, &a, &s, &mean_lp);
+  EXPECT_TRUE((a.critic_params.grads().array() == 7.0).all());
+
+  // Hand recomputation: E[coef log pi(a~) - min Q(o, a~^2, a^{0,1})].
+  nn::ActorCache<double> cache;
+  a.actor.Sample(a.actor_params, in.obs.middleCols(2 * 5, 5), eps, &cache);
+  MatD joint = in.action;
+  joint.bottomRows(2) = cache.dist.action;
+  double want = 0, want_lp = 0;
+  for (int j = 0; j < 5; ++j) {
+    const auto q = ManualQ(a.critic_params, in.obs, joint, j);
+    want += (coef * cache.dist.log_prob(j) - std::min(q[0], q[1])) / 5;
+    want_lp += cache.dist.log_prob(j) / 5;
+  }
+  if (!attention) EXPECT_NEAR(loss, want, 1e-12);  // ManualQ is the MLP critic only
+  EXPECT_NEAR(mean_lp, want_lp, 1e-12);
+
+  const Eigen::VectorXd analytic = a.actor_params.grads();
+  const Eigen::VectorXd numeric = NumericGrad(
+      [&] { return ActorLoss<double>(2, in, eps, coef, &a, &s, &mean_lp); },
+      &a.actor_params.values());
+  EXPECT_LT(MaxRelError(analytic, numeric), 1e-6);
+  EXPECT_GT(analytic.norm(), 1e-3);
+}
+
+TEST(SacActorLoss, ValueAndFiniteDifferenceGradientMlp) { CheckActorLoss(false); }
+TEST(SacActorLoss, FiniteDifferenceGradientAttention) { CheckActorLoss(true); }
+
+// ------------------------------------------------------------------ temperature
+
+TEST(SacTemperature, MovesAlphaTowardTheTargetEntropy) {
+  const SacOptions o = TinyOptions();
+  for (const double mean_log_prob : {5.0, -5.0}) {
+    auto agents = MakeAgents(o, 12);
+    SacAgent<double>& a = agents[0];
+    const double before = a.alpha();
+    const double loss = TemperatureLoss<double>(-2.0, mean_log_prob, &a);
+    EXPECT_NEAR(loss, -std::log(0.3) * (mean_log_prob - 2.0), 1e-12);
+    a.alpha_adam.Step(&a.log_alpha, 0.01);
+    // E[log pi] = 5 > -H = 2: entropy below target -> alpha up; E[log pi] = -5 -> alpha down.
+    if (mean_log_prob > 2.0) {
+      EXPECT_GT(a.alpha(), before);
+    } else {
+      EXPECT_LT(a.alpha(), before);
+    }
+  }
+}
+
+
+// ------------------------------------------------------------------ MultiRobotSac (float)
+
+Batch MakeBatch(const SacOptions& o, int b, uint64_t seed) {
+  const SacInputs<double> in = MakeInputs(o, b, seed);
+  Batch batch;
+  for (int k = 0; k < kRobots; ++k) {
+    batch.obs[k] = in.obs.middleCols(k * b, b).cast<float>();
+    batch.next_obs[k] = in.next_obs.middleCols(k * b, b).cast<float>();
+  }
+  batch.joint = nn::Matrix<float>::Zero(1, b);
+  batch.next_joint = batch.joint;
+  batch.action = in.action.cast<float>();
+  batch.log_prob = nn::Matrix<float>::Zero(kRobots, b);
+  batch.reward = in.reward.cast<float>();
+  batch.r_int = in.r_int.cast<float>();
+  batch.terminated = in.terminated.cast<float>();
+  batch.truncated = (1.0 - in.terminated.array()).matrix().cast<float>();
+  return batch;
+}
+
+TEST(MultiRobotSac, PolyakTargetUpdate) {
+  SacOptions o = TinyOptions();
+  o.tau = 0.1;
+  MultiRobotSac sac(o);
+  const Batch batch = MakeBatch(o, 8, 20);
+  std::array<Eigen::VectorXf, kRobots> old_target;
+  for (int i = 0; i < kRobots; ++i) old_target[i] = sac.agent(i).target_params.values();
+  sac.Update(batch, 1e-2, 0.0);
+  for (int i = 0; i < kRobots; ++i) {
+    const Eigen::VectorXf& online = sac.agent(i).critic_params.values();
+    const Eigen::VectorXf want = 0.1f * online + 0.9f * old_target[i];
+    EXPECT_LT((sac.agent(i).target_params.values() - want).cwiseAbs().maxCoeff(), 1e-6f);
+    EXPECT_GT((online - old_target[i]).norm(), 1e-4f);  // the critic did move
+  }
+}
+
+TEST(MultiRobotSac, EntropyInRewardUsesBetaAndFreezesAlpha) {
+  SacOptions o = TinyOptions();
+  o.entropy_in_reward = true;
+  MultiRobotSac sac(o);
+  const Batch batch = MakeBatch(o, 8, 21);
+  const auto stats = sac.Update(batch, 1e-2, 0.125);
+  for (int i = 0; i < kRobots; ++i) {
+    EXPECT_EQ(stats[i].alpha, 0.125);
+    EXPECT_EQ(stats[i].alpha_loss, 0.0);
+    EXPECT_FLOAT_EQ(sac.agent(i).alpha(), 0.3f);
+  }
+  SacOptions o2 = TinyOptions();
+  MultiRobotSac sac2(o2);
+  const auto stats2 = sac2.Update(batch, 1e-2, 0.125);
+  for (int i = 0; i < kRobots; ++i) {
+    EXPECT_NEAR(stats2[i].alpha, 0.3, 1e-6);  // SAC: alpha_i, beta ignored
+    EXPECT_NE(sac2.agent(i).alpha(), 0.3f);   // and the temperature stepped
+  }
+}
+
+TEST(MultiRobotSac, SameSeedSameParameters) {
+  const SacOptions o = TinyOptions();
+  SacOptions other = o;
+  other.seed = 99;
+  MultiRobotSac a(o), b(o), c(other);
+  for (int n = 0; n < 5; ++n) {
+    const Batch batch = MakeBatch(o, 16, 30 + n);
+    a.Update(batch, 3e-3, 0.0);
+    b.Update(batch, 3e-3, 0.0);
+    c.Update(batch, 3e-3, 0.0);
+  }
+  for (int i = 0; i < kRobots; ++i) {
+    EXPECT_TRUE(a.agent(i).actor_params.values() == b.agent(i).actor_params.values());
+    EXPECT_TRUE(a.agent(i).critic_params.values() == b.agent(i).critic_params.values());
+    EXPECT_TRUE(a.agent(i).target_params.values() == b.agent(i).target_params.values());
+    EXPECT_EQ(a.agent(i).alpha(), b.agent(i).alpha());
+    EXPECT_FALSE(a.agent(i).actor_params.values() == c.agent(i).actor_params.values());
+  }
+}
+
+TEST(MultiRobotSac, VisitStateSeesEveryBufferOnce) {
+  MultiRobotSac sac(TinyOptions());
+  int with_adam = 0, without = 0;
+  int64_t floats = 0;
+  sac.VisitState([&](const std::string& name, nn::ParamBuffer<float>* p, nn::Adam<float>* adam) {
+    EXPECT_EQ(name.rfind("robot", 0), 0u) << name;
+    floats += p->size();
+    if (adam != nullptr) {
+      ++with_adam;
+      EXPECT_EQ(adam->m().size(), p->size()) << name;
+    } else {
+      ++without;
+    }
+  });
+  EXPECT_EQ(with_adam, 3 * kRobots);  // actor, critic, log_alpha
+  EXPECT_EQ(without, kRobots);        // target critics
+  int64_t want = 0;
+  for (int i = 0; i < kRobots; ++i) {
+    const SacAgent<float>& a = sac.agent(i);
+    want += a.actor_params.size() + 2 * a.critic_params.size() + 1;
+  }
+  EXPECT_EQ(floats, want);
+}
+
+// One-step bandit: r^i = -||a^i - a*||^2, every transition terminal. After a few hundred
+// updates the deterministic action of every robot (via nn::Policy, i.e. the exported
+// weights) is near a*.
+TEST(MultiRobotSac, LearnsOneStepBandit) {
+  SacOptions o;
+  o.dims.obs_dim = 4;
+  o.actor_hidden = {64, 64};
+  o.critic_hidden = {64, 64};
+  o.initial_alpha = 0.01;
+  o.intrinsic_coef = 0.0;
+  o.seed = 3;
+  MultiRobotSac sac(o);
+  const float target[2] = {0.5f, -0.3f};
+  Rng rng(4);
+  const int b = 128;
+  Batch batch = MakeBatch(o, b, 40);
+  batch.terminated.setOnes();
+  for (int n = 0; n < 800; ++n) {
+    for (int j = 0; j < b; ++j) {
+      for (int r = 0; r < kJointAction; ++r) batch.action(r, j) = rng.Uniform(-1, 1);
+      for (int k = 0; k < kRobots; ++k) {
+        const float dx = batch.action(2 * k, j) - target[0];
+        const float dy = batch.action(2 * k + 1, j) - target[1];
+        batch.reward(k, j) = -(dx * dx + dy * dy);
+      }
+    }
+    sac.Update(batch, n < 600 ? 3e-3 : 1e-3, 0.0);
+  }
+  const std::vector<float> obs(batch.obs[0].col(0).data(), batch.obs[0].col(0).data() + 4);
+  for (int i = 0; i < kRobots; ++i) {
+    nn::Policy policy(sac.actor_config(), 123);
+    const nn::ParamBuffer<float>& p = sac.agent(i).actor_params;
+    ASSERT_TRUE(policy.LoadValues({p.values().data(), static_cast<size_t>(p.size())},
+                                  p.fingerprint()).ok());
+    float action[2], log_prob = 0;
+    policy.Act(obs, nullptr, true, action, &log_prob);
+    EXPECT_NEAR(action[0], target[0], 0.15) << "robot " << i;
+    EXPECT_NEAR(action[1], target[1], 0.15) << "robot " << i;
+  }
+}
+
+}  // namespace
+}  // namespace cemrrl::learner
