@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 namespace cemrrl::nn {
@@ -209,6 +210,7 @@ TEST(AttentionEncoder, RowCountCanChangeBetweenCallsWithOneCache) {
   AttentionCache<double> shared;
   const int batch = 4;
   int capacity = -1;
+  int64_t allocated = -1;
   for (int rows : {11, 7, 9, 5, 7, 11}) {  // 2 robots + 9, 5, 7, 3 pedestrians
     const Matrix<double> x = RandomMatrix(10, batch * rows, 100 + rows);
     const Matrix<double> w = RandomMatrix(64, batch, 200 + rows);
@@ -217,8 +219,12 @@ TEST(AttentionEncoder, RowCountCanChangeBetweenCallsWithOneCache) {
     net.params.ZeroGrad();
     net.encoder.Backward(&net.params, &shared, w, &dx_shared);
     const Vector<double> grads_shared = net.params.grads();
-    if (capacity < 0) capacity = shared.capacity();
-    EXPECT_EQ(shared.capacity(), capacity) << "reallocated at rows " << rows;
+    if (capacity < 0) {
+      capacity = shared.capacity();
+      allocated = shared.allocated_scalars();
+    }
+    EXPECT_EQ(shared.capacity(), capacity) << "rows " << rows;
+    EXPECT_EQ(shared.allocated_scalars(), allocated) << "reallocated at rows " << rows;
     const Gradients fresh = Analytic(&net, x, rows, w);
     AttentionCache<double> fresh_cache;
     net.encoder.Forward(net.params, x, rows, &y_fresh, &fresh_cache);
@@ -231,6 +237,28 @@ TEST(AttentionEncoder, RowCountCanChangeBetweenCallsWithOneCache) {
     Matrix<double> y_one;
     net.encoder.Forward(net.params, x.middleCols(2 * rows, rows), rows, &y_one, &fresh_cache);
     EXPECT_LT((y_one.col(0) - y_shared.col(2)).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+TEST(AttentionEncoder, CacheGrowsOnlyPastTheLargestShapeSeen) {
+  const Net<float> net = MakeNet<float>(AttentionShape{}, 16);
+  AttentionCache<float> cache;
+  Matrix<float> y;
+  const auto run = [&](int batch, int rows) {
+    const Matrix<float> x = RandomMatrix(10, batch * rows, 300).cast<float>();
+    net.encoder.Forward(net.params, x, rows, &y, &cache);
+    EXPECT_EQ(y.cols(), batch);
+    return cache.allocated_scalars();
+  };
+  const int64_t first = run(256, 5);  // 1280 columns, R = 5
+  const int64_t longer = run(1, 11);  // R = 11 > 5: the softmax buffers grow
+  EXPECT_GT(longer, first);
+  const int64_t wider = run(256, 7);  // 1792 columns > 1280: the activations grow
+  EXPECT_GT(wider, longer);
+  EXPECT_EQ(cache.capacity(), 1792);
+  // Every shape with B·R <= 1792 and R <= 11 now fits without reallocating.
+  for (const auto& [batch, rows] : {std::pair{1, 7}, {256, 7}, {160, 11}, {1, 11}, {198, 9}}) {
+    EXPECT_EQ(run(batch, rows), wider) << batch << " x " << rows;
   }
 }
 

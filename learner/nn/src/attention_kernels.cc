@@ -158,9 +158,12 @@ void Reserve(int n, int rows, int in_dim, int d, int f, int heads, Workspace<T>*
     for (RowVector<T>* v : {&ws->rstd1, &ws->rstd2, &ws->col_a, &ws->col_b}) v->resize(cap);
     ws->capacity = cap;
   }
-  const size_t probs = static_cast<size_t>(n) * heads * rows;  // B·H·R·R
+  // B·H·R² softmax entries <= capacity·H·max_rows, so any later call with B·R and R within
+  // the maxima seen fits without allocating.
+  ws->max_rows = std::max(ws->max_rows, rows);
+  const size_t probs = static_cast<size_t>(ws->capacity) * heads * ws->max_rows;
   if (probs > ws->probs.size()) ws->probs.resize(probs);
-  const size_t square = static_cast<size_t>(rows) * rows;
+  const size_t square = static_cast<size_t>(ws->max_rows) * ws->max_rows;
   if (square > ws->dscore.size()) ws->dscore.resize(square);
   ws->n = n;
   ws->rows = rows;

@@ -49,6 +49,7 @@ struct Workspace {
   int capacity = 0;  // columns allocated
   int n = 0;         // columns of the last forward (B·R)
   int rows = 0;      // R of the last forward
+  int max_rows = 0;  // largest R seen (sizes the softmax buffers)
   Matrix<T> x, e, qkv, o, u, xhat1, h1, f1, xhat2;
   RowVector<T> rstd1, rstd2;
   std::vector<T> probs;  // softmax Pᵀ per (sample, head): R×R, column i = query i

@@ -10,6 +10,7 @@
 // The caller concatenates y with the robot's self part and feeds an MLP head.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -36,7 +37,8 @@ struct AttentionShape {
 };
 
 // Activations of one forward call, kept for backward, and all scratch. Buffers grow to the
-// largest B·R seen and are reused: a later call with B·R <= that max never allocates.
+// largest B·R and the largest R seen and are reused: a later call with B·R and R both
+// within those maxima never allocates (y and dx are the caller's, resized to [·, B]).
 // One cache per batch in flight; not shareable between threads.
 template <typename T>
 class AttentionCache {
@@ -47,6 +49,7 @@ class AttentionCache {
   AttentionCache& operator=(AttentionCache&&) noexcept;
 
   int capacity() const;  // columns (B·R) the buffers hold without reallocating
+  int64_t allocated_scalars() const;  // total size of all buffers (grows only on reallocation)
   attention_internal::Workspace<T>* workspace() { return ws_.get(); }
 
  private:
