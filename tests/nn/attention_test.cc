@@ -155,7 +155,7 @@ TEST(AttentionEncoder, GradModesComputeOnlyWhatIsAsked) {
   net.encoder.Backward(&net.params, &cache, w, &dx, GradMode::kInputOnly);
   EXPECT_EQ(net.params.grads().cwiseAbs().maxCoeff(), 0.0);
   EXPECT_LT((dx - full.input).cwiseAbs().maxCoeff(), 1e-12);
-  net.encoder.Forward(net.params, x, 5, &y, &cache);
+  // A second backward on the same forward (no new Forward call).
   net.encoder.Backward(&net.params, &cache, w, nullptr, GradMode::kParamsOnly);
   EXPECT_LT((net.params.grads() - full.params).cwiseAbs().maxCoeff(), 1e-12);
 }

@@ -80,7 +80,8 @@ class AttentionEncoder {
                AttentionCache<T>* cache) const;
   // dy [d, B] for the last Forward on `cache`. Accumulates parameter gradients into
   // p->grads() (unless kInputOnly) and sets *dx [D_in, B·R] (unless kParamsOnly; dx may
-  // then be null). Uses the cache as scratch: call at most once per Forward.
+  // then be null). Reads the forward activations and writes only scratch, so it may be
+  // called several times per Forward (e.g. different dy or modes).
   void Backward(ParamBuffer<T>* p, AttentionCache<T>* cache, const ConstMatrixRef<T>& dy,
                 Matrix<T>* dx, GradMode mode = GradMode::kParamsAndInput) const;
 
