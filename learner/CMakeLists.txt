@@ -15,3 +15,12 @@ foreach(src ${CEMRRL_LEARNER_BENCHES})
   get_filename_component(name ${src} NAME_WE)
   cemrrl_add_bench(${name} ${src} LIBS cemrrl_learner)
 endforeach()
+
+# cemrrl_inproc: Algorithm 1 in one process (InProcessTrainer). A separate target because it
+# composes the rollout actor with the learners; cemrrl_learner itself never depends on actor/.
+file(GLOB CEMRRL_INPROC_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/inproc/*.cc)
+add_library(cemrrl_inproc ${CEMRRL_INPROC_SRCS})
+target_link_libraries(cemrrl_inproc PUBLIC cemrrl_learner cemrrl_actor)
+if(TARGET inproc_bench)
+  target_link_libraries(inproc_bench PRIVATE cemrrl_inproc)
+endif()

@@ -6,13 +6,17 @@
 #include <span>
 #include <vector>
 
+#include "cemrrl/nn/experience.h"
 #include "cemrrl/nn/types.h"
 
 namespace cemrrl::learner {
 
-inline constexpr int kRobots = 3;
-inline constexpr int kActionDim = 2;               // per robot
-inline constexpr int kJointAction = kRobots * kActionDim;
+// The plain step record and its constants live in nn/experience.h (shared with the actor).
+inline constexpr int kRobots = nn::kRobots;
+inline constexpr int kActionDim = nn::kActionDim;  // per robot
+inline constexpr int kJointAction = nn::kJointAction;
+using nn::Step;
+using nn::StepInfo;
 
 // Sizes of one training problem (fixed for a run).
 struct Dims {
@@ -21,21 +25,6 @@ struct Dims {
   int att_rows = 0;   // attention: rows per observation (2 robots + N pedestrians); 0 = MLP
   int self_dim = 9;   // attention: leading self part of obs (SPEC §4)
   int row_dim = 10;   // attention: width of one row
-};
-
-// One environment step (Algorithm 1's T_tau entry). Actions are the policy's outputs in
-// [-1, 1] (tanh space) before execution noise; log_prob is the behaviour policy's.
-struct Step {
-  std::vector<float> obs;         // kRobots * obs_dim, robot-major
-  std::vector<float> joint;       // joint_dim
-  std::array<float, kJointAction> action{};
-  std::array<float, kRobots> log_prob{};
-  std::array<float, kRobots> reward{};  // extrinsic, per robot
-  float r_int = 0.0f;             // filled by the intrinsic learner (0 for MR-SAC)
-  bool terminated = false;        // collision or success: no bootstrap
-  bool truncated = false;         // time limit
-  std::vector<float> next_obs;    // kRobots * obs_dim
-  std::vector<float> next_joint;  // joint_dim
 };
 
 // Offsets of each field inside a flat replay record.

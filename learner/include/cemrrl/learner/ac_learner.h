@@ -1,0 +1,72 @@
+// The slow-timescale learner (ARCHITECTURE §1): "turns scored trajectories into weights".
+// Owns MultiRobotSac and its trajectory replay; per ingested episode (past warm-up) runs
+// ac_updates_per_episode CTDE updates on batches sampled trajectory-uniform (paper) or
+// transition-uniform (reference) at lr = SlowSchedule(e), e = updates so far.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "cemrrl/base/rng.h"
+#include "cemrrl/learner/batch.h"
+#include "cemrrl/learner/intrinsic_learner.h"
+#include "cemrrl/learner/options.h"
+#include "cemrrl/learner/sac.h"
+#include "cemrrl/nn/experience.h"
+#include "cemrrl/replay/transition_buffer.h"
+
+namespace cemrrl::learner {
+
+// What one IngestEpisode did.
+struct AcReport {
+  int updates = 0;                     // updates run for this episode (0 in warm-up)
+  double lr = 0.0;                     // step size of the last update
+  std::array<SacStats, kRobots> last{};  // per-robot stats of the last update
+};
+
+struct AcCounters {
+  int64_t episodes = 0, transitions = 0;
+  double update_seconds = 0;
+};
+
+class ActorCriticLearner {
+ public:
+  explicit ActorCriticLearner(const TrainOptions& options);
+
+  // Inserts the episode (a timeout is terminal only if timeouts_terminal), then, unless
+  // fewer than warmup_episodes episodes had been ingested before it by this object (a
+  // restored learner re-warms its empty replay), runs the updates with
+  // the episode's beta (used by CEMRRL's actor loss).
+  AcReport IngestEpisode(const ScoredEpisode& episode);
+
+  // The current actors as a weight message; version == updates().
+  nn::PolicyWeights Weights() const;
+  int64_t updates() const { return sac_.updates(); }
+  const AcCounters& counters() const { return counters_; }
+  AcCounters& mutable_counters() { return counters_; }  // restore
+
+  // Networks, optimizers, temperatures, the SAC noise RNG (checkpoints).
+  MultiRobotSac& sac() { return sac_; }
+  // The replay-sampling RNG (checkpoints). The replay itself is not checkpointed.
+  Rng& rng() { return rng_; }
+  const replay::TransitionBuffer& replay() const { return replay_; }
+
+ private:
+  void SampleBatch();
+
+  TrainOptions options_;
+  RecordLayout layout_;
+  MultiRobotSac sac_;
+  replay::TransitionBuffer replay_;
+  Rng rng_;
+  AcCounters counters_;
+  int64_t ingested_since_start_ = 0;
+  std::vector<float> records_;
+  std::vector<size_t> slots_;
+  std::vector<std::span<const float>> views_;
+  Batch batch_;
+};
+
+}  // namespace cemrrl::learner

@@ -1,0 +1,101 @@
+// Algorithm 1 in one process, one thread, by direct calls (ARCHITECTURE §2): the rollout
+// actor steps its env, the intrinsic learner ingests every step (scoring r_int, fast
+// updates), the scored episode goes to the actor-critic learner (slow updates), and its new
+// weights reach the actor for the next episode. Seeded from config.seed: the same config
+// gives the same episode returns bit for bit. The reference semantics of the distributed run.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "cemrrl/actor/rollout_actor.h"
+#include "cemrrl/base/result.h"
+#include "cemrrl/learner/ac_learner.h"
+#include "cemrrl/learner/intrinsic_learner.h"
+#include "cemrrl/learner/options.h"
+#include "cemrrl/proto/config.pb.h"
+
+namespace cemrrl::learner {
+
+// One finished training episode, for progress lines and metrics.
+struct EpisodeReport {
+  int64_t episode = 0;             // 0-based index in the run
+  int steps = 0;
+  sim::Outcome outcome = sim::Outcome::kRunning;
+  double nav_time = 0, afe = 0;    // s, m (sim::EpisodeMetrics)
+  std::array<double, kRobots> ext_return{};  // undiscounted, per robot
+  double ext_return_sum = 0;       // over robots
+  double mean_r_int = 0;           // per step
+  int64_t policy_version = 0;      // weights the episode was played with
+  int64_t ac_updates = 0, intrinsic_updates = 0;  // totals so far
+  AcReport ac;                     // this episode's actor-critic updates (losses, lr)
+  IntrinsicStats intrinsic;        // last intrinsic update (losses, beta)
+  double beta = 0;
+  std::array<double, kRobots> alpha{};  // per-robot SAC temperature (current)
+  double fast_lr = 0;              // kappa_f + base at the current version
+  // Wall time of this episode's parts, s: env + policy forward, r_int scoring, intrinsic
+  // updates, actor-critic updates (includes weight export).
+  double env_seconds = 0, score_seconds = 0, intrinsic_update_seconds = 0, ac_seconds = 0;
+};
+
+// Totals the checkpoint must restore besides networks and RNGs.
+struct TrainerCounters {
+  int64_t episodes = 0;  // completed episodes
+  int64_t env_steps = 0;
+};
+
+class InProcessTrainer {
+ public:
+  // Maps and validates the config (InvalidArgument naming the field) and builds everything.
+  static Result<std::unique_ptr<InProcessTrainer>> Create(const proto::RunConfig& config);
+  explicit InProcessTrainer(const TrainOptions& options);
+
+  using EpisodeCallback = std::function<void(const EpisodeReport&)>;
+  // Runs `episodes` more episodes (or until RequestStop), calling on_episode after each.
+  // Returns the number of episodes run. Stops only at episode boundaries.
+  int64_t Run(int64_t episodes, const EpisodeCallback& on_episode = {});
+  // Thread- and signal-safe: the current Run returns after the episode in progress.
+  void RequestStop() { stop_.store(true); }
+  bool stop_requested() const { return stop_.load(); }
+
+  const TrainOptions& options() const { return options_; }
+  const TrainerCounters& counters() const { return counters_; }
+
+  // Checkpoint access (all state except replay contents, which are NOT checkpointed: a
+  // resumed run refills its buffers and re-warms). Networks + Adam: sac().VisitState and,
+  // if intrinsic().reward(), its VisitState + log_beta()/beta_adam(); counters below.
+  ActorCriticLearner& ac() { return ac_; }
+  IntrinsicLearner& intrinsic() { return intrinsic_; }
+  actor::RolloutActor& rollout() { return actor_; }
+  // Every RNG by a stable name: "env<k>", "policy_noise<k>", "sac", "ac_replay",
+  // "intrinsic_replay". Restoring = overwrite via Rng::restore in the callback.
+  void VisitRngs(const std::function<void(const std::string& name, Rng* rng)>& visit);
+  // Every counter by name ("episodes", "env_steps", "ac_updates", "ac_episodes",
+  // "ac_transitions", "intrinsic_steps", "intrinsic_updates", "intrinsic_episodes",
+  // "next_episode<k>"); restoring = overwrite *value in the callback.
+  void VisitCounters(const std::function<void(const std::string& name, int64_t* value)>& visit);
+  // After restoring: re-publishes the learner's weights to the actor and makes every env
+  // start a fresh episode from its restored RNG.
+  Status AfterRestore();
+
+ private:
+  EpisodeReport RunEpisode();
+
+  TrainOptions options_;
+  actor::RolloutActor actor_;
+  IntrinsicLearner intrinsic_;
+  ActorCriticLearner ac_;
+  TrainerCounters counters_;
+  std::atomic<bool> stop_{false};
+  nn::Step step_;
+  ScoredEpisode scored_;
+};
+
+// The actor options the trainer uses for a TrainOptions (1 env, stochastic, training seeds).
+actor::ActorOptions MakeActorOptions(const TrainOptions& options);
+
+}  // namespace cemrrl::learner

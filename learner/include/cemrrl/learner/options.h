@@ -1,0 +1,59 @@
+// Maps a RunConfig (idl/proto/config.proto) to the options of every in-process component:
+// the world, the problem sizes, MR-SAC / CEMRRL, the intrinsic reward, the two step-size
+// schedules and the loop's ratios (SPEC §5). The one place where config fields get meaning.
+#pragma once
+
+#include <cstdint>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/learner/batch.h"
+#include "cemrrl/learner/intrinsic.h"
+#include "cemrrl/learner/sac_options.h"
+#include "cemrrl/nn/policy.h"
+#include "cemrrl/nn/schedule.h"
+#include "cemrrl/proto/config.pb.h"
+#include "cemrrl/sim/world.h"
+
+namespace cemrrl::learner {
+
+struct TrainOptions {
+  sim::WorldModel world;          // MakeScenario(config.scenario), k_nearest from networks
+  Dims dims;                      // MLP view (MlpObsDim(K)) or attention view; kJointDim
+  bool attention = false;         // CEMRRL_ATT / MR_SAC_ATT
+  bool intrinsic_enabled = true;  // CEMRRL family; MR-SAC: r_int = 0, no intrinsic nets
+  SacOptions sac;                 // gamma_step, s, c, alpha init, entropy_in_reward, nets
+  nn::ActorConfig actor;          // == MakeActorConfig(sac): what the actor's policies run
+  IntrinsicOptions intrinsic;     // nets, alpha, lambda, beta, terms per ablation
+  nn::PolySchedule slow;          // kappa_s + base: actor-critic learning rate
+  nn::PolySchedule fast;          // kappa_f + base: intrinsic learning rate
+  int64_t warmup_episodes = 10;   // no updates of either learner during these
+  int ac_updates_per_episode = 1;
+  int ac_batch = 256;
+  bool ac_trajectory_uniform = true;  // else transition-uniform
+  bool timeouts_terminal = false;     // reference: truncated steps are terminal too
+  int64_t ac_replay_capacity = 200000;
+  int intrinsic_updates_per_step = 1;
+  int intrinsic_batch = 256;
+  int64_t intrinsic_replay_capacity = 200000;
+  uint64_t seed = 1;              // run seed (training env seeds start here)
+};
+
+// Per-step discount: gamma^(dt * v_pref) (TIME_SCALED, paper: 0.99^0.25) or gamma (PER_STEP).
+double StepDiscount(const proto::RunConfig& config, const sim::WorldModel& world);
+
+// Builds the options. InvalidArgument naming the field on a bad scenario string, a profile
+// that disagrees with the scenario's, an ablation on MR-SAC, or a value out of range.
+Result<TrainOptions> MakeTrainOptions(const proto::RunConfig& config);
+
+// Stream ids for DeriveSeed(config.seed, stream): one independent RNG per consumer.
+enum SeedStream : uint64_t {
+  kSeedPolicyNoise = 1,
+  kSeedSac = 2,
+  kSeedIntrinsic = 3,
+  kSeedAcReplay = 4,
+  kSeedIntrinsicReplay = 5,
+};
+// splitmix64 of (seed, stream); the same function as actor::DeriveSeed.
+uint64_t StreamSeed(uint64_t seed, uint64_t stream);
+
+}  // namespace cemrrl::learner

@@ -1,0 +1,108 @@
+#include "cemrrl/learner/intrinsic_learner.h"
+
+#include <chrono>
+
+#include "cemrrl/base/check.h"
+
+namespace cemrrl::learner {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+IntrinsicLearner::IntrinsicLearner(const TrainOptions& options)
+    : options_(options),
+      layout_(options.dims),
+      rng_(StreamSeed(options.seed, kSeedIntrinsicReplay)) {
+  if (!options_.intrinsic_enabled) return;
+  reward_ = std::make_unique<IntrinsicReward>(options_.intrinsic);
+  replay_ = std::make_unique<replay::TransitionBuffer>(
+      static_cast<size_t>(options_.intrinsic_replay_capacity), static_cast<size_t>(layout_.size));
+  slots_.resize(options_.intrinsic_batch);
+  views_.resize(options_.intrinsic_batch);
+}
+
+double IntrinsicLearner::beta() const { return reward_ ? reward_->beta() : 0.0; }
+
+bool IntrinsicLearner::Ingest(const StepInfo& info, const Step& step, ScoredEpisode* out) {
+  // Streaming order: one episode at a time, steps 0, 1, 2, ... (the episodic matrix C_t
+  // only makes sense in order).
+  if (info.t == 0) {
+    CEMRRL_CHECK_MSG(!open_, "episode %llu started before the open one ended",
+                     static_cast<unsigned long long>(info.episode));
+    open_ = true;
+    open_info_ = info;
+    open_steps_.clear();
+    if (reward_) reward_->BeginEpisode();
+  } else {
+    CEMRRL_CHECK_MSG(open_ && info.episode == open_info_.episode &&
+                         info.t == static_cast<int>(open_steps_.size()),
+                     "out-of-order step t=%d of episode %llu", info.t,
+                     static_cast<unsigned long long>(info.episode));
+  }
+  open_steps_.push_back(step);
+  Step& s = open_steps_.back();
+  ++counters_.steps;
+
+  if (reward_) {
+    // eqs. (Novelty)-(inr) with the behaviour policy's joint log-prob.
+    const auto t0 = std::chrono::steady_clock::now();
+    const double joint_log_prob =
+        static_cast<double>(s.log_prob[0]) + s.log_prob[1] + s.log_prob[2];
+    const IntrinsicTerms terms = reward_->Score(s.joint, s.next_joint, joint_log_prob);
+    s.r_int = static_cast<float>(terms.r_int);
+    counters_.score_seconds += Seconds(t0);
+
+    // Fast timescale: updates per ingested step once warm-up is over, step size kappa_f(e)
+    // with e = the number of actor-critic updates behind the step's policy.
+    if (completed_since_start_ >= options_.warmup_episodes && replay_->size() > 0) {
+      const auto t1 = std::chrono::steady_clock::now();
+      const double lr = options_.fast.LearningRate(info.policy_version);
+      for (int u = 0; u < options_.intrinsic_updates_per_step; ++u) UpdateOnce(lr);
+      counters_.update_seconds += Seconds(t1);
+    }
+  } else {
+    s.r_int = 0.0f;
+  }
+
+  if (!(s.terminated || s.truncated)) return false;
+  Finish(out);
+  return true;
+}
+
+void IntrinsicLearner::UpdateOnce(double lr) {
+  const size_t n = slots_.size();
+  replay_->SampleTransitions(n, rng_, slots_);
+  for (size_t i = 0; i < n; ++i) views_[i] = replay_->record(slots_[i]);
+  GatherBatch(layout_, views_, &batch_);
+  counters_.last = reward_->Update(batch_, lr);
+  ++counters_.updates;
+}
+
+void IntrinsicLearner::Finish(ScoredEpisode* out) {
+  open_ = false;
+  const size_t len = open_steps_.size();
+  double sum = 0.0;
+  for (const Step& s : open_steps_) sum += s.r_int;
+  if (replay_) {
+    // The episode joins the fast learner's own replay only once complete.
+    records_.resize(len * layout_.size);
+    for (size_t i = 0; i < len; ++i) {
+      PackStep(layout_, open_steps_[i],
+               std::span<float>(records_.data() + i * layout_.size, layout_.size));
+    }
+    replay_->InsertEpisode(static_cast<uint64_t>(counters_.episodes), records_);
+  }
+  ++counters_.episodes;
+  ++completed_since_start_;
+  out->first = open_info_;
+  out->steps.swap(open_steps_);
+  out->beta = beta();
+  out->intrinsic_updates = counters_.updates;
+  out->mean_r_int = len > 0 ? sum / static_cast<double>(len) : 0.0;
+}
+
+}  // namespace cemrrl::learner

@@ -1,0 +1,224 @@
+#include "cemrrl/learner/options.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "cemrrl/learner/sac_nets.h"
+#include "cemrrl/nn/squashed_gaussian.h"
+#include "cemrrl/sim/observation.h"
+#include "cemrrl/sim/scenario.h"
+
+namespace cemrrl::learner {
+namespace {
+
+using proto::RunConfig;
+
+Status FieldError(const std::string& field, const std::string& rule, const std::string& got) {
+  return InvalidArgument("config field " + field + ": " + rule + ", got " + got);
+}
+
+template <typename T>
+std::string Str(T v) {
+  return std::to_string(v);
+}
+
+bool IsCemrrlFamily(RunConfig::Algorithm a) {
+  return a == RunConfig::CEMRRL || a == RunConfig::CEMRRL_ATT;
+}
+bool IsAttention(RunConfig::Algorithm a) {
+  return a == RunConfig::CEMRRL_ATT || a == RunConfig::MR_SAC_ATT;
+}
+
+std::vector<int> Sizes(int in, const google::protobuf::RepeatedField<int32_t>& hidden,
+                       std::vector<int> fallback, int out) {
+  std::vector<int> s{in};
+  if (hidden.empty()) {
+    s.insert(s.end(), fallback.begin(), fallback.end());
+  } else {
+    s.insert(s.end(), hidden.begin(), hidden.end());
+  }
+  s.push_back(out);
+  return s;
+}
+
+std::vector<int> Hidden(const google::protobuf::RepeatedField<int32_t>& h) {
+  if (h.empty()) return {256, 256};
+  return std::vector<int>(h.begin(), h.end());
+}
+
+Status CheckPositive(const std::string& field, int64_t v) {
+  if (v <= 0) return FieldError(field, "must be > 0", Str(v));
+  return OkStatus();
+}
+
+Status ValidateRanges(const RunConfig& c) {
+  CEMRRL_RETURN_IF_ERROR(CheckPositive("sac.batch_size", c.sac().batch_size()));
+  CEMRRL_RETURN_IF_ERROR(CheckPositive("sac.replay_capacity", c.sac().replay_capacity()));
+  CEMRRL_RETURN_IF_ERROR(
+      CheckPositive("sac.ac_updates_per_episode", c.sac().ac_updates_per_episode()));
+  CEMRRL_RETURN_IF_ERROR(CheckPositive("intrinsic.batch_size", c.intrinsic().batch_size()));
+  CEMRRL_RETURN_IF_ERROR(
+      CheckPositive("intrinsic.replay_capacity", c.intrinsic().replay_capacity()));
+  if (c.intrinsic().updates_per_step() < 0) {
+    return FieldError("intrinsic.updates_per_step", "must be >= 0",
+                      Str(c.intrinsic().updates_per_step()));
+  }
+  if (c.train().warmup_episodes() < 0) {
+    return FieldError("train.warmup_episodes", "must be >= 0", Str(c.train().warmup_episodes()));
+  }
+  if (!(c.sac().gamma() > 0.0 && c.sac().gamma() < 1.0)) {
+    return FieldError("sac.gamma", "must be in (0, 1)", Str(c.sac().gamma()));
+  }
+  if (!(c.sac().initial_alpha() > 0.0)) {
+    return FieldError("sac.initial_alpha", "must be > 0", Str(c.sac().initial_alpha()));
+  }
+  if (!(c.intrinsic().beta_init() > 0.0)) {
+    return FieldError("intrinsic.beta_init", "must be > 0", Str(c.intrinsic().beta_init()));
+  }
+  if (c.networks().log_std_min() != nn::kLogStdMin ||
+      c.networks().log_std_max() != nn::kLogStdMax) {
+    return FieldError("networks.log_std_min/max", "only [-20, 2] is implemented",
+                      Str(c.networks().log_std_min()) + ", " + Str(c.networks().log_std_max()));
+  }
+  if (c.ablation() != RunConfig::NONE && !IsCemrrlFamily(c.algorithm())) {
+    return FieldError("ablation", "applies to CEMRRL / CEMRRL_ATT only",
+                      RunConfig::Ablation_Name(c.ablation()) + " with " +
+                          RunConfig::Algorithm_Name(c.algorithm()));
+  }
+  return OkStatus();
+}
+
+Result<sim::WorldModel> MakeWorld(const RunConfig& c) {
+  Result<sim::WorldModel> world = sim::MakeScenario(c.scenario());
+  if (!world.ok()) {
+    return InvalidArgument("config field scenario: " + world.status().message());
+  }
+  const sim::Profile want =
+      c.profile() == RunConfig::REFERENCE ? sim::Profile::kReference : sim::Profile::kPaper;
+  if (world->profile != want) {
+    return FieldError("profile", "must match the scenario's profile (scenario \"" +
+                                     c.scenario() + "\")",
+                      RunConfig::Profile_Name(c.profile()));
+  }
+  const int k = c.networks().nearest_pedestrians();
+  if (k < 0 || k > sim::kMaxObservedHumans) {
+    return FieldError("networks.nearest_pedestrians", "must be in [0, 32]", Str(k));
+  }
+  world->k_nearest = k;
+  return world;
+}
+
+IntrinsicOptions MakeIntrinsic(const RunConfig& c, int joint_dim) {
+  const auto& n = c.networks();
+  const bool paper_style = n.intrinsic_style() == proto::NetworkConfig::LAYERNORM_LEAKY_RELU;
+  IntrinsicOptions o =
+      paper_style ? PaperIntrinsicOptions(joint_dim) : ReferenceIntrinsicOptions(joint_dim);
+  const std::vector<int> rnd_default = paper_style ? std::vector<int>{128}
+                                                   : std::vector<int>{128, 128, 128, 128};
+  const std::vector<int> deep_default = paper_style ? std::vector<int>{128, 128, 128}
+                                                    : std::vector<int>{128, 128};
+  o.rnd.sizes = Sizes(joint_dim, n.rnd_hidden(), rnd_default, n.rnd_out());
+  o.embed.sizes = Sizes(joint_dim, n.embedding_hidden(), deep_default, n.embedding_dim());
+  o.inverse.sizes = Sizes(2 * n.embedding_dim(), n.inverse_hidden(), deep_default, kJointAction);
+  o.orthogonal_init = !paper_style;
+  o.rnd_mse_loss = c.intrinsic().novelty_loss() == proto::IntrinsicConfig::MSE;
+  o.alpha = c.intrinsic().novelty_alpha();
+  o.lambda = c.intrinsic().lambda();
+  o.beta_init = c.intrinsic().beta_init();
+  o.target_joint_entropy = c.intrinsic().joint_target_entropy();
+  o.terms.novelty = c.ablation() != RunConfig::EB_PE;
+  o.terms.bonus = c.ablation() != RunConfig::NF_PE;
+  o.terms.entropy = c.ablation() != RunConfig::NF_EB;
+  o.seed = StreamSeed(c.seed(), kSeedIntrinsic);
+  return o;
+}
+
+SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
+  SacOptions o;
+  o.dims = dims;
+  o.actor_hidden = Hidden(c.networks().actor_hidden());
+  o.critic_hidden = Hidden(c.networks().critic_hidden());
+  o.attention = IsAttention(c.algorithm());
+  o.attention_shape.in_dim = sim::kRowDim;
+  o.attention_shape.model_dim = c.networks().attention_dim();
+  o.attention_shape.heads = c.networks().attention_heads();
+  o.attention_shape.ffn_dim = c.networks().attention_ffn();
+  o.gamma_step = gamma_step;
+  o.tau = c.sac().tau();
+  o.reward_scale = c.sac().reward_scale();
+  o.initial_alpha = c.sac().initial_alpha();
+  o.target_entropy = c.sac().target_entropy();
+  // CEMRRL puts c_s = -beta log pi into r_int; NF-EB drops c_s, so SAC's alpha returns.
+  o.entropy_in_reward = IsCemrrlFamily(c.algorithm()) && c.ablation() != RunConfig::NF_EB;
+  o.intrinsic_coef = c.sac().critic_intrinsic_coef();
+  o.seed = StreamSeed(c.seed(), kSeedSac);
+  return o;
+}
+
+nn::PolySchedule Schedule(double a, double b, double p, double base) {
+  nn::PolySchedule s;
+  s.a = a;
+  s.b = b;
+  s.p = p;
+  s.base = base;
+  return s;
+}
+
+}  // namespace
+
+uint64_t StreamSeed(uint64_t seed, uint64_t stream) {
+  uint64_t z = seed ^ (0x9e3779b97f4a7c15ULL * (stream + 1));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+double StepDiscount(const RunConfig& c, const sim::WorldModel& world) {
+  if (c.sac().discount_rule() == proto::SacConfig::PER_STEP) return c.sac().gamma();
+  // The paper's gamma^(t * v_pref): one step covers dt seconds at v_pref.
+  return std::pow(c.sac().gamma(), world.time_step * world.robot_v_pref);
+}
+
+Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
+  CEMRRL_RETURN_IF_ERROR(ValidateRanges(c));
+  CEMRRL_ASSIGN_OR_RETURN(sim::WorldModel world, MakeWorld(c));
+  TrainOptions o;
+  o.world = world;
+  o.attention = IsAttention(c.algorithm());
+  if (o.attention && c.networks().attention_heads() > 0 &&
+      c.networks().attention_dim() % c.networks().attention_heads() != 0) {
+    return FieldError("networks.attention_dim", "must be a multiple of attention_heads",
+                      Str(c.networks().attention_dim()));
+  }
+  o.dims.joint_dim = sim::kJointDim;
+  o.dims.self_dim = sim::kSelfDim;
+  o.dims.row_dim = sim::kRowDim;
+  if (o.attention) {
+    o.dims.att_rows = 2 + world.num_humans;
+    o.dims.obs_dim = sim::kSelfDim + o.dims.att_rows * sim::kRowDim;
+  } else {
+    o.dims.att_rows = 0;
+    o.dims.obs_dim = sim::MlpObsDim(world.k_nearest);
+  }
+  o.intrinsic_enabled = IsCemrrlFamily(c.algorithm());
+  o.sac = MakeSac(c, o.dims, StepDiscount(c, world));
+  o.actor = MakeActorConfig(o.sac);
+  o.intrinsic = MakeIntrinsic(c, o.dims.joint_dim);
+  const auto& st = c.step_size();
+  o.slow = Schedule(st.slow_a(), st.slow_b(), st.slow_p(), st.base());
+  o.fast = Schedule(st.fast_a(), st.fast_b(), st.fast_p(), st.base());
+  o.warmup_episodes = c.train().warmup_episodes();
+  o.ac_updates_per_episode = c.sac().ac_updates_per_episode();
+  o.ac_batch = c.sac().batch_size();
+  o.ac_trajectory_uniform = c.sac().sampling() == proto::SacConfig::TRAJECTORY_UNIFORM;
+  o.timeouts_terminal = c.sac().timeouts_terminal();
+  o.ac_replay_capacity = c.sac().replay_capacity();
+  o.intrinsic_updates_per_step = c.intrinsic().updates_per_step();
+  o.intrinsic_batch = c.intrinsic().batch_size();
+  o.intrinsic_replay_capacity = c.intrinsic().replay_capacity();
+  o.seed = c.seed();
+  return o;
+}
+
+}  // namespace cemrrl::learner

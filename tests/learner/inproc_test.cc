@@ -1,0 +1,169 @@
+// InProcessTrainer: determinism, weight versions per episode, warm-up, and a learning smoke
+// test on a tiny task (open field, short time limit, small nets).
+#include "cemrrl/learner/inproc.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cemrrl/idl/config.h"
+
+namespace cemrrl::learner {
+namespace {
+
+// A seconds-long CEMRRL run: 1 pedestrian, tiny nets and batches, 2 warm-up episodes.
+proto::RunConfig SmallConfig(uint64_t seed, const std::string& algorithm = "CEMRRL") {
+  const std::string text = "seed: " + std::to_string(seed) +
+                           "\nscenario: \"circle_crossing(humans=1,profile=paper,time_limit=4)\""
+                           "\nalgorithm: " + algorithm +
+                           "\ntrain { warmup_episodes: 2 }"
+                           "\nsac { batch_size: 16 replay_capacity: 2000 }"
+                           "\nintrinsic { batch_size: 16 replay_capacity: 2000 }"
+                           "\nnetworks { actor_hidden: [16] critic_hidden: [16] rnd_hidden: [16]"
+                           " rnd_out: 8 embedding_hidden: [16] embedding_dim: 8"
+                           " inverse_hidden: [16] attention_dim: 8 attention_heads: 2"
+                           " attention_ffn: 16 }";
+  Result<proto::RunConfig> c = idl::ParseConfig(text, "inproc_test");
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return *c;
+}
+
+std::unique_ptr<InProcessTrainer> MakeTrainer(const proto::RunConfig& config) {
+  Result<std::unique_ptr<InProcessTrainer>> t = InProcessTrainer::Create(config);
+  EXPECT_TRUE(t.ok()) << t.status().ToString();
+  return std::move(t).value();
+}
+
+std::vector<EpisodeReport> RunReports(const proto::RunConfig& config, int episodes) {
+  std::unique_ptr<InProcessTrainer> t = MakeTrainer(config);
+  std::vector<EpisodeReport> reports;
+  EXPECT_EQ(t->Run(episodes, [&](const EpisodeReport& r) { reports.push_back(r); }), episodes);
+  return reports;
+}
+
+std::vector<double> Returns(const std::vector<EpisodeReport>& reports) {
+  std::vector<double> out;
+  for (const EpisodeReport& r : reports) {
+    for (double v : r.ext_return) out.push_back(v);
+    out.push_back(r.mean_r_int);
+  }
+  return out;
+}
+
+TEST(InProcessTrainer, SameSeedSameReturnsBitForBit) {
+  for (const char* algorithm : {"CEMRRL", "MR_SAC", "CEMRRL_ATT"}) {
+    const std::vector<double> a = Returns(RunReports(SmallConfig(3, algorithm), 6));
+    const std::vector<double> b = Returns(RunReports(SmallConfig(3, algorithm), 6));
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i], b[i]) << algorithm << " value " << i;  // exact, not near
+    }
+  }
+}
+
+TEST(InProcessTrainer, DifferentSeedDifferentReturns) {
+  const std::vector<double> a = Returns(RunReports(SmallConfig(3), 4));
+  const std::vector<double> b = Returns(RunReports(SmallConfig(4), 4));
+  EXPECT_NE(a, b);
+}
+
+TEST(InProcessTrainer, WarmupEpisodesHaveNoUpdates) {
+  proto::RunConfig config = SmallConfig(5);
+  config.mutable_train()->set_warmup_episodes(3);
+  config.mutable_sac()->set_ac_updates_per_episode(2);
+  const std::vector<EpisodeReport> r = RunReports(config, 6);
+  int64_t steps_after_warmup = 0;
+  for (int e = 0; e < 6; ++e) {
+    if (e < 3) {
+      EXPECT_EQ(r[e].ac.updates, 0) << e;
+      EXPECT_EQ(r[e].ac_updates, 0) << e;
+      EXPECT_EQ(r[e].intrinsic_updates, 0) << e;
+    } else {
+      steps_after_warmup += r[e].steps;
+      EXPECT_EQ(r[e].ac.updates, 2) << e;
+      EXPECT_EQ(r[e].ac_updates, 2 * (e - 2)) << e;
+      // One intrinsic update per ingested step once the warm-up episodes are complete.
+      EXPECT_EQ(r[e].intrinsic_updates, steps_after_warmup) << e;
+    }
+  }
+}
+
+TEST(InProcessTrainer, EpisodesUseTheWeightsOfThePreviousEpisodeEnd) {
+  proto::RunConfig config = SmallConfig(6);
+  config.mutable_sac()->set_ac_updates_per_episode(3);
+  const std::vector<EpisodeReport> r = RunReports(config, 6);
+  // Version = AC updates at the end of the previous episode: swaps only at boundaries.
+  EXPECT_EQ(r[0].policy_version, 0);
+  for (int e = 1; e < 6; ++e) EXPECT_EQ(r[e].policy_version, r[e - 1].ac_updates) << e;
+  EXPECT_GT(r[5].policy_version, 0);
+}
+
+TEST(InProcessTrainer, MrSacHasNoIntrinsicReward) {
+  const std::vector<EpisodeReport> r = RunReports(SmallConfig(7, "MR_SAC"), 4);
+  for (const EpisodeReport& e : r) {
+    EXPECT_EQ(e.mean_r_int, 0.0);
+    EXPECT_EQ(e.intrinsic_updates, 0);
+  }
+  EXPECT_GT(r.back().ac_updates, 0);
+}
+
+TEST(InProcessTrainer, StopRequestEndsRunAtEpisodeBoundary) {
+  std::unique_ptr<InProcessTrainer> t = MakeTrainer(SmallConfig(8));
+  int seen = 0;
+  const int64_t ran = t->Run(10, [&](const EpisodeReport&) {
+    if (++seen == 2) t->RequestStop();
+  });
+  EXPECT_EQ(ran, 2);
+  EXPECT_EQ(t->counters().episodes, 2);
+}
+
+TEST(InProcessTrainer, CreateRejectsBadConfigNamingTheField) {
+  proto::RunConfig config = SmallConfig(1);
+  config.set_scenario("no_such_scenario()");
+  Result<std::unique_ptr<InProcessTrainer>> t = InProcessTrainer::Create(config);
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.status().message().find("scenario"), std::string::npos) << t.status().ToString();
+}
+
+// Learning smoke test: open field (no pedestrians), holonomic robots (reference world: dense
+// progress shaping for the leader, formation reward for the followers), 4 s episodes, small
+// nets, several AC updates per episode. The mean return over the last episodes must clearly
+// exceed the first episodes'.
+proto::RunConfig LearningConfig(uint64_t seed) {
+  const std::string text =
+      "seed: " + std::to_string(seed) +
+      "\nscenario: \"open_field(profile=reference,time_limit=4)\""
+      "\nprofile: REFERENCE\nalgorithm: CEMRRL"
+      "\ntrain { warmup_episodes: 5 }"
+      "\nsac { batch_size: 64 replay_capacity: 20000 ac_updates_per_episode: 24"
+      " reward_scale: 1 initial_alpha: 0.05 critic_intrinsic_coef: 0.1 discount_rule: PER_STEP"
+      " gamma: 0.95 sampling: TRANSITION_UNIFORM timeouts_terminal: false }"
+      "\nintrinsic { batch_size: 32 replay_capacity: 20000 }"
+      "\nstep_size { base: 1e-3 }"
+      "\nnetworks { actor_hidden: [64, 64] critic_hidden: [64, 64] rnd_hidden: [32] rnd_out: 8"
+      " embedding_hidden: [32] embedding_dim: 8 inverse_hidden: [32] }";
+  Result<proto::RunConfig> c = idl::ParseConfig(text, "learning_smoke");
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return *c;
+}
+
+TEST(InProcessTrainer, LearnsTinyTask) {
+  const char* env_seed = std::getenv("CEMRRL_SMOKE_SEED");  // local robustness checks
+  const uint64_t seed = env_seed ? std::strtoull(env_seed, nullptr, 10) : 1;
+  const int episodes = 240, window = 30;
+  const std::vector<EpisodeReport> r = RunReports(LearningConfig(seed), episodes);
+  double first = 0, last = 0;
+  for (int e = 0; e < window; ++e) {
+    first += r[e].ext_return_sum / window;
+    last += r[episodes - window + e].ext_return_sum / window;
+  }
+  std::cout << "seed " << seed << ": mean return first " << window << " = " << first
+            << ", last " << window << " = " << last << "\n";
+  EXPECT_GT(last, first + 10.0);
+}
+
+}  // namespace
+}  // namespace cemrrl::learner
