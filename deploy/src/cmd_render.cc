@@ -1,0 +1,110 @@
+// `cemrrl render`: plays one episode of a scenario with a method and writes the
+// paper-style trajectory figure (SVG). The unprecedented behaviours (a pedestrian that
+// stops, one that turns back) are scenario parameters; the flags only append them.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "cemrrl/sim/evaluation.h"
+#include "cemrrl/sim/scenario.h"
+#include "cemrrl/sim/svg.h"
+#include "cli_util.h"
+#include "command.h"
+#include "eval_methods.h"
+
+namespace cemrrl::deploy {
+namespace {
+
+struct RenderOptions {
+  bool baseline = false;
+  std::string checkpoint;
+  std::string scenario = "circle_crossing(humans=5)";
+  uint64_t seed = 1;
+  std::string out = "episode.svg";
+  int stop_ped = -1;
+  double stop_at = 2.0;
+  int reverse_ped = -1;
+  double reverse_at = 2.0;
+};
+
+// Appends k=v to a "name(...)" or bare "name" spec.
+std::string WithParam(const std::string& spec, const std::string& kv) {
+  const size_t close = spec.rfind(')');
+  if (close == std::string::npos) return spec + "(" + kv + ")";
+  const bool empty = spec.find('(') + 1 == close;
+  return spec.substr(0, close) + (empty ? "" : ",") + kv + spec.substr(close);
+}
+
+std::string FullSpec(const RenderOptions& o) {
+  std::string spec = o.scenario;
+  if (o.stop_ped >= 0) {
+    spec = WithParam(spec, "stop_ped=" + std::to_string(o.stop_ped));
+    spec = WithParam(spec, "stop_at=" + std::to_string(o.stop_at));
+  }
+  if (o.reverse_ped >= 0) {
+    spec = WithParam(spec, "reverse_ped=" + std::to_string(o.reverse_ped));
+    spec = WithParam(spec, "reverse_at=" + std::to_string(o.reverse_at));
+  }
+  return spec;
+}
+
+std::string Title(const std::string& method, const std::string& spec, const sim::Env& env) {
+  const sim::EpisodeMetrics& m = env.metrics();
+  char buf[96];
+  std::snprintf(buf, sizeof(buf), "AFE %.3f m", m.afe);
+  return method + " · " + spec + " · " + sim::OutcomeName(m.outcome) + " · " + buf;
+}
+
+int Run(const RenderOptions& o) {
+  const std::string spec = FullSpec(o);
+  Result<sim::WorldModel> model = sim::MakeScenario(spec);
+  if (!model.ok()) {
+    return ReportError("render", InvalidArgument("--scenario '" + spec + "': " +
+                                                 model.status().message()));
+  }
+  if (o.baseline == !o.checkpoint.empty()) {
+    return ReportError("render", InvalidArgument("give exactly one of --baseline, --checkpoint FILE"));
+  }
+  Result<EvalMethod> method = o.baseline ? Result<EvalMethod>(BaselineMethod())
+                                         : CheckpointMethod(o.checkpoint);
+  if (!method.ok()) return ReportError("render", method.status());
+  Result<EvalPolicy> policy = method->make(*model);
+  if (!policy.ok()) return ReportError("render", policy.status());
+
+  sim::Env env(*model, o.seed);  // seeds the Rng and resets: the episode depends on o.seed only
+  sim::EpisodeRecord record;
+  sim::AppendFrame(env.state(), &record);
+  while (!env.done()) {
+    env.Step((*policy)(env));
+    sim::AppendFrame(env.state(), &record);
+  }
+  record.title = Title(method->name, spec, env);
+  if (Status s = WriteTextFile(o.out, sim::RenderEpisodeSvg(record)); !s.ok()) {
+    return ReportError("render", InvalidArgument("--out '" + o.out + "': " + s.message()));
+  }
+  std::printf("%s: %s, %.2f s, AFE %.3f m, %zu frames\n", o.out.c_str(),
+              sim::OutcomeName(env.metrics().outcome), env.metrics().nav_time, env.metrics().afe,
+              record.frames.size());
+  return 0;
+}
+
+std::function<int()> SetUp(CLI::App* sub) {
+  auto o = std::make_shared<RenderOptions>();
+  sub->add_flag("--baseline", o->baseline, "Drive the robots with the ORCA formation baseline");
+  sub->add_option("--checkpoint", o->checkpoint, "Drive them with a checkpoint's policies");
+  sub->add_option("--scenario", o->scenario, "Scenario spec, e.g. circle_crossing(humans=5)")
+      ->capture_default_str();
+  sub->add_option("--seed", o->seed, "Episode seed")->capture_default_str();
+  sub->add_option("--out", o->out, "Output SVG file")->capture_default_str();
+  sub->add_option("--stop-ped", o->stop_ped, "Pedestrian index that stops suddenly (scenario stop_ped)");
+  sub->add_option("--stop-at", o->stop_at, "Time it stops, s (stop_at)")->capture_default_str();
+  sub->add_option("--reverse-ped", o->reverse_ped, "Pedestrian index that turns back (reverse_ped)");
+  sub->add_option("--reverse-at", o->reverse_at, "Time it turns back, s (reverse_at)")
+      ->capture_default_str();
+  return [o] { return Run(*o); };
+}
+
+const CommandRegistrar kReg{"render", "Render one episode as an SVG trajectory figure", &SetUp};
+
+}  // namespace
+}  // namespace cemrrl::deploy

@@ -1,0 +1,27 @@
+// Methods `cemrrl eval` can play: a name for the table row and a factory that builds the
+// per-step joint policy for one scenario model.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/sim/env.h"
+
+namespace cemrrl::deploy {
+
+using EvalPolicy = std::function<sim::JointAction(const sim::Env&)>;
+
+struct EvalMethod {
+  std::string name;  // table row label
+  std::function<Result<EvalPolicy>(const sim::WorldModel&)> make;
+};
+
+// The scripted ORCA formation baseline ("ORCA-formation", privileged: reads the true state).
+EvalMethod BaselineMethod();
+
+// The trained policies of a checkpoint, acting deterministically (tanh of the mean).
+// Errors (exit 2): missing, truncated or corrupt file; architecture mismatch.
+Result<EvalMethod> CheckpointMethod(const std::string& path);
+
+}  // namespace cemrrl::deploy

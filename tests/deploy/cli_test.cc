@@ -1,0 +1,135 @@
+// Runs the `cemrrl` binary as a user would and checks exit codes, stdout and files.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+std::string ReadFile(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("cemrrl_cli_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Runs `cemrrl args`; stdout and stderr go to files in `dir`.
+RunResult Cemrrl(const std::string& args, const fs::path& dir) {
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string(CEMRRL_BIN) + " " + args + " >" + out.string() + " 2>" +
+                          err.string();
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadFile(out);
+  r.err = ReadFile(err);
+  return r;
+}
+
+TEST(CliTest, EvalBaselinePrintsOneRowPerPedestrianCountAndWritesFiles) {
+  const fs::path dir = TempDir("eval");
+  const RunResult r = Cemrrl("eval --baseline --humans 5,7 --episodes 6 --out " +
+                                 (dir / "out").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| ORCA-formation | 5 |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| ORCA-formation | 7 |"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("| ORCA-formation | 9 |"), std::string::npos) << r.out;
+  // The progress line reached the total.
+  EXPECT_NE(r.err.find("12/12 episodes"), std::string::npos) << r.err;
+  const std::string md = ReadFile(dir / "out" / "eval.md");
+  EXPECT_NE(md.find("| ORCA-formation | 5 |"), std::string::npos);
+  const std::string csv = ReadFile(dir / "out" / "eval.csv");
+  int lines = 0;
+  for (char c : csv) lines += c == '\n';
+  EXPECT_EQ(lines, 3) << csv;  // header + 2 rows
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, EvalIsDeterministicForASeed) {
+  const fs::path dir = TempDir("eval_det");
+  const RunResult a = Cemrrl("eval --baseline --humans 5 --episodes 4 --seed 77", dir);
+  const RunResult b = Cemrrl("eval --baseline --humans 5 --episodes 4 --seed 77", dir);
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_EQ(a.out, b.out);
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, BadScenarioExitsTwoNamingIt) {
+  const fs::path dir = TempDir("bad_scenario");
+  const RunResult r = Cemrrl("render --baseline --scenario 'no_such_place(humans=5)' --out " +
+                                 (dir / "x.svg").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no_such_place"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "x.svg"));
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, BadHumansListExitsTwoNamingTheEntry) {
+  const fs::path dir = TempDir("bad_humans");
+  const RunResult r = Cemrrl("eval --baseline --humans 5,x7 --episodes 2", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--humans"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("x7"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, UnwritableOutExitsTwo) {
+  const fs::path dir = TempDir("bad_out");
+  std::ofstream(dir / "file") << "x";  // a file where a directory is needed
+  const RunResult r = Cemrrl("eval --baseline --humans 5 --episodes 2 --out " +
+                                 (dir / "file" / "sub").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, RenderWritesAnSvgWithTheOutcomeInTheTitle) {
+  const fs::path dir = TempDir("render");
+  const fs::path svg = dir / "ep.svg";
+  const RunResult r = Cemrrl("render --baseline --scenario 'circle_crossing(humans=5)' --seed 3 "
+                             "--stop-ped 1 --stop-at 2.5 --out " + svg.string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = ReadFile(svg);
+  EXPECT_EQ(text.rfind("<svg", 0), 0u) << text.substr(0, 80);
+  EXPECT_NE(text.find("ORCA-formation"), std::string::npos);
+  EXPECT_NE(text.find("stop_ped=1"), std::string::npos);
+  EXPECT_NE(text.find("AFE"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, BenchSimPrintsARowPerPedestrianCount) {
+  const fs::path dir = TempDir("bench");
+  const RunResult r = Cemrrl("bench sim --humans 0,5 --seconds 0.05", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\n| 0 | "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n| 5 | "), std::string::npos) << r.out;
+  const RunResult bad = Cemrrl("bench no_such_suite", dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
