@@ -81,7 +81,7 @@ TEST(LinearTest, DefaultInitWithinPyTorchBound) {
 }
 
 TEST(LinearTest, OrthogonalInitTallAndWide) {
-  for (const auto [in, out] : {std::pair{8, 20}, std::pair{20, 8}, std::pair{12, 12}}) {
+  for (const auto& [in, out] : {std::pair{8, 20}, std::pair{20, 8}, std::pair{12, 12}}) {
     LinearFixture f(in, out, 11);
     Rng rng(12);
     const double gain = std::sqrt(2.0);
@@ -96,18 +96,17 @@ TEST(LinearTest, OrthogonalInitTallAndWide) {
 }
 
 TEST(LinearTest, FloatMatchesDoubleForSameSeed) {
-  ParamLayout layout;
-  Linear<float> lf(&layout, "fc", 6, 3);
-  ParamBuffer<float> pf(layout);
-  Linear<double> ld(&layout, "fc2", 6, 3);  // unused, only to reuse the layout type
-  ParamLayout layout_d;
-  Linear<double> ld2(&layout_d, "fc", 6, 3);
+  // Init draws in double and casts, so float and double nets from one seed agree.
+  ParamLayout layout_f, layout_d;
+  Linear<float> lf(&layout_f, "fc", 6, 3);
+  Linear<double> ld(&layout_d, "fc", 6, 3);
+  ParamBuffer<float> pf(layout_f);
   ParamBuffer<double> pd(layout_d);
+  EXPECT_EQ(pf.fingerprint(), pd.fingerprint());
   Rng r1(9), r2(9);
   lf.InitDefault(&pf, &r1);
-  ld2.InitDefault(&pd, &r2);
+  ld.InitDefault(&pd, &r2);
   for (int64_t i = 0; i < pd.size(); ++i) EXPECT_NEAR(pf.values()(i), pd.values()(i), 1e-7);
-  (void)ld;
 }
 
 }  // namespace

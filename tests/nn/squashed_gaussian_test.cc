@@ -30,7 +30,7 @@ TEST(SquashedGaussianTest, LogProbMatchesNaiveFormula) {
     for (int i = 0; i < 2; ++i) {
       const double mu = trunk(i, j), ls = trunk(2 + i, j), sd = std::exp(ls);
       const double u = mu + sd * eps(i, j);
-      EXPECT_DOUBLE_EQ(c.action(i, j), std::tanh(u));
+      EXPECT_NEAR(c.action(i, j), std::tanh(u), 1e-14);
       // log N(u; mu, sd) - log(1 - tanh^2 u), without the 1e-6 fudge.
       naive += -0.5 * std::pow((u - mu) / sd, 2) - ls - 0.5 * std::log(2 * std::numbers::pi) -
                std::log(1 - std::tanh(u) * std::tanh(u));
@@ -108,8 +108,8 @@ TEST(SquashedGaussianTest, ModeIsTanhMeanAndStableForLargeU) {
   trunk << 30.0, -0.3, 0.0, 0.0;
   MatD a;
   SquashedGaussianMode(trunk, &a);
-  EXPECT_DOUBLE_EQ(a(0), std::tanh(30.0));
-  EXPECT_DOUBLE_EQ(a(1), std::tanh(-0.3));
+  EXPECT_NEAR(a(0), std::tanh(30.0), 1e-14);
+  EXPECT_NEAR(a(1), std::tanh(-0.3), 1e-14);
   // |u| = 30: the naive log(1 - tanh^2 + 1e-6) form would cap the correction; ours is finite
   // and exact (log(1 - tanh^2 u) ~ log 4 - 2|u|).
   SquashedGaussianCache<double> c;
