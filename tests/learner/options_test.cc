@@ -1,0 +1,153 @@
+// RunConfig -> TrainOptions: the shipped paper / reference configs map to SPEC §5's numbers,
+// ablations switch the right terms, bad values name their field.
+#include "cemrrl/learner/options.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "cemrrl/idl/config.h"
+#include "cemrrl/sim/observation.h"
+
+namespace cemrrl::learner {
+namespace {
+
+proto::RunConfig Load(const std::string& name) {
+  Result<proto::RunConfig> c =
+      idl::LoadConfig(std::string(CEMRRL_SOURCE_DIR) + "/deploy/configs/" + name);
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return *c;
+}
+
+TrainOptions Map(const proto::RunConfig& c) {
+  Result<TrainOptions> o = MakeTrainOptions(c);
+  EXPECT_TRUE(o.ok()) << o.status().ToString();
+  return *o;
+}
+
+TEST(Options, PaperConfigMapsToSpecNumbers) {
+  const TrainOptions o = Map(Load("paper.pbtxt"));
+  EXPECT_EQ(o.world.profile, sim::Profile::kPaper);
+  EXPECT_EQ(o.world.num_humans, 5);
+  EXPECT_EQ(o.world.max_steps, 84);
+  EXPECT_EQ(o.dims.obs_dim, sim::kSelfDim + 7 * sim::kRowDim);  // self + 2 robots + 5 peds
+  EXPECT_EQ(o.dims.joint_dim, sim::kJointDim);
+  EXPECT_FALSE(o.attention);
+  EXPECT_TRUE(o.intrinsic_enabled);
+  EXPECT_DOUBLE_EQ(o.sac.gamma_step, std::pow(0.99, 0.25));
+  EXPECT_DOUBLE_EQ(o.sac.reward_scale, 1.0);
+  EXPECT_DOUBLE_EQ(o.sac.intrinsic_coef, 1.0);
+  EXPECT_DOUBLE_EQ(o.sac.initial_alpha, 0.01);
+  EXPECT_DOUBLE_EQ(o.sac.tau, 0.005);
+  EXPECT_TRUE(o.sac.entropy_in_reward);
+  EXPECT_EQ(o.sac.actor_hidden, (std::vector<int>{256, 256}));
+  EXPECT_EQ(o.actor.encoder.obs_dim, o.dims.obs_dim);
+  EXPECT_EQ(o.intrinsic.rnd.sizes, (std::vector<int>{sim::kJointDim, 128, 16}));
+  EXPECT_EQ(o.intrinsic.embed.sizes, (std::vector<int>{sim::kJointDim, 128, 128, 128, 16}));
+  EXPECT_EQ(o.intrinsic.inverse.sizes, (std::vector<int>{32, 128, 128, 128, 6}));
+  EXPECT_TRUE(o.intrinsic.rnd.layer_norm);
+  EXPECT_FALSE(o.intrinsic.orthogonal_init);
+  EXPECT_FALSE(o.intrinsic.rnd_mse_loss);
+  EXPECT_DOUBLE_EQ(o.intrinsic.alpha, 0.5);
+  EXPECT_DOUBLE_EQ(o.intrinsic.lambda, 0.1);
+  EXPECT_DOUBLE_EQ(o.intrinsic.beta_init, 0.01);
+  EXPECT_DOUBLE_EQ(o.intrinsic.target_joint_entropy, -6.0);
+  EXPECT_TRUE(o.intrinsic.terms.novelty && o.intrinsic.terms.bonus && o.intrinsic.terms.entropy);
+  // kappa_s(0) = 0.2 / 5001^0.78, kappa_f(0) = 0.2 / 2001^0.95, base 5e-4.
+  EXPECT_DOUBLE_EQ(o.slow.LearningRate(0), 0.2 / std::pow(5001.0, 0.78) + 5e-4);
+  EXPECT_DOUBLE_EQ(o.fast.LearningRate(10), 0.2 / std::pow(2011.0, 0.95) + 5e-4);
+  EXPECT_EQ(o.warmup_episodes, 10);
+  EXPECT_EQ(o.ac_batch, 256);
+  EXPECT_TRUE(o.ac_trajectory_uniform);
+  EXPECT_FALSE(o.timeouts_terminal);
+  EXPECT_EQ(o.ac_replay_capacity, 200000);
+  EXPECT_EQ(o.intrinsic_updates_per_step, 1);
+  EXPECT_EQ(o.intrinsic_batch, 256);
+}
+
+TEST(Options, ReferenceConfigMapsToSpecNumbers) {
+  const TrainOptions o = Map(Load("reference.pbtxt"));
+  EXPECT_EQ(o.world.profile, sim::Profile::kReference);
+  EXPECT_EQ(o.world.max_steps, 81);
+  EXPECT_DOUBLE_EQ(o.sac.gamma_step, 0.99);
+  EXPECT_DOUBLE_EQ(o.sac.reward_scale, 10.0);
+  EXPECT_DOUBLE_EQ(o.sac.intrinsic_coef, 0.1);
+  EXPECT_DOUBLE_EQ(o.sac.initial_alpha, 1.0);
+  EXPECT_FALSE(o.ac_trajectory_uniform);
+  EXPECT_TRUE(o.timeouts_terminal);
+  EXPECT_TRUE(o.intrinsic.orthogonal_init);
+  EXPECT_TRUE(o.intrinsic.rnd_mse_loss);
+  EXPECT_FALSE(o.intrinsic.rnd.layer_norm);
+  EXPECT_EQ(o.intrinsic.rnd.sizes, (std::vector<int>{sim::kJointDim, 128, 128, 128, 128, 16}));
+  EXPECT_EQ(o.intrinsic.embed.sizes, (std::vector<int>{sim::kJointDim, 128, 128, 16}));
+  EXPECT_EQ(o.intrinsic.inverse.sizes, (std::vector<int>{32, 128, 128, 6}));
+  EXPECT_DOUBLE_EQ(o.slow.base, 5e-10);
+  EXPECT_DOUBLE_EQ(o.fast.base, 5e-10);
+}
+
+TEST(Options, AlgorithmsAndAblations) {
+  proto::RunConfig c = Load("paper.pbtxt");
+  c.set_algorithm(proto::RunConfig::MR_SAC);
+  TrainOptions o = Map(c);
+  EXPECT_FALSE(o.intrinsic_enabled);
+  EXPECT_FALSE(o.sac.entropy_in_reward);
+
+  c.set_algorithm(proto::RunConfig::CEMRRL_ATT);
+  o = Map(c);
+  EXPECT_TRUE(o.attention && o.sac.attention && o.actor.encoder.attention);
+  EXPECT_EQ(o.dims.att_rows, 7);  // 2 robots + 5 pedestrians
+  EXPECT_EQ(o.dims.obs_dim, sim::kSelfDim + 7 * sim::kRowDim);
+  EXPECT_EQ(o.sac.attention_shape.model_dim, 64);
+
+  c.set_algorithm(proto::RunConfig::CEMRRL);
+  c.set_ablation(proto::RunConfig::EB_PE);
+  o = Map(c);
+  EXPECT_FALSE(o.intrinsic.terms.novelty);
+  EXPECT_TRUE(o.intrinsic.terms.bonus && o.intrinsic.terms.entropy);
+  c.set_ablation(proto::RunConfig::NF_PE);
+  o = Map(c);
+  EXPECT_FALSE(o.intrinsic.terms.bonus);
+  c.set_ablation(proto::RunConfig::NF_EB);
+  o = Map(c);
+  EXPECT_FALSE(o.intrinsic.terms.entropy);
+  EXPECT_FALSE(o.sac.entropy_in_reward);  // the temperature returns to the SAC losses
+}
+
+TEST(Options, NearestPedestriansSetsTheMlpView) {
+  proto::RunConfig c = Load("paper.pbtxt");
+  c.mutable_networks()->set_nearest_pedestrians(3);
+  const TrainOptions o = Map(c);
+  EXPECT_EQ(o.world.k_nearest, 3);
+  EXPECT_EQ(o.dims.obs_dim, sim::MlpObsDim(3));
+}
+
+void ExpectError(const proto::RunConfig& c, const std::string& field) {
+  Result<TrainOptions> o = MakeTrainOptions(c);
+  ASSERT_FALSE(o.ok()) << field;
+  EXPECT_EQ(o.status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(o.status().message().find(field), std::string::npos) << o.status().ToString();
+}
+
+TEST(Options, ErrorsNameTheField) {
+  const proto::RunConfig base = Load("paper.pbtxt");
+  proto::RunConfig c = base;
+  c.set_scenario("circle_crossing(humans=x)");
+  ExpectError(c, "scenario");
+  c = base;
+  c.set_profile(proto::RunConfig::REFERENCE);  // scenario says profile=paper
+  ExpectError(c, "profile");
+  c = base;
+  c.set_algorithm(proto::RunConfig::MR_SAC);
+  c.set_ablation(proto::RunConfig::NF_PE);
+  ExpectError(c, "ablation");
+  c = base;
+  c.mutable_sac()->set_batch_size(0);
+  ExpectError(c, "sac.batch_size");
+  c = base;
+  c.mutable_networks()->set_log_std_max(3);
+  ExpectError(c, "log_std");
+}
+
+}  // namespace
+}  // namespace cemrrl::learner
