@@ -1,8 +1,8 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- CEMRRL default Cyclone DDS 0.10.2 configuration: everything stays on this host.
      Element names checked against /usr/include/dds/ddsi/ddsi_cfgelems.h (0.10.2).
-     Used by every CEMRRL process and test unless --dds-config / CEMRRL_DDS_CONFIG names
-     another file; for ddsperf: CYCLONEDDS_URI=file://$PWD/deploy/cyclonedds/loopback.xml -->
+     Compiled into cemrrl_idl and used by every process and test unless CEMRRL_DDS_CONFIG
+     (or ParticipantOptions.config) names another file. For ddsperf: CYCLONEDDS_URI=file://$PWD/deploy/cyclonedds/loopback.xml -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
     <General>

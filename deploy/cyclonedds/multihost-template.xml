@@ -2,10 +2,10 @@
 <!-- CEMRRL multi-host Cyclone DDS 0.10.2 template: unicast only, named peers.
      Cyclone expands ${VAR} from the environment, so one file serves every host:
        CEMRRL_DDS_IFACE_ADDR  address of this host's interface on the cluster network
-       CEMRRL_DDS_PEER_1..3   addresses (or host names) of the other hosts
-     Add or remove <Peer> lines to match the cluster. Use with
-       cemrrl ... --dds-config deploy/cyclonedds/multihost-template.xml
-     or CEMRRL_DDS_CONFIG=... (CYCLONEDDS_URI=file://... for ddsperf). -->
+       CEMRRL_DDS_PEER_1..3   addresses (or host names) of the other hosts (unset: this host)
+     Add or remove <Peer> lines to match the cluster. Select it with
+       CEMRRL_DDS_CONFIG=deploy/cyclonedds/multihost-template.xml (ParticipantOptions.config)
+     or, for ddsperf, CYCLONEDDS_URI=file://$PWD/deploy/cyclonedds/multihost-template.xml -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
     <General>
@@ -22,9 +22,9 @@
       <MaxAutoParticipantIndex>64</MaxAutoParticipantIndex>
       <Peers>
         <Peer Address="${CEMRRL_DDS_IFACE_ADDR}" />
-        <Peer Address="${CEMRRL_DDS_PEER_1}" />
-        <Peer Address="${CEMRRL_DDS_PEER_2}" />
-        <Peer Address="${CEMRRL_DDS_PEER_3}" />
+        <Peer Address="${CEMRRL_DDS_PEER_1:-${CEMRRL_DDS_IFACE_ADDR}}" />
+        <Peer Address="${CEMRRL_DDS_PEER_2:-${CEMRRL_DDS_IFACE_ADDR}}" />
+        <Peer Address="${CEMRRL_DDS_PEER_3:-${CEMRRL_DDS_IFACE_ADDR}}" />
       </Peers>
     </Discovery>
     <Internal>
