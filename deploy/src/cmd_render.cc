@@ -35,15 +35,21 @@ std::string WithParam(const std::string& spec, const std::string& kv) {
   return spec.substr(0, close) + (empty ? "" : ",") + kv + spec.substr(close);
 }
 
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
 std::string FullSpec(const RenderOptions& o) {
   std::string spec = o.scenario;
   if (o.stop_ped >= 0) {
     spec = WithParam(spec, "stop_ped=" + std::to_string(o.stop_ped));
-    spec = WithParam(spec, "stop_at=" + std::to_string(o.stop_at));
+    spec = WithParam(spec, "stop_at=" + Num(o.stop_at));
   }
   if (o.reverse_ped >= 0) {
     spec = WithParam(spec, "reverse_ped=" + std::to_string(o.reverse_ped));
-    spec = WithParam(spec, "reverse_at=" + std::to_string(o.reverse_at));
+    spec = WithParam(spec, "reverse_at=" + Num(o.reverse_at));
   }
   return spec;
 }
