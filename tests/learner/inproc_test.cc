@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <functional>
+#include <map>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -163,6 +166,83 @@ TEST(InProcessTrainer, LearnsTinyTask) {
   std::cout << "seed " << seed << ": mean return first " << window << " = " << first
             << ", last " << window << " = " << last << "\n";
   EXPECT_GT(last, first + 10.0);
+}
+
+}  // namespace
+}  // namespace cemrrl::learner
+
+namespace cemrrl::learner {
+namespace {
+
+// Everything a checkpoint holds, captured in memory through the trainer's visitors.
+struct Saved {
+  std::map<std::string, std::vector<float>> values, m, v;
+  std::map<std::string, int64_t> adam_steps, counters;
+  std::map<std::string, Rng::Snapshot> rngs;
+  std::vector<float> log_beta;
+};
+
+void VisitNets(InProcessTrainer* t,
+               const std::function<void(const std::string&, nn::ParamBuffer<float>*,
+                                        nn::Adam<float>*)>& visit) {
+  t->ac().sac().VisitState(visit);
+  if (t->intrinsic().reward()) t->intrinsic().reward()->VisitState(visit);
+}
+
+Saved Save(InProcessTrainer* t) {
+  Saved s;
+  VisitNets(t, [&](const std::string& n, nn::ParamBuffer<float>* p, nn::Adam<float>* a) {
+    s.values[n].assign(p->values().data(), p->values().data() + p->size());
+    if (a) {
+      s.m[n].assign(a->m().data(), a->m().data() + a->m().size());
+      s.v[n].assign(a->v().data(), a->v().data() + a->v().size());
+      s.adam_steps[n] = a->step();
+    }
+  });
+  const nn::Vector<float>& lb = t->intrinsic().reward()->log_beta();
+  s.log_beta.assign(lb.data(), lb.data() + lb.size());
+  t->VisitRngs([&](const std::string& n, Rng* r) { s.rngs[n] = r->snapshot(); });
+  t->VisitCounters([&](const std::string& n, int64_t* c) { s.counters[n] = *c; });
+  return s;
+}
+
+void Restore(const Saved& s, InProcessTrainer* t) {
+  VisitNets(t, [&](const std::string& n, nn::ParamBuffer<float>* p, nn::Adam<float>* a) {
+    std::copy(s.values.at(n).begin(), s.values.at(n).end(), p->values().data());
+    if (a) {
+      std::copy(s.m.at(n).begin(), s.m.at(n).end(), a->m().data());
+      std::copy(s.v.at(n).begin(), s.v.at(n).end(), a->v().data());
+      a->set_step(s.adam_steps.at(n));
+    }
+  });
+  std::copy(s.log_beta.begin(), s.log_beta.end(), t->intrinsic().reward()->log_beta().data());
+  t->VisitRngs([&](const std::string& n, Rng* r) { r->restore(s.rngs.at(n)); });
+  t->VisitCounters([&](const std::string& n, int64_t* c) { *c = s.counters.at(n); });
+  ASSERT_TRUE(t->AfterRestore().ok());
+}
+
+TEST(InProcessTrainer, RestoredStateReplaysTheNextEpisode) {
+  const proto::RunConfig config = SmallConfig(9);
+  std::unique_ptr<InProcessTrainer> a = MakeTrainer(config);
+  a->Run(4);
+  const Saved saved = Save(a.get());
+  std::vector<EpisodeReport> next;
+  a->Run(1, [&](const EpisodeReport& r) { next.push_back(r); });
+
+  // A fresh trainer with a different seed, restored: its next episode (played with the
+  // restored weights, env and noise RNGs) is the uninterrupted run's, bit for bit.
+  std::unique_ptr<InProcessTrainer> b = MakeTrainer(SmallConfig(99));
+  b->Run(2);
+  Restore(saved, b.get());
+  std::vector<EpisodeReport> again;
+  b->Run(1, [&](const EpisodeReport& r) { again.push_back(r); });
+  ASSERT_EQ(next.size(), 1u);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].episode, next[0].episode);
+  EXPECT_EQ(again[0].policy_version, next[0].policy_version);
+  EXPECT_EQ(again[0].steps, next[0].steps);
+  EXPECT_EQ(again[0].ext_return, next[0].ext_return);
+  EXPECT_EQ(b->ac().Weights().fingerprint, a->ac().Weights().fingerprint);
 }
 
 }  // namespace
