@@ -94,6 +94,7 @@ void FromC(const cemrrl_dds_Trajectory& c, TrajectoryMsg* m) {
   m->steps.resize(c.steps._length);
   for (uint32_t i = 0; i < c.steps._length; ++i) FromC(c.steps._buffer[i], &m->steps[i]);
   Assign(c.r_int, &m->r_int);
+  m->beta = c.beta;
 }
 
 void FromC(const cemrrl_dds_PolicyWeights& c, PolicyWeightsMsg* m) {
@@ -132,6 +133,8 @@ void FromC(const cemrrl_dds_Status& c, StatusMsg* m) {
   std::copy(std::begin(c.rejects), std::end(c.rejects), m->rejects.by_cause.begin());
   m->steps_per_s = c.steps_per_s;
   m->updates_per_s = c.updates_per_s;
+  m->episodes = c.episodes;
+  m->dropped_episodes = c.dropped_episodes;
 }
 
 Status Write(dds_entity_t writer, const void* sample, const char* topic) {
@@ -207,6 +210,7 @@ Status WriteSample(dds_entity_t writer, const TrajectoryMsg& m) {
   const auto n = static_cast<uint32_t>(steps.size());
   c.steps = dds_sequence_cemrrl_dds_Step{n, n, steps.data(), false};
   c.r_int = View(m.r_int);
+  c.beta = m.beta;
   return Write(writer, &c, TopicTraits<TrajectoryMsg>::kName);
 }
 
@@ -252,6 +256,8 @@ Status WriteSample(dds_entity_t writer, const StatusMsg& m) {
   std::copy(m.rejects.by_cause.begin(), m.rejects.by_cause.end(), std::begin(c.rejects));
   c.steps_per_s = m.steps_per_s;
   c.updates_per_s = m.updates_per_s;
+  c.episodes = m.episodes;
+  c.dropped_episodes = m.dropped_episodes;
   return Write(writer, &c, TopicTraits<StatusMsg>::kName);
 }
 

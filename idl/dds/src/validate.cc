@@ -121,6 +121,9 @@ std::optional<Rejection> Check(const TrajectoryMsg& msg, const ExpectedLayout& l
       return v;
     }
   }
+  if (!std::isfinite(msg.beta)) {
+    return Fail(RejectCause::kNonFinite, "beta = " + std::to_string(msg.beta));
+  }
   return CheckFinite(msg.r_int, "r_int");
 }
 

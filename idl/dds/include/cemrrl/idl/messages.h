@@ -53,6 +53,7 @@ struct TrajectoryMsg {
   uint64_t intrinsic_version = 0;
   std::vector<StepMsg> steps;
   std::vector<float> r_int;  // [step], aligned with steps
+  double beta = 0.0;         // beta after the episode's last fast update (CEMRRL actor loss)
   bool operator==(const TrajectoryMsg&) const = default;
 };
 
@@ -113,6 +114,8 @@ struct StatusMsg {
   RejectCounters rejects;
   float steps_per_s = 0.0f;
   float updates_per_s = 0.0f;
+  uint64_t episodes = 0;          // episodes produced (actor) / ingested (learner)
+  uint64_t dropped_episodes = 0;  // dropped whole: a missing / out-of-order step, or backlog
   bool operator==(const StatusMsg&) const = default;
 };
 
