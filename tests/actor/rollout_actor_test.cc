@@ -1,5 +1,5 @@
-// RolloutActor: step records, episode bookkeeping, seeding, and the double-buffered weight
-// swap at episode boundaries.
+// RolloutActor: step records, episode bookkeeping, seeding, the double-buffered weight swap
+// at episode boundaries; EvaluatePolicy (deterministic test episodes).
 #include "cemrrl/actor/rollout_actor.h"
 
 #include <gtest/gtest.h>
@@ -7,6 +7,8 @@
 #include <cmath>
 #include <vector>
 
+#include "cemrrl/actor/evaluate.h"
+#include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/observation.h"
 #include "cemrrl/sim/scenario.h"
 
@@ -194,6 +196,44 @@ TEST(RolloutActor, EnvsAreSeededIndependentlyAndRestartReplaysTheRng) {
   ASSERT_EQ(next.steps.size(), again.steps.size());
   EXPECT_EQ(next.steps.front().obs, again.steps.front().obs);
   EXPECT_EQ(next.steps.back().action, again.steps.back().action);
+}
+
+}  // namespace
+}  // namespace cemrrl::actor
+
+
+namespace cemrrl::actor {
+namespace {
+
+TEST(EvaluatePolicy, DeterministicAndRejectsForeignWeights) {
+  const ActorOptions o = MakeOptions();
+  nn::Policy init(o.policy, 3);
+  nn::PolicyWeights w = ConstantWeights(o, 1, 0.0f);
+  for (auto& r : w.robots) r.assign(init.values().begin(), init.values().end());
+  const uint64_t seed = sim::EvalSeed(o.model.num_humans);
+  Result<std::vector<sim::EpisodeMetrics>> a = EvaluatePolicy(o.model, o.policy, w, 3, seed);
+  Result<std::vector<sim::EpisodeMetrics>> b = EvaluatePolicy(o.model, o.policy, w, 3, seed);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  ASSERT_EQ(a->size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NE((*a)[k].outcome, sim::Outcome::kRunning);
+    EXPECT_EQ((*a)[k].ext_return, (*b)[k].ext_return);
+  }
+  w.fingerprint ^= 7;
+  EXPECT_FALSE(EvaluatePolicy(o.model, o.policy, w, 1, seed).ok());
+}
+
+TEST(EvaluatePolicy, AttentionPolicyRunsWithMorePedestrians) {
+  const ActorOptions o = MakeOptions(/*attention=*/true);
+  nn::Policy init(o.policy, 3);
+  nn::PolicyWeights w = ConstantWeights(o, 1, 0.0f);
+  for (auto& r : w.robots) r.assign(init.values().begin(), init.values().end());
+  sim::WorldModel more = o.model;
+  more.num_humans = 4;  // trained with 2
+  EXPECT_EQ(PolicyConfigFor(o.policy, more).encoder.rows, 6);
+  Result<std::vector<sim::EpisodeMetrics>> r = EvaluatePolicy(more, o.policy, w, 2, 5);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->size(), 2u);
 }
 
 }  // namespace
