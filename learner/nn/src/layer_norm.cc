@@ -29,7 +29,11 @@ void LayerNorm<T>::Forward(const ParamBuffer<T>& p, const ConstMatrixRef<T>& x, 
   const T inv_f = T(1) / static_cast<T>(features_);
   cache->xhat.resize(features_, n);
   cache->rstd.resize(n);
-  // Per sample: mean, biased variance, xhat = (x - mean) * rstd.
+  const ConstMatrixMap<T> gain = p.value(gain_);
+  const ConstMatrixMap<T> bias = p.value(bias_);
+  if (y->data() != x.data()) y->resize(features_, n);
+  // Per sample, while its column is in L1: mean, biased variance, xhat = (x - mean) * rstd,
+  // y = gain * xhat + bias (x is fully read before y's column is written, so y may alias x).
   for (Eigen::Index j = 0; j < n; ++j) {
     const T mean = x.col(j).sum() * inv_f;
     cache->xhat.col(j) = x.col(j).array() - mean;
@@ -37,13 +41,8 @@ void LayerNorm<T>::Forward(const ParamBuffer<T>& p, const ConstMatrixRef<T>& x, 
     const T rstd = T(1) / std::sqrt(var + static_cast<T>(kLayerNormEps));
     cache->rstd(j) = rstd;
     cache->xhat.col(j) *= rstd;
+    y->col(j).array() = gain.col(0).array() * cache->xhat.col(j).array() + bias.col(0).array();
   }
-  const ConstMatrixMap<T> gain = p.value(gain_);
-  const ConstMatrixMap<T> bias = p.value(bias_);
-  y->resize(features_, n);
-  // y = gain * xhat + bias
-  y->array() = (cache->xhat.array().colwise() * gain.col(0).array()).colwise() +
-               bias.col(0).array();
 }
 
 template <typename T>
@@ -51,17 +50,23 @@ void LayerNorm<T>::Backward(ParamBuffer<T>* p, const LayerNormCache<T>& cache,
                             const ConstMatrixRef<T>& dy, Matrix<T>* dx, GradMode mode) const {
   const Eigen::Index n = dy.cols();
   CEMRRL_CHECK(dy.rows() == features_ && cache.xhat.cols() == n);
-  if (WantParamGrads(mode)) {
-    p->grad(gain_).col(0).noalias() += (dy.array() * cache.xhat.array()).matrix().rowwise().sum();
-    p->grad(bias_).col(0).noalias() += dy.rowwise().sum();
-  }
-  if (!WantInputGrad(mode)) return;
-  CEMRRL_CHECK(dx != nullptr);
+  const bool param_grads = WantParamGrads(mode);
+  const bool input_grad = WantInputGrad(mode);
+  CEMRRL_CHECK(!input_grad || dx != nullptr);
   const ConstMatrixMap<T> gain = std::as_const(*p).value(gain_);
+  MatrixMap<T> d_gain = p->grad(gain_);
+  MatrixMap<T> d_bias = p->grad(bias_);
   const T inv_f = T(1) / static_cast<T>(features_);
-  if (dx->data() != dy.data()) dx->resize(features_, n);
-  // dx = rstd * (g - mean(g) - xhat * mean(g * xhat)), g = dy * gain, per sample.
+  if (input_grad && dx->data() != dy.data()) dx->resize(features_, n);
+  // Per sample (one pass over each column, dy read before dx may overwrite it):
+  //   d gain += dy * xhat, d bias += dy,
+  //   dx = rstd * (g - mean(g) - xhat * mean(g * xhat)), g = dy * gain.
   for (Eigen::Index j = 0; j < n; ++j) {
+    if (param_grads) {
+      d_gain.col(0).array() += dy.col(j).array() * cache.xhat.col(j).array();
+      d_bias.col(0) += dy.col(j);
+    }
+    if (!input_grad) continue;
     const T m1 = (dy.col(j).array() * gain.col(0).array()).sum() * inv_f;
     const T m2 =
         (dy.col(j).array() * gain.col(0).array() * cache.xhat.col(j).array()).sum() * inv_f;
