@@ -10,6 +10,18 @@
 
 #include "grad_check.h"
 
+// Counts malloc calls while g_count_mallocs is set (glibc: interpose malloc, forward to
+// __libc_malloc). Eigen and operator new both end in malloc.
+extern "C" void* __libc_malloc(size_t size);
+namespace {
+bool g_count_mallocs = false;
+long g_mallocs = 0;
+}  // namespace
+extern "C" void* malloc(size_t size) {
+  if (g_count_mallocs) ++g_mallocs;
+  return __libc_malloc(size);
+}
+
 namespace cemrrl::nn {
 namespace {
 
@@ -83,6 +95,24 @@ TEST(Policy, StochasticLogProbMatchesTheHead) {
   // E[u] = mu (stochastic, 4 sigma of the sample mean)
   const double sigma = std::exp(std::clamp<double>(trunk(2, 0), -20, 2));
   EXPECT_NEAR(mean0, trunk(0, 0), 4 * sigma / std::sqrt(n));
+}
+
+// MLP policy only: the attention encoder still allocates a few small buffers per call.
+TEST(Policy, MlpActDoesNotAllocateAfterTheFirstCall) {
+  ActorConfig paper;  // 79 -> 256 -> 256 -> 4
+  paper.encoder.obs_dim = 79;
+  for (const ActorConfig& config : {MlpActor(), paper}) {
+    Policy policy(config, 1);
+    const std::vector<float> obs = RandomObs(policy.obs_dim(), 2);
+    Rng rng(3);
+    float action[2], log_prob = 0;
+    policy.Act(obs, &rng, false, action, &log_prob);
+    g_mallocs = 0;
+    g_count_mallocs = true;
+    for (int t = 0; t < 10; ++t) policy.Act(obs, &rng, t % 2 == 0, action, &log_prob);
+    g_count_mallocs = false;
+    EXPECT_EQ(g_mallocs, 0) << "obs_dim " << config.encoder.obs_dim;
+  }
 }
 
 TEST(Policy, LoadValuesCopiesWeightsAndChecksFingerprint) {
