@@ -1,6 +1,7 @@
 #include "cemrrl/learner/intrinsic_learner.h"
 
 #include <chrono>
+#include <utility>
 
 #include "cemrrl/base/check.h"
 
@@ -29,22 +30,24 @@ double IntrinsicLearner::beta() const { return reward_ ? reward_->beta() : 0.0; 
 
 bool IntrinsicLearner::Ingest(const StepInfo& info, const Step& step, ScoredEpisode* out) {
   // Streaming order: one episode at a time, steps 0, 1, 2, ... (the episodic matrix C_t
-  // only makes sense in order).
+  // only makes sense in order). A gap or a foreign step is dropped and counted, never fatal
+  // (a transport may lose samples); a new step 0 abandons the open episode.
   if (info.t == 0) {
-    CEMRRL_CHECK_MSG(!open_, "episode %llu started before the open one ended",
-                     static_cast<unsigned long long>(info.episode));
+    if (open_) ++counters_.abandoned_episodes;
     open_ = true;
     open_info_ = info;
-    open_steps_.clear();
+    open_len_ = 0;
     if (reward_) reward_->BeginEpisode();
-  } else {
-    CEMRRL_CHECK_MSG(open_ && info.episode == open_info_.episode &&
-                         info.t == static_cast<int>(open_steps_.size()),
-                     "out-of-order step t=%d of episode %llu", info.t,
-                     static_cast<unsigned long long>(info.episode));
+  } else if (!open_ || info.episode != open_info_.episode || info.actor != open_info_.actor ||
+             info.env != open_info_.env || info.t != static_cast<int>(open_len_)) {
+    ++counters_.rejected_steps;
+    return false;
   }
-  open_steps_.push_back(step);
-  Step& s = open_steps_.back();
+  // Reuse the slot's vectors (no allocation once the buffers have grown).
+  if (open_steps_.size() <= open_len_) open_steps_.emplace_back();
+  open_steps_[open_len_] = step;
+  ++open_len_;
+  Step& s = open_steps_[open_len_ - 1];
   ++counters_.steps;
 
   if (reward_) {
@@ -84,9 +87,9 @@ void IntrinsicLearner::UpdateOnce(double lr) {
 
 void IntrinsicLearner::Finish(ScoredEpisode* out) {
   open_ = false;
-  const size_t len = open_steps_.size();
+  const size_t len = open_len_;
   double sum = 0.0;
-  for (const Step& s : open_steps_) sum += s.r_int;
+  for (size_t i = 0; i < len; ++i) sum += open_steps_[i].r_int;
   if (replay_) {
     // The episode joins the fast learner's own replay only once complete.
     records_.resize(len * layout_.size);
@@ -99,7 +102,9 @@ void IntrinsicLearner::Finish(ScoredEpisode* out) {
   ++counters_.episodes;
   ++completed_since_start_;
   out->first = open_info_;
-  out->steps.swap(open_steps_);
+  // Hand the steps over by swapping vectors, so both sides keep their capacity.
+  out->steps.resize(len);
+  for (size_t i = 0; i < len; ++i) std::swap(out->steps[i], open_steps_[i]);
   out->beta = beta();
   out->intrinsic_updates = counters_.updates;
   out->mean_r_int = len > 0 ? sum / static_cast<double>(len) : 0.0;

@@ -29,6 +29,7 @@ struct ScoredEpisode {
 // Running figures for progress lines and the benchmark.
 struct IntrinsicCounters {
   int64_t steps = 0, updates = 0, episodes = 0;
+  int64_t rejected_steps = 0, abandoned_episodes = 0;  // out-of-order input (dropped)
   double score_seconds = 0, update_seconds = 0;
   IntrinsicStats last;  // stats of the last update
 };
@@ -39,7 +40,7 @@ class IntrinsicLearner {
 
   bool enabled() const { return reward_ != nullptr; }
   // Ingests step info.t of the current episode (t == 0 starts one; steps must come in order,
-  // one episode at a time, CHECKed). Scores r_int (joint log-prob = sum of the 3 behaviour
+  // one episode at a time: other steps are dropped and counted). Scores r_int (joint log-prob = sum of the 3 behaviour
   // log-probs), then runs the fast updates at lr = FastSchedule(info.policy_version) unless
   // fewer than warmup_episodes episodes were completed by this object. On the episode's last step
   // (terminated or truncated) inserts it into the replay, fills *out and returns true.
@@ -67,7 +68,8 @@ class IntrinsicLearner {
   int64_t completed_since_start_ = 0;  // warm-up counter (not restored: replay re-warms)
   StepInfo open_info_;
   bool open_ = false;
-  std::vector<Step> open_steps_;
+  std::vector<Step> open_steps_;  // [0, open_len_) used; longer: reusable buffers
+  size_t open_len_ = 0;
   std::vector<float> records_;
   // Batch scratch.
   std::vector<size_t> slots_;
