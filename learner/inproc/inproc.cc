@@ -50,7 +50,6 @@ InProcessTrainer::InProcessTrainer(const TrainOptions& options)
 }
 
 int64_t InProcessTrainer::Run(int64_t episodes, const EpisodeCallback& on_episode) {
-  stop_.store(false);
   int64_t done = 0;
   while (done < episodes && !stop_.load()) {
     const EpisodeReport report = RunEpisode();

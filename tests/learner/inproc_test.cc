@@ -121,6 +121,10 @@ TEST(InProcessTrainer, StopRequestEndsRunAtEpisodeBoundary) {
   });
   EXPECT_EQ(ran, 2);
   EXPECT_EQ(t->counters().episodes, 2);
+  EXPECT_EQ(t->Run(3), 0);  // still stopped
+  t->ClearStop();
+  EXPECT_EQ(t->Run(3), 3);
+  EXPECT_EQ(t->counters().episodes, 5);
 }
 
 TEST(InProcessTrainer, CreateRejectsBadConfigNamingTheField) {

@@ -58,8 +58,10 @@ class InProcessTrainer {
   // Runs `episodes` more episodes (or until RequestStop), calling on_episode after each.
   // Returns the number of episodes run. Stops only at episode boundaries.
   int64_t Run(int64_t episodes, const EpisodeCallback& on_episode = {});
-  // Thread- and signal-safe: the current Run returns after the episode in progress.
+  // Thread- and signal-safe: the current Run (and any later one, until ClearStop) returns
+  // after the episode in progress.
   void RequestStop() { stop_.store(true); }
+  void ClearStop() { stop_.store(false); }
   bool stop_requested() const { return stop_.load(); }
 
   const TrainOptions& options() const { return options_; }
