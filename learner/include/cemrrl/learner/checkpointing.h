@@ -1,0 +1,57 @@
+// Checkpoints of a training run (idl/proto/checkpoint.proto): every network, optimizer
+// moments and step, SAC temperatures, log beta, every RNG and counter, and the config.
+// Decoupled from the trainer type (cemrrl_learner does not depend on actor/): the trainer
+// is seen through TrainerViews; ViewsOf(trainer) builds them for InProcessTrainer.
+// Replay contents are not saved (the trainer's design: a resumed run re-warms its buffers).
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/base/rng.h"
+#include "cemrrl/learner/ac_learner.h"
+#include "cemrrl/learner/intrinsic_learner.h"
+#include "cemrrl/nn/experience.h"
+#include "cemrrl/nn/policy.h"
+#include "cemrrl/proto/checkpoint.pb.h"
+
+namespace cemrrl::learner {
+
+using RngVisitor = std::function<void(const std::string& name, Rng* rng)>;
+using CounterVisitor = std::function<void(const std::string& name, int64_t* value)>;
+
+// Everything a checkpoint captures, by reference into a live trainer.
+struct TrainerViews {
+  ActorCriticLearner* ac = nullptr;
+  IntrinsicLearner* intrinsic = nullptr;
+  std::function<void(const RngVisitor&)> visit_rngs;
+  std::function<void(const CounterVisitor&)> visit_counters;
+};
+
+// Views of any trainer with ac(), intrinsic(), VisitRngs(), VisitCounters().
+template <typename Trainer>
+TrainerViews ViewsOf(Trainer& t) {
+  return {&t.ac(), &t.intrinsic(),
+          [&t](const RngVisitor& v) { t.VisitRngs(v); },
+          [&t](const CounterVisitor& v) { t.VisitCounters(v); }};
+}
+
+// The whole state as a Checkpoint (role "inproc", created_unix_ms now).
+proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunConfig& config);
+
+// Overwrites the trainer's state. The trainer must have been built from a config with the
+// same architecture: a missing block, a size or fingerprint mismatch -> FailedPrecondition
+// naming the block; nothing is half-restored for networks (all checked first). The caller
+// then calls the trainer's AfterRestore().
+Status RestoreCheckpoint(const proto::Checkpoint& checkpoint, const TrainerViews& views);
+
+// The three actors' weights ("robot<i>.actor") for policies of `config`; version = the
+// checkpoint's ac_updates. FailedPrecondition on a missing block or a fingerprint mismatch.
+Result<nn::PolicyWeights> PolicyWeightsFromCheckpoint(const proto::Checkpoint& checkpoint,
+                                                      const nn::ActorConfig& config);
+
+// Counter `name` as saved (Scalar "counter/<name>"), or -1 when absent.
+int64_t CheckpointCounter(const proto::Checkpoint& checkpoint, const std::string& name);
+
+}  // namespace cemrrl::learner

@@ -1,0 +1,179 @@
+// Checkpoint capture / restore: a flat list of named parameter blocks (values + optional
+// Adam), named RNG snapshots and named counters, so that adding a network to a learner
+// only requires it to appear in that learner's VisitState.
+#include "cemrrl/learner/checkpointing.h"
+
+#include <chrono>
+#include <map>
+#include <vector>
+
+#include "cemrrl/idl/checkpoint.h"
+
+namespace cemrrl::learner {
+namespace {
+
+struct Block {
+  std::string name;
+  nn::Vector<float>* values;
+  uint64_t fingerprint;
+  nn::Adam<float>* adam;  // null for tracked-only blocks (target critics, frozen RND)
+};
+
+std::vector<Block> Blocks(const TrainerViews& v) {
+  std::vector<Block> out;
+  v.ac->sac().VisitState([&](const std::string& name, nn::ParamBuffer<float>* p,
+                             nn::Adam<float>* adam) {
+    out.push_back({name, &p->values(), p->fingerprint(), adam});
+  });
+  if (IntrinsicReward* r = v.intrinsic->reward()) {
+    r->VisitState([&](const std::string& name, nn::ParamBuffer<float>* p, nn::Adam<float>* adam) {
+      out.push_back({"intrinsic." + name, &p->values(), p->fingerprint(), adam});
+    });
+    out.push_back({"intrinsic.log_beta", &r->log_beta(), 0, &r->beta_adam()});
+  }
+  return out;
+}
+
+template <typename Repeated>
+void Assign(const nn::Vector<float>& v, Repeated* out) {
+  out->Assign(v.data(), v.data() + v.size());
+}
+
+template <typename Repeated>
+void CopyTo(const Repeated& in, nn::Vector<float>* v) {
+  for (int i = 0; i < in.size(); ++i) (*v)[i] = in.Get(i);
+}
+
+// Checks every block exists with the right sizes and fingerprint before anything is touched.
+Status CheckBlocks(const std::vector<Block>& blocks,
+                   const std::map<std::string, const proto::NetworkParams*>& nets,
+                   const std::map<std::string, const proto::AdamState*>& adams) {
+  for (const Block& b : blocks) {
+    const auto n = nets.find(b.name);
+    if (n == nets.end()) return FailedPrecondition("checkpoint has no network '" + b.name + "'");
+    if (n->second->fingerprint() != b.fingerprint ||
+        n->second->params_size() != b.values->size()) {
+      return FailedPrecondition("network '" + b.name + "': architecture differs (" +
+                                std::to_string(n->second->params_size()) + " saved values vs " +
+                                std::to_string(b.values->size()) + " in this config)");
+    }
+    if (!b.adam) continue;
+    const auto a = adams.find(b.name);
+    if (a == adams.end()) return FailedPrecondition("checkpoint has no optimizer '" + b.name + "'");
+    if (a->second->m_size() != b.adam->m().size() || a->second->v_size() != b.adam->v().size()) {
+      return FailedPrecondition("optimizer '" + b.name + "': moment sizes differ");
+    }
+  }
+  return OkStatus();
+}
+
+}  // namespace
+
+proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunConfig& config) {
+  proto::Checkpoint ck;
+  ck.set_format_version(idl::kCheckpointFormatVersion);
+  ck.set_role("inproc");
+  *ck.mutable_config() = config;
+  for (const Block& b : Blocks(views)) {
+    proto::NetworkParams* n = ck.add_networks();
+    n->set_name(b.name);
+    n->set_fingerprint(b.fingerprint);
+    Assign(*b.values, n->mutable_params());
+    if (!b.adam) continue;
+    proto::AdamState* a = ck.add_optimizers();
+    a->set_name(b.name);
+    a->set_step(b.adam->step());
+    Assign(b.adam->m(), a->mutable_m());
+    Assign(b.adam->v(), a->mutable_v());
+  }
+  views.visit_rngs([&](const std::string& name, Rng* rng) {
+    *ck.add_rngs() = idl::RngStateToProto(name, rng->snapshot());
+  });
+  views.visit_counters([&](const std::string& name, int64_t* value) {
+    proto::Scalar* s = ck.add_scalars();
+    s->set_name("counter/" + name);
+    s->set_value(static_cast<double>(*value));  // exact below 2^53
+  });
+  proto::Counters* c = ck.mutable_counters();
+  c->set_episodes(CheckpointCounter(ck, "episodes"));
+  c->set_env_steps(CheckpointCounter(ck, "env_steps"));
+  c->set_ac_updates(CheckpointCounter(ck, "ac_updates"));
+  c->set_intrinsic_updates(CheckpointCounter(ck, "intrinsic_updates"));
+  c->set_policy_version(views.ac->updates());
+  ck.set_created_unix_ms(std::chrono::duration_cast<std::chrono::milliseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count());
+  return ck;
+}
+
+Status RestoreCheckpoint(const proto::Checkpoint& ck, const TrainerViews& views) {
+  std::map<std::string, const proto::NetworkParams*> nets;
+  std::map<std::string, const proto::AdamState*> adams;
+  std::map<std::string, const proto::RngState*> rngs;
+  for (const proto::NetworkParams& n : ck.networks()) nets[n.name()] = &n;
+  for (const proto::AdamState& a : ck.optimizers()) adams[a.name()] = &a;
+  for (const proto::RngState& r : ck.rngs()) rngs[r.name()] = &r;
+  const std::vector<Block> blocks = Blocks(views);
+  CEMRRL_RETURN_IF_ERROR(CheckBlocks(blocks, nets, adams));
+  // RNGs and counters are checked before anything is written, too.
+  Status missing;
+  views.visit_rngs([&](const std::string& name, Rng*) {
+    const auto r = rngs.find(name);
+    if (missing.ok() && (r == rngs.end() || !idl::RngStateFromProto(*r->second).ok())) {
+      missing = FailedPrecondition("checkpoint has no valid RNG state '" + name + "'");
+    }
+  });
+  views.visit_counters([&](const std::string& name, int64_t*) {
+    if (missing.ok() && CheckpointCounter(ck, name) < 0) {
+      missing = FailedPrecondition("checkpoint has no counter '" + name + "'");
+    }
+  });
+  CEMRRL_RETURN_IF_ERROR(missing);
+  for (const Block& b : blocks) {
+    CopyTo(nets.at(b.name)->params(), b.values);
+    if (!b.adam) continue;
+    const proto::AdamState& a = *adams.at(b.name);
+    CopyTo(a.m(), &b.adam->m());
+    CopyTo(a.v(), &b.adam->v());
+    b.adam->set_step(a.step());
+  }
+  views.visit_rngs([&](const std::string& name, Rng* rng) {
+    rng->restore(idl::RngStateFromProto(*rngs.at(name)).value());
+  });
+  views.visit_counters(
+      [&](const std::string& name, int64_t* value) { *value = CheckpointCounter(ck, name); });
+  return OkStatus();
+}
+
+Result<nn::PolicyWeights> PolicyWeightsFromCheckpoint(const proto::Checkpoint& ck,
+                                                      const nn::ActorConfig& config) {
+  const nn::Policy probe(config);
+  nn::PolicyWeights w;
+  w.fingerprint = probe.fingerprint();
+  w.version = CheckpointCounter(ck, "ac_updates");
+  for (int r = 0; r < kRobots; ++r) {
+    const std::string name = "robot" + std::to_string(r) + ".actor";
+    const proto::NetworkParams* found = nullptr;
+    for (const proto::NetworkParams& n : ck.networks()) {
+      if (n.name() == name) found = &n;
+    }
+    if (!found) return FailedPrecondition("checkpoint has no network '" + name + "'");
+    if (found->fingerprint() != w.fingerprint ||
+        found->params_size() != static_cast<int>(probe.values().size())) {
+      return FailedPrecondition("network '" + name +
+                                "': architecture differs from the checkpoint's config");
+    }
+    w.robots[r].assign(found->params().begin(), found->params().end());
+  }
+  return w;
+}
+
+int64_t CheckpointCounter(const proto::Checkpoint& ck, const std::string& name) {
+  const std::string key = "counter/" + name;
+  for (const proto::Scalar& s : ck.scalars()) {
+    if (s.name() == key) return static_cast<int64_t>(s.value());
+  }
+  return -1;
+}
+
+}  // namespace cemrrl::learner
