@@ -4,7 +4,8 @@ add_executable(cemrrl ${CEMRRL_CMD_SRCS})
 target_include_directories(cemrrl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cemrrl PRIVATE CLI11::CLI11 cemrrl_logging cemrrl_base)
 # Optional libraries, linked as they come into existence.
-foreach(lib cemrrl_sim cemrrl_nn cemrrl_replay cemrrl_proto cemrrl_idl cemrrl_actor cemrrl_learner)
+foreach(lib cemrrl_sim cemrrl_nn cemrrl_replay cemrrl_proto cemrrl_idl cemrrl_actor cemrrl_learner
+            cemrrl_inproc)
   if(TARGET ${lib})
     target_link_libraries(cemrrl PRIVATE ${lib})
   endif()

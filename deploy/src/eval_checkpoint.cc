@@ -1,11 +1,92 @@
-// Trained-policy evaluation from a checkpoint (issue "Learning in one process").
+// Trained-policy evaluation: the checkpoint's three actors, acting deterministically
+// (a = tanh(mu)) on the observation view they were trained with.
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "cemrrl/idl/checkpoint.h"
+#include "cemrrl/learner/checkpointing.h"
+#include "cemrrl/learner/options.h"
+#include "cemrrl/nn/policy.h"
+#include "cemrrl/sim/observation.h"
 #include "eval_methods.h"
 
 namespace cemrrl::deploy {
+namespace {
+
+const char* MethodName(const proto::RunConfig& c) {
+  if (c.ablation() == proto::RunConfig::EB_PE) return "EB-PE";
+  if (c.ablation() == proto::RunConfig::NF_PE) return "NF-PE";
+  if (c.ablation() == proto::RunConfig::NF_EB) return "NF-EB";
+  switch (c.algorithm()) {
+    case proto::RunConfig::MR_SAC: return "MR-SAC";
+    case proto::RunConfig::CEMRRL_ATT: return "CEMRRL-Att";
+    case proto::RunConfig::MR_SAC_ATT: return "MR-SAC-Att";
+    default: return "CEMRRL";
+  }
+}
+
+// Per-scenario policies: the attention view's row count follows the pedestrian count (the
+// encoder's parameters do not depend on it); the MLP view keeps the trained K nearest.
+struct TrainedPolicy {
+  std::array<std::unique_ptr<nn::Policy>, sim::kNumRobots> robots;
+  bool attention = false;
+  std::vector<float> obs;
+  std::array<float, sim::kActionDim> action{};
+
+  sim::JointAction Act(const sim::Env& env) {
+    sim::JointAction joint{};
+    for (int r = 0; r < sim::kNumRobots; ++r) {
+      if (attention) {
+        env.AttentionObs(r, obs);
+      } else {
+        env.MlpObs(r, obs);
+      }
+      float log_prob = 0;
+      robots[r]->Act(obs, nullptr, /*deterministic=*/true, action, &log_prob);
+      for (int k = 0; k < sim::kActionDim; ++k) joint[r * sim::kActionDim + k] = action[k];
+    }
+    return joint;
+  }
+};
+
+}  // namespace
 
 Result<EvalMethod> CheckpointMethod(const std::string& path) {
-  return Unavailable("--checkpoint '" + path +
-                     "': trained-policy evaluation is not available in this build yet");
+  CEMRRL_ASSIGN_OR_RETURN(proto::Checkpoint read, idl::ReadCheckpoint(path));
+  auto ck = std::make_shared<const proto::Checkpoint>(std::move(read));
+  auto in_file = [path](const Status& s) {
+    return Status(s.code(), "--checkpoint '" + path + "': " + s.message());
+  };
+  Result<learner::TrainOptions> trained = learner::MakeTrainOptions(ck->config());
+  if (!trained.ok()) return in_file(trained.status());
+  // Fail now (not at the first scenario) on a checkpoint whose actors do not fit its config.
+  if (auto w = learner::PolicyWeightsFromCheckpoint(*ck, trained->actor); !w.ok()) {
+    return in_file(w.status());
+  }
+  const learner::TrainOptions opts = *trained;
+  EvalMethod m;
+  m.name = MethodName(ck->config());
+  m.make = [ck, opts, in_file](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    sim::WorldModel world = model;
+    world.k_nearest = opts.world.k_nearest;
+    nn::ActorConfig config = opts.actor;
+    if (opts.attention) {
+      config.encoder.rows = 2 + world.num_humans;
+      config.encoder.obs_dim = sim::kSelfDim + config.encoder.rows * sim::kRowDim;
+    }
+    Result<nn::PolicyWeights> w = learner::PolicyWeightsFromCheckpoint(*ck, config);
+    if (!w.ok()) return in_file(w.status());
+    auto policy = std::make_shared<TrainedPolicy>();
+    policy->attention = opts.attention;
+    policy->obs.resize(config.encoder.obs_dim);
+    for (int r = 0; r < sim::kNumRobots; ++r) {
+      policy->robots[r] = std::make_unique<nn::Policy>(config);
+      CEMRRL_RETURN_IF_ERROR(policy->robots[r]->LoadValues(w->robots[r], w->fingerprint));
+    }
+    return EvalPolicy([policy](const sim::Env& env) { return policy->Act(env); });
+  };
+  return m;
 }
 
 }  // namespace cemrrl::deploy

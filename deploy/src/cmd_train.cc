@@ -1,0 +1,178 @@
+// `cemrrl train --inproc`: Algorithm 1 in one process (learner::InProcessTrainer) with a
+// live progress line, a per-episode metrics CSV, atomic checkpoints every N episodes and on
+// SIGINT/SIGTERM, and --resume from a checkpoint. The distributed runtime (no --inproc)
+// belongs to the `actor` / `learner` commands.
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cemrrl/idl/checkpoint.h"
+#include "cemrrl/base/logging.h"
+#include "cemrrl/idl/config.h"
+#include "cemrrl/learner/checkpointing.h"
+#include "cemrrl/learner/inproc.h"
+#include "cli_util.h"
+#include "command.h"
+#include "train_metrics.h"
+
+namespace cemrrl::deploy {
+namespace {
+
+struct TrainFlags {
+  bool inproc = false;
+  std::string config;
+  std::vector<std::string> sets;
+  std::string algo;
+  int64_t episodes = -1;  // -1: config train.episodes
+  std::string resume;
+  std::string out;
+  int64_t checkpoint_every = -1;  // -1: config train.checkpoint_every_episodes
+};
+
+// --algo names → config overrides (ablations are CEMRRL with terms of r_int switched off).
+Result<std::vector<std::string>> AlgoOverrides(const std::string& algo) {
+  struct Entry { const char* flag; const char* algorithm; const char* ablation; };
+  static constexpr Entry kAlgos[] = {
+      {"mr-sac", "MR_SAC", "NONE"},         {"cemrrl", "CEMRRL", "NONE"},
+      {"cemrrl-att", "CEMRRL_ATT", "NONE"}, {"mr-sac-att", "MR_SAC_ATT", "NONE"},
+      {"eb-pe", "CEMRRL", "EB_PE"},         {"nf-pe", "CEMRRL", "NF_PE"},
+      {"nf-eb", "CEMRRL", "NF_EB"}};
+  if (algo.empty()) return std::vector<std::string>{};
+  for (const Entry& e : kAlgos) {
+    if (algo == e.flag) {
+      return std::vector<std::string>{std::string("algorithm=") + e.algorithm,
+                                      std::string("ablation=") + e.ablation};
+    }
+  }
+  return InvalidArgument("--algo '" + algo +
+                         "': expected mr-sac, cemrrl, cemrrl-att, mr-sac-att, eb-pe, nf-pe, nf-eb");
+}
+
+// The run's config: the file (or, with --resume and no --config, the checkpoint's) with
+// --algo and then --set applied; validated.
+Result<proto::RunConfig> BuildConfig(const TrainFlags& f, const proto::Checkpoint* resume) {
+  CEMRRL_ASSIGN_OR_RETURN(std::vector<std::string> overrides, AlgoOverrides(f.algo));
+  overrides.insert(overrides.end(), f.sets.begin(), f.sets.end());
+  if (!f.config.empty()) return idl::LoadConfig(f.config, overrides);
+  if (!resume) return InvalidArgument("--config FILE is required (or --resume CKPT)");
+  proto::RunConfig config = resume->config();
+  for (const std::string& o : overrides) CEMRRL_RETURN_IF_ERROR(idl::ApplyOverride(&config, o));
+  CEMRRL_RETURN_IF_ERROR(idl::ValidateConfig(config, f.resume + " (embedded config)"));
+  return config;
+}
+
+std::atomic<learner::InProcessTrainer*> g_trainer{nullptr};
+
+extern "C" void OnStopSignal(int) {
+  // Only an atomic store: RequestStop is signal-safe; the loop checkpoints and exits.
+  if (learner::InProcessTrainer* t = g_trainer.load()) t->RequestStop();
+}
+
+struct RunPaths {
+  std::string metrics, checkpoint_dir;
+};
+
+RunPaths PathsFor(const TrainFlags& f, const proto::RunConfig& c) {
+  if (f.out.empty()) return {c.train().metrics_path(), c.train().checkpoint_dir()};
+  return {f.out + "/metrics.csv", f.out + "/checkpoints"};
+}
+
+Status SaveCheckpoint(learner::InProcessTrainer& t, const proto::RunConfig& c,
+                      const std::string& dir) {
+  const proto::Checkpoint ck = learner::CaptureCheckpoint(learner::ViewsOf(t), c);
+  const std::string numbered =
+      dir + "/ckpt-" + std::to_string(t.counters().episodes) + ".ckpt";
+  CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(numbered, ck));
+  CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(dir + "/latest.ckpt", ck));
+  spdlog::info("checkpoint {} (episode {})", numbered, t.counters().episodes);
+  return OkStatus();
+}
+
+// Runs until `total` episodes are done or a stop signal, checkpointing between chunks.
+Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_t total,
+                 int64_t every, const RunPaths& paths) {
+  CEMRRL_ASSIGN_OR_RETURN(std::unique_ptr<MetricsCsv> csv, MetricsCsv::Open(paths.metrics));
+  TrainWindow window;
+  ProgressLine progress;
+  const int64_t start = t.counters().episodes;
+  auto on_episode = [&](const learner::EpisodeReport& r) {
+    csv->Append(r);
+    window.Add(r);
+    const double rate = (r.episode + 1 - start) / std::max(progress.elapsed_seconds(), 1e-9);
+    progress.Update(window.Line(total, rate));
+  };
+  while (t.counters().episodes < total && !t.stop_requested()) {
+    const int64_t done = t.counters().episodes;
+    const int64_t chunk = every > 0 ? every - done % every : total - done;
+    t.Run(std::min(chunk, total - done), on_episode);
+    if (every > 0 && t.counters().episodes % every == 0 && t.counters().episodes < total) {
+      CEMRRL_RETURN_IF_ERROR(SaveCheckpoint(t, c, paths.checkpoint_dir));
+    }
+  }
+  progress.Finish();
+  if (t.stop_requested()) spdlog::info("stop requested: final checkpoint");
+  return SaveCheckpoint(t, c, paths.checkpoint_dir);
+}
+
+int Run(const TrainFlags& f) {
+  if (!f.inproc) {
+    return ReportError("train", InvalidArgument("only --inproc training is available from "
+                                                "`train`; the distributed run uses `cemrrl "
+                                                "actor` and `cemrrl learner`"));
+  }
+  std::unique_ptr<proto::Checkpoint> resume;
+  if (!f.resume.empty()) {
+    Result<proto::Checkpoint> ck = idl::ReadCheckpoint(f.resume);
+    if (!ck.ok()) return ReportError("train", ck.status());
+    resume = std::make_unique<proto::Checkpoint>(std::move(ck).value());
+  }
+  Result<proto::RunConfig> config = BuildConfig(f, resume.get());
+  if (!config.ok()) return ReportError("train", config.status());
+  Result<std::unique_ptr<learner::InProcessTrainer>> trainer =
+      learner::InProcessTrainer::Create(*config);
+  if (!trainer.ok()) return ReportError("train", trainer.status());
+  learner::InProcessTrainer& t = **trainer;
+  if (resume) {
+    Status s = learner::RestoreCheckpoint(*resume, learner::ViewsOf(t));
+    if (s.ok()) s = t.AfterRestore();
+    if (!s.ok()) return ReportError("train", InvalidArgument("--resume '" + f.resume + "': " + s.message()));
+    spdlog::info("resumed {} at episode {}", f.resume, t.counters().episodes);
+  }
+  const RunPaths paths = PathsFor(f, *config);
+  if (Status s = EnsureWritableDir(paths.checkpoint_dir); !s.ok()) return ReportError("train", s);
+  const int64_t total = f.episodes >= 0 ? f.episodes : config->train().episodes();
+  const int64_t every =
+      f.checkpoint_every >= 0 ? f.checkpoint_every : config->train().checkpoint_every_episodes();
+  g_trainer.store(&t);
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+  const Status s = TrainLoop(t, *config, total, every, paths);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  g_trainer.store(nullptr);
+  return s.ok() ? 0 : ReportError("train", s);
+}
+
+std::function<int()> SetUp(CLI::App* sub) {
+  auto f = std::make_shared<TrainFlags>();
+  sub->add_flag("--inproc", f->inproc, "Algorithm 1 in one process (the only mode of `train`)");
+  sub->add_option("--config", f->config, "Run configuration (.pbtxt)");
+  sub->add_option("--set", f->sets, "Override a config field: --set a.b=value (repeatable)");
+  sub->add_option("--algo", f->algo, "mr-sac|cemrrl|cemrrl-att|mr-sac-att|eb-pe|nf-pe|nf-eb");
+  sub->add_option("--episodes", f->episodes, "Total episodes of the run (default: config)");
+  sub->add_option("--checkpoint-every", f->checkpoint_every,
+                  "Checkpoint every N episodes (default: config; 0 = only at the end)");
+  sub->add_option("--resume", f->resume, "Continue from this checkpoint");
+  sub->add_option("--out", f->out, "Run directory: metrics.csv, checkpoints/ (default: config)");
+  return [f] { return Run(*f); };
+}
+
+const CommandRegistrar kReg{"train", "Train in one process (--inproc)", &SetUp};
+
+}  // namespace
+}  // namespace cemrrl::deploy
