@@ -12,3 +12,5 @@ cemrrl_add_test(dds_backpressure_test ${CMAKE_CURRENT_LIST_DIR}/dds_backpressure
   LIBS cemrrl_idl TIMEOUT 60 LABELS dds)
 cemrrl_add_test(dds_batching_test ${CMAKE_CURRENT_LIST_DIR}/dds_batching_test.cc
   LIBS cemrrl_idl Threads::Threads TIMEOUT 60 LABELS dds)
+cemrrl_add_test(dds_packed_step_test ${CMAKE_CURRENT_LIST_DIR}/dds_packed_step_test.cc
+  LIBS cemrrl_idl TIMEOUT 60 LABELS dds)

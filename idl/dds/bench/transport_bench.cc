@@ -93,7 +93,8 @@ size_t PayloadBytes(const TransitionMsg& m) {
   const size_t floats = s.obs.size() + s.joint_obs.size() + s.next_joint_obs.size() +
                         s.action.size() + s.log_prob.size() + s.reward_ext.size();
   const size_t run = (4 + m.run_id.size() + 1 + 3) / 4 * 4;
-  return run + 4 + 4 + 8 + 4 + 4 + 8 + 7 * 4 + floats * 4 + 4;
+  // t, pad, policy_version, flags + pad, lengths[7], data length, the packed floats
+  return run + 4 + 4 + 8 + 4 + 4 + 8 + 4 + 7 * 4 + 4 + floats * 4;
 }
 
 std::string Exe() { return "/proc/self/exe"; }

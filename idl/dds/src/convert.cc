@@ -1,8 +1,10 @@
 // messages.h <-> idlc C types (cemrrl_topics.h). Writes borrow the message's buffers
-// (_release = false, nothing to free); takes use Cyclone loans, returned after copying.
+// (_release = false, nothing to free), except a Step's floats, packed into one buffer;
+// takes deserialise into the reader's cached C samples and copy out.
 #include "convert.h"
 
 #include <algorithm>
+#include <array>
 #include <string>
 
 #include "cemrrl/base/check.h"
@@ -33,20 +35,45 @@ cemrrl_dds_FloatSeq View(const std::vector<float>& v) {
 
 char* View(const std::string& s) { return const_cast<char*>(s.c_str()); }
 
-cemrrl_dds_Step ToC(const StepMsg& m) {
+// Step.data packs the float fields in this order (cemrrl_topics.idl).
+constexpr size_t kFields = 7;
+static_assert(sizeof(cemrrl_dds_Step{}.lengths) / sizeof(uint32_t) == kFields);
+
+std::array<const std::vector<float>*, kFields> Fields(const StepMsg& m) {
+  return {&m.obs, &m.joint_obs, &m.next_joint_obs, &m.action,
+          &m.log_prob, &m.reward_ext, &m.next_obs};
+}
+
+std::array<std::vector<float>*, kFields> Fields(StepMsg* m) {
+  return {&m->obs, &m->joint_obs, &m->next_joint_obs, &m->action,
+          &m->log_prob, &m->reward_ext, &m->next_obs};
+}
+
+size_t PackedSize(const StepMsg& m) {
+  size_t n = 0;
+  for (const std::vector<float>* f : Fields(m)) n += f->size();
+  return n;
+}
+
+// Appends m's floats to *packed, whose capacity the caller reserved (the C step points
+// into it, so it must not reallocate).
+cemrrl_dds_Step ToC(const StepMsg& m, std::vector<float>* packed) {
+  const size_t begin = packed->size();
+  CEMRRL_CHECK(packed->capacity() >= begin + PackedSize(m));
+  CEMRRL_CHECK(PackedSize(m) <= UINT32_MAX);
   cemrrl_dds_Step c{};
   c.t = m.t;
   c.policy_version = m.policy_version;
-  c.obs = View(m.obs);
-  c.joint_obs = View(m.joint_obs);
-  c.next_joint_obs = View(m.next_joint_obs);
-  c.action = View(m.action);
-  c.log_prob = View(m.log_prob);
-  c.reward_ext = View(m.reward_ext);
   c.terminated = m.terminated;
   c.truncated = m.truncated;
   c.outcome = static_cast<uint8_t>(m.outcome);
-  c.next_obs = View(m.next_obs);
+  const std::array<const std::vector<float>*, kFields> fields = Fields(m);
+  for (size_t k = 0; k < kFields; ++k) {
+    c.lengths[k] = static_cast<uint32_t>(fields[k]->size());
+    packed->insert(packed->end(), fields[k]->begin(), fields[k]->end());
+  }
+  const auto n = static_cast<uint32_t>(packed->size() - begin);
+  c.data = cemrrl_dds_FloatSeq{n, n, packed->data() + begin, false};
   return c;
 }
 
@@ -62,19 +89,26 @@ void Assign(const cemrrl_dds_FloatSeq& s, std::vector<float>* v) {
 
 void Assign(const char* s, std::string* out) { out->assign(s != nullptr ? s : ""); }
 
+// Unpacks Step.data by lengths. Lengths that do not add up to the data (a foreign or
+// corrupt writer) leave every vector empty, which the Validator drops as kDims.
 void FromC(const cemrrl_dds_Step& c, StepMsg* m) {
   m->t = c.t;
   m->policy_version = c.policy_version;
-  Assign(c.obs, &m->obs);
-  Assign(c.joint_obs, &m->joint_obs);
-  Assign(c.next_joint_obs, &m->next_joint_obs);
-  Assign(c.action, &m->action);
-  Assign(c.log_prob, &m->log_prob);
-  Assign(c.reward_ext, &m->reward_ext);
   m->terminated = c.terminated;
   m->truncated = c.truncated;
   m->outcome = static_cast<Outcome>(c.outcome);  // range checked by validate.cc
-  Assign(c.next_obs, &m->next_obs);
+  const std::array<std::vector<float>*, kFields> fields = Fields(m);
+  uint64_t total = 0;
+  for (uint32_t len : c.lengths) total += len;
+  const float* p = c.data._buffer;
+  if (total != c.data._length || (total > 0 && p == nullptr)) {
+    for (std::vector<float>* f : fields) f->clear();
+    return;
+  }
+  for (size_t k = 0; k < kFields; ++k) {
+    fields[k]->assign(p, p + c.lengths[k]);
+    p += c.lengths[k];
+  }
 }
 
 void FromC(const cemrrl_dds_Transition& c, TransitionMsg* m) {
@@ -184,7 +218,9 @@ Status WriteSample(dds_entity_t writer, InstanceCache* instances, const Transiti
   c.actor_id = m.actor_id;
   c.env_id = m.env_id;
   c.episode_id = m.episode_id;
-  c.step = ToC(m.step);
+  instances->packed.clear();
+  instances->packed.reserve(PackedSize(m.step));  // no-op after the first write
+  c.step = ToC(m.step, &instances->packed);
   const uint64_t key = (uint64_t{m.actor_id} << 32) | m.env_id;
   std::vector<uint64_t>& keys = instances->keys;
   if (keys.size() < InstanceCache::kMaxRegistered &&
@@ -198,9 +234,13 @@ Status WriteSample(dds_entity_t writer, InstanceCache* instances, const Transiti
 }
 
 Status WriteSample(dds_entity_t writer, const TrajectoryMsg& m) {
+  size_t floats = 0;
+  for (const StepMsg& s : m.steps) floats += PackedSize(s);
+  std::vector<float> packed;  // all steps' floats; reserved once, the C steps point into it
+  packed.reserve(floats);
   std::vector<cemrrl_dds_Step> steps;
   steps.reserve(m.steps.size());
-  for (const StepMsg& s : m.steps) steps.push_back(ToC(s));
+  for (const StepMsg& s : m.steps) steps.push_back(ToC(s, &packed));
   cemrrl_dds_Trajectory c{};
   c.run_id = View(m.run_id);
   c.actor_id = m.actor_id;

@@ -21,9 +21,10 @@ const dds_topic_descriptor_t* Descriptor(TopicKind kind);
 struct InstanceCache {
   static constexpr size_t kMaxRegistered = 4096;  // beyond this, write unregistered
   std::vector<uint64_t> keys;                     // (actor_id << 32) | env_id
+  std::vector<float> packed;  // the Step floats of the sample being written, reused
 };
 
-// Serialises msg without copying its vectors (the C sample borrows them) and writes it;
+// Packs the step's vectors into instances->packed (the C sample borrows it) and writes;
 // registers the (actor, env) instance on its first write.
 Status WriteSample(dds_entity_t writer, InstanceCache* instances, const TransitionMsg& msg);
 Status WriteSample(dds_entity_t writer, const TrajectoryMsg& msg);
