@@ -1,4 +1,11 @@
-# Tests of the `cemrrl` front-end: run the built binary (its path is compiled in).
-cemrrl_add_test(deploy_cli_test cli_test.cc TIMEOUT 60 LIBS cemrrl_base)
-target_compile_definitions(deploy_cli_test PRIVATE CEMRRL_BIN="$<TARGET_FILE:cemrrl>")
-add_dependencies(deploy_cli_test cemrrl)
+# Tests of the `cemrrl` front-end: every *_test.cc runs the built binary (its path and the
+# source tree, for the shipped configs, are compiled in).
+get_filename_component(CEMRRL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+foreach(src ${tests})
+  get_filename_component(name ${src} NAME_WE)
+  cemrrl_add_test(deploy_${name} ${src} TIMEOUT 60 LIBS cemrrl_base)
+  target_compile_definitions(deploy_${name} PRIVATE CEMRRL_BIN="$<TARGET_FILE:cemrrl>"
+                                                    CEMRRL_SOURCE_DIR="${CEMRRL_ROOT}")
+  add_dependencies(deploy_${name} cemrrl)
+endforeach()

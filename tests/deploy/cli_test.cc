@@ -1,4 +1,5 @@
-// Runs the `cemrrl` binary as a user would and checks exit codes, stdout and files.
+// `cemrrl eval --baseline`, `render`, `bench sim` run as a user would: exit codes, stdout,
+// files.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -11,43 +12,15 @@
 #include <sstream>
 #include <string>
 
+#include "run_cemrrl.h"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
-
-std::string ReadFile(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("cemrrl_cli_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-// Runs `cemrrl args`; stdout and stderr go to files in `dir`.
-RunResult Cemrrl(const std::string& args, const fs::path& dir) {
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(CEMRRL_BIN) + " " + args + " >" + out.string() + " 2>" +
-                          err.string();
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = ReadFile(out);
-  r.err = ReadFile(err);
-  return r;
-}
+using cemrrl::testing::Cemrrl;
+using cemrrl::testing::ReadFile;
+using cemrrl::testing::RunResult;
+using cemrrl::testing::TempDir;
 
 TEST(CliTest, EvalBaselinePrintsOneRowPerPedestrianCountAndWritesFiles) {
   const fs::path dir = TempDir("eval");

@@ -1,0 +1,163 @@
+// `cemrrl train --inproc` and `cemrrl eval --checkpoint` run as a user would: metrics and
+// checkpoints are written, --resume continues the same run, SIGINT checkpoints and exits
+// cleanly, bad configs and corrupt checkpoints exit 2 with a one-line message.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "run_cemrrl.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cemrrl::testing::Cemrrl;
+using cemrrl::testing::ReadFile;
+using cemrrl::testing::RunResult;
+using cemrrl::testing::TempDir;
+
+const std::string kSmoke = std::string(CEMRRL_SOURCE_DIR) + "/deploy/configs/smoke.pbtxt";
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string line; std::getline(ss, line);) out.push_back(line);
+  return out;
+}
+
+// The first `n` CSV columns of a line (the rest are wall-clock timings).
+std::string Columns(const std::string& line, int n) {
+  size_t pos = 0;
+  for (int i = 0; i < n && pos != std::string::npos; ++i) pos = line.find(',', pos + 1);
+  return line.substr(0, pos);
+}
+
+TEST(TrainCli, TrainWritesMetricsAndCheckpointsThatEvalLoads) {
+  const fs::path dir = TempDir("train");
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke +
+                                 " --episodes 4 --checkpoint-every 2 --out " +
+                                 (dir / "run").string(), dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const std::vector<std::string> rows = Lines(ReadFile(dir / "run" / "metrics.csv"));
+  ASSERT_EQ(rows.size(), 5u);  // header + one row per episode
+  EXPECT_EQ(rows[0].rfind("episode,steps,outcome,", 0), 0u);
+  EXPECT_EQ(rows[4].rfind("3,", 0), 0u);
+  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / "ckpt-2.ckpt"));
+  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / "ckpt-4.ckpt"));
+  EXPECT_NE(t.err.find("ep 4/4"), std::string::npos) << t.err;
+
+  const std::string ckpt = (dir / "run" / "checkpoints" / "latest.ckpt").string();
+  const RunResult e = Cemrrl("eval --checkpoint " + ckpt + " --baseline --humans 1,2 --episodes 3",
+                             dir);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("| CEMRRL | 1 | 3 |"), std::string::npos) << e.out;
+  EXPECT_NE(e.out.find("| CEMRRL | 2 | 3 |"), std::string::npos) << e.out;
+  EXPECT_NE(e.out.find("| ORCA-formation | 2 | 3 |"), std::string::npos) << e.out;
+  fs::remove_all(dir);
+}
+
+TEST(TrainCli, ResumeContinuesTheSameRun) {
+  // Long warm-up: no learner updates, so the continuation is defined exactly by the
+  // checkpointed RNGs, counters and weights (the replay is not checkpointed).
+  const fs::path dir = TempDir("resume");
+  const std::string common = " --set train.episodes=1000 --set train.warmup_episodes=100";
+  const RunResult a = Cemrrl("train --inproc --config " + kSmoke + common + " --episodes 4 --out " +
+                                 (dir / "a").string(), dir);
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const RunResult b1 = Cemrrl("train --inproc --config " + kSmoke + common +
+                                  " --episodes 2 --out " + (dir / "b").string(), dir);
+  ASSERT_EQ(b1.exit_code, 0) << b1.err;
+  const RunResult b2 = Cemrrl("train --inproc --resume " +
+                                  (dir / "b" / "checkpoints" / "latest.ckpt").string() +
+                                  " --episodes 4 --out " + (dir / "b").string(), dir);
+  ASSERT_EQ(b2.exit_code, 0) << b2.err;
+  const std::vector<std::string> ra = Lines(ReadFile(dir / "a" / "metrics.csv"));
+  const std::vector<std::string> rb = Lines(ReadFile(dir / "b" / "metrics.csv"));
+  ASSERT_EQ(ra.size(), 5u);
+  ASSERT_EQ(rb.size(), 5u);  // the resumed run appended episodes 2 and 3
+  for (size_t i = 0; i < ra.size(); ++i) EXPECT_EQ(Columns(ra[i], 14), Columns(rb[i], 14)) << i;
+  fs::remove_all(dir);
+}
+
+TEST(TrainCli, SigintWritesAFinalCheckpointAndExitsZero) {
+  const fs::path dir = TempDir("sigint");
+  const std::string out = (dir / "run").string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string err = (dir / "stderr.txt").string();
+    ::freopen(err.c_str(), "w", stderr);
+    ::execl(CEMRRL_BIN, CEMRRL_BIN, "train", "--inproc", "--config", kSmoke.c_str(),
+            "--episodes", "1000000", "--checkpoint-every", "0", "--out", out.c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait until a few episodes are in the metrics file, then interrupt.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (Lines(ReadFile(dir / "run" / "metrics.csv")).size() < 4 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 0) << ReadFile(dir / "stderr.txt");
+  const size_t episodes = Lines(ReadFile(dir / "run" / "metrics.csv")).size() - 1;
+  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / ("ckpt-" + std::to_string(episodes) +
+                                                        ".ckpt")))
+      << episodes;
+  fs::remove_all(dir);
+}
+
+TEST(TrainCli, BadInputsExitTwoWithOneLineNamingTheProblem) {
+  const fs::path dir = TempDir("train_bad");
+  const fs::path bad = dir / "bad.pbtxt";
+  std::ofstream(bad) << "seed: 3\nsac {\n  batchsize: 7\n}\n";
+  RunResult r = Cemrrl("train --inproc --config " + bad.string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(bad.string() + ":3:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sac.batchsize"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
+
+  r = Cemrrl("train --config " + kSmoke, dir);  // no --inproc
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--inproc"), std::string::npos) << r.err;
+
+  r = Cemrrl("train --inproc --config " + kSmoke + " --algo sac-9000", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("sac-9000"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
+TEST(TrainCli, TruncatedOrCorruptCheckpointIsRefused) {
+  const fs::path dir = TempDir("ckpt_bad");
+  ASSERT_EQ(Cemrrl("train --inproc --config " + kSmoke + " --episodes 2 --out " +
+                       (dir / "run").string(), dir).exit_code, 0);
+  const std::string good = ReadFile(dir / "run" / "checkpoints" / "latest.ckpt");
+  ASSERT_GT(good.size(), 100u);
+  const fs::path truncated = dir / "truncated.ckpt", flipped = dir / "flipped.ckpt";
+  std::ofstream(truncated, std::ios::binary) << good.substr(0, good.size() - 7);
+  std::string corrupt = good;
+  corrupt[good.size() / 2] ^= 0x21;
+  std::ofstream(flipped, std::ios::binary) << corrupt;
+  for (const fs::path& bad : {truncated, flipped}) {
+    const RunResult e = Cemrrl("eval --checkpoint " + bad.string() + " --episodes 2", dir);
+    EXPECT_EQ(e.exit_code, 2) << bad;
+    EXPECT_NE(e.err.find(bad.string()), std::string::npos) << e.err;
+    EXPECT_EQ(Lines(e.err).size(), 1u) << e.err;
+    EXPECT_EQ(e.out.find("| CEMRRL"), std::string::npos);
+    const RunResult t = Cemrrl("train --inproc --resume " + bad.string() + " --episodes 4", dir);
+    EXPECT_EQ(t.exit_code, 2) << bad;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
