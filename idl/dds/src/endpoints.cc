@@ -83,13 +83,16 @@ Result<Writer<T>> Writer<T>::Create(const Participant& participant, const Topic<
       participant.handle(), detail::PartitionQos(run_id).get(), nullptr);
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(pub, "dds_create_publisher" + where));
   result.publisher_ = detail::Entity(pub);
+  // Cyclone 0.10.2 reads the batching switch when a writer is created: switched on after
+  // dds_create_writer, a "batching" writer still sent one datagram per write (measured:
+  // as many sendmsg calls as samples).
+  result.batch_ = options.batch_writes;
+  if (result.batch_) EnableBatching();
   detail::QosPtr qos = detail::EndpointQos(TopicTraits<T>::kKind, options);
   const dds_entity_t wr = dds_create_writer(pub, topic.handle(), qos.get(), nullptr);
   CEMRRL_RETURN_IF_ERROR(detail::FromDds(wr, "dds_create_writer" + where));
   result.writer_ = detail::Entity(wr);
   result.instances_ = std::make_unique<detail::InstanceCache>();
-  result.batch_ = options.batch_writes;
-  if (result.batch_) EnableBatching();
   return result;
 }
 
