@@ -28,6 +28,13 @@ Result<std::vector<int>> ParseIntList(std::string_view text, std::string_view fl
   return out;
 }
 
+std::string WithScenarioParam(const std::string& spec, const std::string& kv) {
+  const size_t close = spec.rfind(')');
+  if (close == std::string::npos) return spec + "(" + kv + ")";
+  const bool empty = spec.find('(') + 1 == close;
+  return spec.substr(0, close) + (empty ? "" : ",") + kv + spec.substr(close);
+}
+
 Status EnsureWritableDir(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

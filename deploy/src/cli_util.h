@@ -15,6 +15,9 @@ namespace cemrrl::deploy {
 // "5,7,9" → {5, 7, 9}; each entry an integer in [0, 32]. `flag` names the option in errors.
 Result<std::vector<int>> ParseIntList(std::string_view text, std::string_view flag);
 
+// Appends "k=v" to a scenario spec "name(...)" or bare "name".
+std::string WithScenarioParam(const std::string& spec, const std::string& kv);
+
 // Creates `dir` (and parents) if needed and checks a file can be written in it.
 Status EnsureWritableDir(const std::string& dir);
 

@@ -21,6 +21,7 @@ namespace {
 struct EvalOptions {
   bool baseline = false;
   std::string checkpoint;
+  std::string scenario = "circle_crossing";  // humans= and profile= are appended
   std::string humans = "5,7,9";
   int episodes = 1000;
   std::string profile = "paper";
@@ -32,7 +33,7 @@ std::string CommandLine(const EvalOptions& o) {
   std::string s = "cemrrl eval";
   if (o.baseline) s += " --baseline";
   if (!o.checkpoint.empty()) s += " --checkpoint " + o.checkpoint;
-  s += " --humans " + o.humans + " --episodes " + std::to_string(o.episodes) + " --profile " +
+  s += " --scenario '" + o.scenario + "' --humans " + o.humans + " --episodes " + std::to_string(o.episodes) + " --profile " +
        o.profile + " --seed " + std::to_string(o.seed);
   return s;
 }
@@ -48,7 +49,7 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o) {
   return methods;
 }
 
-// Plays every (method, pedestrian count) pair; scenario h of a run seeded `seed` uses
+// Plays every (method, pedestrian count) pair on the scenario; scenario h of a run seeded `seed` uses
 // seeds seed + h·10⁶ + k, the same as sim::EvaluateBaseline, so rows are comparable.
 Result<std::vector<sim::EvalRow>> Evaluate(const EvalOptions& o, const std::vector<int>& humans,
                                            std::vector<EvalMethod>& methods) {
@@ -58,9 +59,11 @@ Result<std::vector<sim::EvalRow>> Evaluate(const EvalOptions& o, const std::vect
   ProgressLine progress;
   for (EvalMethod& method : methods) {
     for (int h : humans) {
-      const std::string spec =
-          "circle_crossing(humans=" + std::to_string(h) + ",profile=" + o.profile + ")";
-      CEMRRL_ASSIGN_OR_RETURN(const sim::WorldModel model, sim::MakeScenario(spec));
+      const std::string spec = WithScenarioParam(
+          WithScenarioParam(o.scenario, "humans=" + std::to_string(h)), "profile=" + o.profile);
+      Result<sim::WorldModel> made = sim::MakeScenario(spec);
+      if (!made.ok()) return InvalidArgument("--scenario '" + spec + "': " + made.status().message());
+      const sim::WorldModel& model = *made;
       CEMRRL_ASSIGN_OR_RETURN(EvalPolicy policy, method.make(model));
       const uint64_t seed = o.seed + static_cast<uint64_t>(h) * sim::kEvalSeedsPerScenario;
       auto report = [&](int done, int) {
@@ -109,6 +112,9 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_flag("--baseline", o->baseline, "Evaluate the scripted ORCA formation baseline");
   sub->add_option("--checkpoint", o->checkpoint,
                   "Evaluate the trained policies in this checkpoint (deterministic actions)");
+  sub->add_option("--scenario", o->scenario,
+                  "Scenario without humans/profile, e.g. sudden_stop or circle_crossing(stop_ped=0)")
+      ->capture_default_str();
   sub->add_option("--humans", o->humans, "Comma-separated pedestrian counts")->capture_default_str();
   sub->add_option("--episodes", o->episodes, "Test episodes per pedestrian count")
       ->capture_default_str();

@@ -27,14 +27,6 @@ struct RenderOptions {
   double reverse_at = 2.0;
 };
 
-// Appends k=v to a "name(...)" or bare "name" spec.
-std::string WithParam(const std::string& spec, const std::string& kv) {
-  const size_t close = spec.rfind(')');
-  if (close == std::string::npos) return spec + "(" + kv + ")";
-  const bool empty = spec.find('(') + 1 == close;
-  return spec.substr(0, close) + (empty ? "" : ",") + kv + spec.substr(close);
-}
-
 std::string Num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%g", v);
@@ -44,12 +36,12 @@ std::string Num(double v) {
 std::string FullSpec(const RenderOptions& o) {
   std::string spec = o.scenario;
   if (o.stop_ped >= 0) {
-    spec = WithParam(spec, "stop_ped=" + std::to_string(o.stop_ped));
-    spec = WithParam(spec, "stop_at=" + Num(o.stop_at));
+    spec = WithScenarioParam(spec, "stop_ped=" + std::to_string(o.stop_ped));
+    spec = WithScenarioParam(spec, "stop_at=" + Num(o.stop_at));
   }
   if (o.reverse_ped >= 0) {
-    spec = WithParam(spec, "reverse_ped=" + std::to_string(o.reverse_ped));
-    spec = WithParam(spec, "reverse_at=" + Num(o.reverse_at));
+    spec = WithScenarioParam(spec, "reverse_ped=" + std::to_string(o.reverse_ped));
+    spec = WithScenarioParam(spec, "reverse_at=" + Num(o.reverse_at));
   }
   return spec;
 }
