@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -32,6 +33,7 @@ struct TrainFlags {
   std::string resume;
   std::string out;
   int64_t checkpoint_every = -1;  // -1: config train.checkpoint_every_episodes
+  int keep = 5;                   // numbered checkpoints kept (latest.ckpt always)
 };
 
 // --algo names → config overrides (ablations are CEMRRL with terms of r_int switched off).
@@ -82,20 +84,35 @@ RunPaths PathsFor(const TrainFlags& f, const proto::RunConfig& c) {
   return {f.out + "/metrics.csv", f.out + "/checkpoints"};
 }
 
+// Deletes all but the newest `keep` ckpt-<episodes>.ckpt files of `dir` (a paper-size
+// checkpoint is ~10 MB; 80 of them would fill a disk for nothing).
+void PruneCheckpoints(const std::string& dir, int keep) {
+  std::vector<std::pair<int64_t, std::filesystem::path>> found;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("ckpt-", 0) != 0 || e.path().extension() != ".ckpt") continue;
+    found.emplace_back(std::atoll(name.c_str() + 5), e.path());
+  }
+  std::sort(found.begin(), found.end());
+  for (size_t i = 0; i + keep < found.size(); ++i) std::filesystem::remove(found[i].second, ec);
+}
+
 Status SaveCheckpoint(learner::InProcessTrainer& t, const proto::RunConfig& c,
-                      const std::string& dir) {
+                      const std::string& dir, int keep) {
   const proto::Checkpoint ck = learner::CaptureCheckpoint(learner::ViewsOf(t), c);
   const std::string numbered =
       dir + "/ckpt-" + std::to_string(t.counters().episodes) + ".ckpt";
   CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(numbered, ck));
   CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(dir + "/latest.ckpt", ck));
+  if (keep > 0) PruneCheckpoints(dir, keep);
   spdlog::info("checkpoint {} (episode {})", numbered, t.counters().episodes);
   return OkStatus();
 }
 
 // Runs until `total` episodes are done or a stop signal, checkpointing between chunks.
 Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_t total,
-                 int64_t every, const RunPaths& paths) {
+                 int64_t every, int keep, const RunPaths& paths) {
   CEMRRL_ASSIGN_OR_RETURN(std::unique_ptr<MetricsCsv> csv, MetricsCsv::Open(paths.metrics));
   TrainWindow window;
   ProgressLine progress;
@@ -111,12 +128,12 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
     const int64_t chunk = every > 0 ? every - done % every : total - done;
     t.Run(std::min(chunk, total - done), on_episode);
     if (every > 0 && t.counters().episodes % every == 0 && t.counters().episodes < total) {
-      CEMRRL_RETURN_IF_ERROR(SaveCheckpoint(t, c, paths.checkpoint_dir));
+      CEMRRL_RETURN_IF_ERROR(SaveCheckpoint(t, c, paths.checkpoint_dir, keep));
     }
   }
   progress.Finish();
   if (t.stop_requested()) spdlog::info("stop requested: final checkpoint");
-  return SaveCheckpoint(t, c, paths.checkpoint_dir);
+  return SaveCheckpoint(t, c, paths.checkpoint_dir, keep);
 }
 
 int Run(const TrainFlags& f) {
@@ -151,7 +168,7 @@ int Run(const TrainFlags& f) {
   g_trainer.store(&t);
   std::signal(SIGINT, OnStopSignal);
   std::signal(SIGTERM, OnStopSignal);
-  const Status s = TrainLoop(t, *config, total, every, paths);
+  const Status s = TrainLoop(t, *config, total, every, f.keep, paths);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   g_trainer.store(nullptr);
@@ -167,6 +184,9 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--episodes", f->episodes, "Total episodes of the run (default: config)");
   sub->add_option("--checkpoint-every", f->checkpoint_every,
                   "Checkpoint every N episodes (default: config; 0 = only at the end)");
+  sub->add_option("--keep-checkpoints", f->keep,
+                  "Numbered checkpoints kept besides latest.ckpt (0 = all)")
+      ->capture_default_str();
   sub->add_option("--resume", f->resume, "Continue from this checkpoint");
   sub->add_option("--out", f->out, "Run directory: metrics.csv, checkpoints/ (default: config)");
   return [f] { return Run(*f); };
