@@ -1,0 +1,330 @@
+// RunDistributedTrain: plan → start learners and actors → supervise + monitor → stop in
+// order (actors, then learners, which write their final checkpoint) → summary → evaluation.
+#include "launcher.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <numeric>
+#include <thread>
+
+#include "cemrrl/base/logging.h"
+#include "cemrrl/learner/options.h"
+#include "cemrrl/nn/policy.h"
+#include "cli_util.h"
+#include "launcher_eval.h"
+#include "launcher_monitor.h"
+#include "launcher_plan.h"
+#include "launcher_process.h"
+#include "launcher_summary.h"
+
+namespace cemrrl::deploy {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+void OnStopSignal(int sig) { g_stop_signal = sig; }
+
+// Installs SIGINT/SIGTERM handlers for the launcher's lifetime, restores the old ones after.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = &OnStopSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+// One line above the progress line (which redraws itself after).
+void Event(const std::string& text) {
+  std::fprintf(stderr, "%s%s\n", ::isatty(STDERR_FILENO) ? "\r\033[K" : "", text.c_str());
+  std::fflush(stderr);
+}
+
+struct Slot {
+  ChildSpec spec;
+  ChildProcess proc;
+  int restarts = 0;
+  bool finished = false;          // exited cleanly on its own
+  bool restart_pending = false;
+  Clock::time_point restart_at;
+  std::vector<pid_t> pids;        // every incarnation
+};
+
+struct RunState {
+  LaunchPlan plan;
+  int max_restarts = 5;
+  double max_seconds = 0;
+  std::vector<Slot> learners, actors;
+  std::unique_ptr<RunMonitor> monitor;
+  std::string stop_reason;
+  int exit_code = 0;
+  bool stopping = false;
+  int total_restarts = 0;
+};
+
+std::string LogPath(const RunState& s, const ChildSpec& c) {
+  return s.plan.log_dir + "/" + c.name + ".log";
+}
+
+Status Start(RunState& s, Slot& slot) {
+  CEMRRL_ASSIGN_OR_RETURN(slot.proc, ChildProcess::Spawn(slot.spec.argv, s.plan.child_env,
+                                                         LogPath(s, slot.spec)));
+  slot.pids.push_back(slot.proc.pid());
+  slot.restart_pending = false;
+  return OkStatus();
+}
+
+void StopRun(RunState& s, int code, const std::string& reason) {
+  if (s.stopping) return;
+  s.stopping = true;
+  s.exit_code = code;
+  s.stop_reason = reason;
+}
+
+std::string Describe(const Slot& slot, const ExitInfo& info) {
+  return slot.spec.name + " (pid " + std::to_string(slot.pids.back()) + ") " + info.ToString();
+}
+
+// A crashed actor is restarted with the same id after a short back-off (the learner
+// discards and counts its partial episode); exit 0 = it finished; exit 2 = bad config.
+void OnActorExit(RunState& s, Slot& slot, const ExitInfo& info) {
+  if (s.stopping) return;
+  if (info.clean()) {
+    slot.finished = true;
+    return;
+  }
+  const std::string what = Describe(slot, info);
+  if (!info.signaled && info.code == 2) {
+    Event(what + ": bad configuration\n" + TailOfFile(LogPath(s, slot.spec), 8));
+    return StopRun(s, 2, what);
+  }
+  if (slot.restarts >= s.max_restarts) {
+    Event(what + " after " + std::to_string(slot.restarts) + " restarts: giving up\n" +
+          TailOfFile(LogPath(s, slot.spec), 8));
+    return StopRun(s, 1, what + ", restart limit reached");
+  }
+  ++slot.restarts;
+  ++s.total_restarts;
+  slot.restart_pending = true;
+  slot.restart_at = Clock::now() + milliseconds(300);
+  Event(what + ": restarting with the same id (restart " + std::to_string(slot.restarts) + "/" +
+        std::to_string(s.max_restarts) + ")");
+}
+
+// Learners hold the replay and the networks: a crash ends the run; exit 0 = done.
+void OnLearnerExit(RunState& s, Slot& slot, const ExitInfo& info) {
+  if (s.stopping) return;
+  const std::string what = Describe(slot, info);
+  if (info.clean()) {
+    slot.finished = true;
+    return StopRun(s, 0, slot.spec.name + " finished");
+  }
+  Event(what + "\n" + TailOfFile(LogPath(s, slot.spec), 8));
+  StopRun(s, !info.signaled && info.code == 2 ? 2 : 1, what);
+}
+
+void Supervise(RunState& s) {
+  for (Slot& l : s.learners) {
+    if (std::optional<ExitInfo> info = l.proc.Poll()) OnLearnerExit(s, l, *info);
+  }
+  bool all_done = !s.actors.empty();
+  for (Slot& a : s.actors) {
+    if (std::optional<ExitInfo> info = a.proc.Poll()) OnActorExit(s, a, *info);
+    if (a.restart_pending && !s.stopping && Clock::now() >= a.restart_at) {
+      if (Status st = Start(s, a); !st.ok()) StopRun(s, 1, a.spec.name + ": " + st.message());
+    }
+    all_done &= a.finished;
+  }
+  if (all_done) StopRun(s, 0, "every actor finished");
+}
+
+std::string ProgressText(const RunState& s) {
+  const RunMonitor& m = *s.monitor;
+  const MonitorTotals& t = m.totals();
+  const double eps = m.episodes_per_s();
+  const int64_t left = std::max<int64_t>(0, s.plan.episodes - t.episodes);
+  const double success = t.last_success.empty() ? 0.0
+      : 100.0 * std::accumulate(t.last_success.begin(), t.last_success.end(), 0) /
+            static_cast<double>(t.last_success.size());
+  const double lag = t.last_lag.empty() ? 0.0
+      : std::accumulate(t.last_lag.begin(), t.last_lag.end(), 0.0) / t.last_lag.size();
+  char buf[320];
+  std::snprintf(buf, sizeof(buf),
+                "%s: ep %lld/%lld | %s ep/s | %s steps/s | ETA %s | success(100) %.0f%% | "
+                "policy v%llu | lag %.1f | rejects %llu | restarts %d",
+                s.plan.run_id.c_str(), static_cast<long long>(t.episodes),
+                static_cast<long long>(s.plan.episodes), FormatRate(eps).c_str(),
+                FormatRate(m.steps_per_s()).c_str(),
+                eps > 0 ? FormatDuration(left / eps).c_str() : "–", success,
+                static_cast<unsigned long long>(t.newest_version), lag,
+                static_cast<unsigned long long>(m.learner_rejects() + t.own_rejects.total()),
+                s.total_restarts);
+  return buf;
+}
+
+void CheckStopConditions(RunState& s) {
+  if (g_stop_signal != 0) {
+    StopRun(s, 0, std::string("stopped by ") + (g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM"));
+  } else if (s.monitor->totals().episodes >= s.plan.episodes) {
+    StopRun(s, 0, "reached " + std::to_string(s.plan.episodes) + " episodes");
+  } else if (s.max_seconds > 0 && s.monitor->elapsed_seconds() > s.max_seconds) {
+    StopRun(s, 0, "time limit of " + std::to_string(s.max_seconds) + " s reached");
+  }
+}
+
+// SIGTERM to every process of the group, then wait (SIGKILL after `grace`).
+void StopGroup(std::vector<Slot>& group, milliseconds grace, RunState& s) {
+  for (Slot& x : group) x.proc.Signal(SIGTERM);
+  const Clock::time_point deadline = Clock::now() + grace;
+  for (Slot& x : group) {
+    if (!x.proc.running()) continue;
+    const auto left = std::chrono::duration_cast<milliseconds>(deadline - Clock::now());
+    const ExitInfo info = x.proc.StopWithin(std::max(left, milliseconds(0)));
+    if (info.signaled && info.signal == SIGKILL) {
+      Event(x.spec.name + " did not stop within " + std::to_string(grace.count()) + " ms: killed");
+    }
+    (void)s;
+  }
+}
+
+// Episodes the intrinsic learner(s) dealt with: ingested + dropped, over every incarnation.
+int64_t LearnerEpisodesHandled(const RunMonitor& m) {
+  int64_t n = 0;
+  for (const auto& [key, st] : m.statuses()) {
+    if (st.role == "learner-intrinsic") n += static_cast<int64_t>(st.episodes + st.dropped_episodes);
+  }
+  return n;
+}
+
+// After the actors stopped: lets running learners take what is still queued (every
+// produced episode ingested or dropped-and-counted) before they are told to stop.
+void DrainLearners(RunState& s, milliseconds limit) {
+  bool any_running = false;
+  for (const Slot& l : s.learners) any_running |= l.proc.running();
+  if (!any_running) return;
+  const Clock::time_point deadline = Clock::now() + limit;
+  while (Clock::now() < deadline) {
+    (void)s.monitor->Poll(milliseconds(100));
+    if (LearnerEpisodesHandled(*s.monitor) >= s.monitor->totals().episodes) break;
+    bool running = false;
+    for (Slot& l : s.learners) running |= !l.proc.Poll().has_value() && l.proc.running();
+    if (!running) break;
+  }
+}
+
+// Actors first (no new experience), then the learners (they write their final checkpoint).
+// The monitor keeps draining meanwhile so late EpisodeStats / Status still count.
+void StopChildren(RunState& s) {
+  StopGroup(s.actors, milliseconds(5000), s);
+  DrainLearners(s, milliseconds(10000));
+  StopGroup(s.learners, milliseconds(30000), s);
+  for (int i = 0; i < 3; ++i) (void)s.monitor->Poll(milliseconds(100));
+}
+
+idl::ExpectedLayout MonitorLayout(const LaunchPlan& p) {
+  idl::ExpectedLayout layout;
+  layout.run_id = p.run_id;
+  Result<learner::TrainOptions> train = learner::MakeTrainOptions(p.config);
+  if (train.ok()) {
+    const nn::Policy probe(train->actor);
+    layout.architectures = {probe.fingerprint()};
+    layout.param_counts.assign(nn::kRobots, probe.values().size());
+  }
+  return layout;
+}
+
+Status StartAll(RunState& s) {
+  for (const ChildSpec& c : s.plan.learners) s.learners.push_back(Slot{.spec = c});
+  for (const ChildSpec& c : s.plan.actors) s.actors.push_back(Slot{.spec = c});
+  for (Slot& l : s.learners) CEMRRL_RETURN_IF_ERROR(Start(s, l));
+  for (Slot& a : s.actors) CEMRRL_RETURN_IF_ERROR(Start(s, a));
+  return OkStatus();
+}
+
+void MainLoop(RunState& s) {
+  ProgressLine progress;
+  while (!s.stopping) {
+    if (Status st = s.monitor->Poll(milliseconds(100)); !st.ok()) {
+      StopRun(s, 1, "DDS monitor: " + st.message());
+      break;
+    }
+    Supervise(s);
+    CheckStopConditions(s);
+    progress.Update(ProgressText(s));
+  }
+  progress.Update(ProgressText(s) + " | stopping: " + s.stop_reason, true);
+  StopChildren(s);
+  progress.Update(ProgressText(s), true);
+  progress.Finish();
+}
+
+Status Summarize(const RunState& s) {
+  std::vector<ProcessRecord> processes;
+  for (const std::vector<Slot>* group : {&s.learners, &s.actors}) {
+    for (const Slot& x : *group) processes.push_back({x.spec.name, x.pids, x.restarts});
+  }
+  return WriteRunSummary(s.plan, *s.monitor, processes, s.stop_reason, s.exit_code);
+}
+
+int FinalEvaluation(const RunState& s) {
+  if (s.plan.eval_episodes <= 0) return 0;
+  std::string source;
+  Result<std::vector<sim::EvalRow>> rows =
+      EvaluateFinalPolicy(s.plan.config, s.plan.checkpoint_dir, s.monitor->latest_weights(),
+                          s.plan.eval_episodes, &source);
+  if (!rows.ok()) {
+    Event("evaluation skipped: " + rows.status().message());
+    return 0;
+  }
+  const std::string table = sim::MarkdownTable(*rows);
+  std::fprintf(stdout, "\nEvaluation (%s, %d episodes per pedestrian count):\n\n%s",
+               source.c_str(), s.plan.eval_episodes, table.c_str());
+  std::fflush(stdout);
+  Status st = WriteTextFile(s.plan.run_dir + "/eval.md", "<!-- " + source + " -->\n\n" + table);
+  if (st.ok()) st = WriteTextFile(s.plan.run_dir + "/eval.csv", sim::CsvTable(*rows));
+  return st.ok() ? 0 : ReportError("train", st);
+}
+
+}  // namespace
+
+int RunDistributedTrain(const LaunchOptions& options) {
+  Result<LaunchPlan> plan = MakeLaunchPlan(options);
+  if (!plan.ok()) return ReportError("train", plan.status());
+  RunState s;
+  s.plan = std::move(*plan);
+  s.max_restarts = options.max_restarts;
+  s.max_seconds = options.max_seconds;
+  if (Status st = PrepareRunDir(s.plan); !st.ok()) return ReportError("train", st);
+  Result<std::unique_ptr<RunMonitor>> monitor = RunMonitor::Create(
+      {s.plan.run_id, s.plan.domain_id, s.plan.dds_config, s.plan.run_dir, MonitorLayout(s.plan)});
+  if (!monitor.ok()) return ReportError("train", monitor.status());
+  s.monitor = std::move(*monitor);
+  Event("run " + s.plan.run_id + ": " + std::to_string(s.plan.learners.size()) + " learner and " +
+        std::to_string(s.plan.actors.size()) + " actor processes, DDS domain " +
+        std::to_string(s.plan.domain_id) + " (" + s.plan.dds_config + "), files in " +
+        s.plan.run_dir);
+  const StopSignals signals;
+  if (Status st = StartAll(s); !st.ok()) StopRun(s, 1, "starting processes: " + st.message());
+  MainLoop(s);
+  Event("run " + s.plan.run_id + " ended: " + s.stop_reason);
+  if (Status st = Summarize(s); !st.ok()) Event("summary not written: " + st.message());
+  const int eval_rc = s.exit_code == 0 ? FinalEvaluation(s) : 0;
+  return s.exit_code != 0 ? s.exit_code : eval_rc;
+}
+
+}  // namespace cemrrl::deploy

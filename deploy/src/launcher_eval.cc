@@ -1,0 +1,124 @@
+#include "launcher_eval.h"
+
+#include <array>
+#include <filesystem>
+#include <memory>
+#include <span>
+
+#include "cemrrl/base/logging.h"
+#include "cemrrl/learner/options.h"
+#include "cemrrl/nn/policy.h"
+#include "cemrrl/sim/scenario.h"
+#include "eval_methods.h"
+
+namespace cemrrl::deploy {
+namespace fs = std::filesystem;
+
+std::string NewestFileIn(const std::string& dir) {
+  std::error_code ec;
+  if (dir.empty() || !fs::is_directory(dir, ec)) return "";
+  std::string best;
+  fs::file_time_type best_time{};
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    if (!e.is_regular_file(ec)) continue;
+    const std::string name = e.path().filename().string();
+    if (name.empty() || name.front() == '.' || name.find(".tmp") != std::string::npos) continue;
+    const fs::file_time_type t = e.last_write_time(ec);
+    if (best.empty() || t > best_time) {
+      best = e.path().string();
+      best_time = t;
+    }
+  }
+  return best;
+}
+
+namespace {
+
+// The three robots' deterministic policies (a = tanh(mu)) from one weights sample.
+struct WeightsPolicy {
+  std::array<std::unique_ptr<nn::Policy>, nn::kRobots> robots;
+  bool attention = false;
+  std::vector<float> obs;
+  std::array<float, nn::kActionDim> act{};
+};
+
+EvalMethod WeightsMethod(const learner::TrainOptions& train, const idl::PolicyWeightsMsg& w) {
+  EvalMethod m;
+  m.name = "CEMRRL (policy v" + std::to_string(w.version) + ")";
+  m.make = [train, w](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    auto p = std::make_shared<WeightsPolicy>();
+    p->attention = train.attention;
+    const sim::Env probe(model, 0);
+    const int dim = p->attention ? probe.attention_obs_dim() : probe.mlp_obs_dim();
+    if (dim != train.dims.obs_dim) {
+      return InvalidArgument("observation of " + std::to_string(dim) + " values, the policy takes " +
+                             std::to_string(train.dims.obs_dim) + " (attention rows are fixed)");
+    }
+    for (int r = 0; r < nn::kRobots; ++r) {
+      p->robots[r] = std::make_unique<nn::Policy>(train.actor);
+      CEMRRL_RETURN_IF_ERROR(p->robots[r]->LoadValues(w.robot_params.at(r), w.architecture));
+    }
+    p->obs.resize(dim);
+    return EvalPolicy([p](const sim::Env& env) {
+      sim::JointAction action{};
+      for (int r = 0; r < nn::kRobots; ++r) {
+        if (p->attention) env.AttentionObs(r, p->obs); else env.MlpObs(r, p->obs);
+        float log_prob = 0.0f;
+        p->robots[r]->Act(p->obs, nullptr, /*deterministic=*/true, p->act, &log_prob);
+        for (int a = 0; a < nn::kActionDim; ++a) action[r * nn::kActionDim + a] = p->act[a];
+      }
+      return action;
+    });
+  };
+  return m;
+}
+
+Result<EvalMethod> ChooseMethod(const proto::RunConfig& config, const std::string& checkpoint_dir,
+                                const std::optional<idl::PolicyWeightsMsg>& weights,
+                                std::string* source) {
+  const std::string checkpoint = NewestFileIn(checkpoint_dir);
+  if (!checkpoint.empty()) {
+    Result<EvalMethod> m = CheckpointMethod(checkpoint);
+    if (m.ok()) {
+      *source = "checkpoint " + checkpoint;
+      return m;
+    }
+    spdlog::warn("final checkpoint not evaluated ({}); using the last weights received",
+                 m.status().message());
+  }
+  if (!weights) return Unavailable("no checkpoint and no policy weights were received");
+  CEMRRL_ASSIGN_OR_RETURN(learner::TrainOptions train, learner::MakeTrainOptions(config));
+  *source = "policy weights v" + std::to_string(weights->version) + " received over DDS";
+  return WeightsMethod(train, *weights);
+}
+
+}  // namespace
+
+Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
+    const proto::RunConfig& config, const std::string& checkpoint_dir,
+    const std::optional<idl::PolicyWeightsMsg>& weights, int episodes, std::string* source) {
+  CEMRRL_ASSIGN_OR_RETURN(EvalMethod method, ChooseMethod(config, checkpoint_dir, weights, source));
+  const std::string profile = config.profile() == proto::RunConfig::REFERENCE ? "reference" : "paper";
+  const int k_nearest = config.networks().nearest_pedestrians();
+  std::vector<sim::EvalRow> rows;
+  for (int h : config.eval().humans()) {
+    const std::string spec =
+        "circle_crossing(humans=" + std::to_string(h) + ",profile=" + profile + ")";
+    CEMRRL_ASSIGN_OR_RETURN(sim::WorldModel model, sim::MakeScenario(spec));
+    model.k_nearest = k_nearest;
+    Result<EvalPolicy> policy = method.make(model);
+    if (!policy.ok()) {
+      spdlog::warn("evaluation with {} pedestrians skipped: {}", h, policy.status().message());
+      continue;
+    }
+    const uint64_t seed = config.eval().seed_offset() +
+                          static_cast<uint64_t>(h) * sim::kEvalSeedsPerScenario;
+    const std::vector<sim::EpisodeMetrics> metrics =
+        sim::RunEpisodes(model, episodes, seed, *policy);
+    rows.push_back(sim::Summarize(method.name, h, metrics));
+  }
+  if (rows.empty()) return Unavailable("no pedestrian count of config.eval could be evaluated");
+  return rows;
+}
+
+}  // namespace cemrrl::deploy

@@ -1,0 +1,27 @@
+// The evaluation table that ends a distributed run (SPEC §6): the final checkpoint through
+// `cemrrl eval`'s code (CheckpointMethod) when one loads, else the newest PolicyWeights
+// received over DDS loaded into nn::Policy, acting deterministically.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/idl/messages.h"
+#include "cemrrl/proto/config.pb.h"
+#include "cemrrl/sim/evaluation.h"
+
+namespace cemrrl::deploy {
+
+// The newest regular file in `dir` ("" if none): the learners' final checkpoint.
+std::string NewestFileIn(const std::string& dir);
+
+// Plays config.eval (humans list, seeds seed_offset + h·10⁶ + k) with `episodes` per
+// pedestrian count. *source says what was evaluated. kUnavailable when neither a loadable
+// checkpoint nor weights exist; pedestrian counts an attention policy cannot see are skipped.
+Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
+    const proto::RunConfig& config, const std::string& checkpoint_dir,
+    const std::optional<idl::PolicyWeightsMsg>& weights, int episodes, std::string* source);
+
+}  // namespace cemrrl::deploy

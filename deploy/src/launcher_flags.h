@@ -1,0 +1,16 @@
+// The launcher's command-line flags, shared by `cemrrl launch` and the distributed
+// `cemrrl train` (cmd_train.cc calls AddLaunchFlags, then RunDistributedTrain).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include "launcher.h"
+
+namespace cemrrl::deploy {
+
+// Adds --config, --set, --run-id, --runs-dir, --dds-config, --domain, --actors,
+// --first-actor-id, --learners, --episodes, --max-seconds, --max-restarts, --eval-episodes
+// to `app`, writing into *options (which must outlive the parse).
+void AddLaunchFlags(CLI::App* app, LaunchOptions* options, bool with_config_and_set = true);
+
+}  // namespace cemrrl::deploy

@@ -1,0 +1,83 @@
+// The launcher's view of a run over DDS: it subscribes to EpisodeStats, Status and
+// PolicyWeights of one run id, validates them, keeps the totals behind the progress line
+// and the summary, and appends every episode to metrics.csv and every status to status.csv.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/idl/messages.h"
+#include "cemrrl/idl/validate.h"
+
+namespace cemrrl::deploy {
+
+struct MonitorOptions {
+  std::string run_id;
+  uint32_t domain_id = 0;
+  std::string dds_config;  // as idl::ParticipantOptions::config
+  std::string run_dir;     // metrics.csv and status.csv go here
+  idl::ExpectedLayout layout;  // run id, accepted architectures, parameter counts
+};
+
+struct MonitorTotals {
+  int64_t episodes = 0;   // accepted EpisodeStats
+  int64_t env_steps = 0;  // sum of their steps
+  int64_t successes = 0;
+  std::map<uint32_t, int64_t> episodes_by_actor;
+  std::map<uint32_t, uint64_t> max_version_by_actor;  // newest version an actor acted with
+  uint64_t first_version = 0, max_stats_version = 0;  // over EpisodeStats
+  uint64_t newest_version = 0;  // newest known published version (weights or learner status)
+  int64_t weights_received = 0;
+  std::deque<bool> last_success;  // last 100 episodes
+  std::deque<uint64_t> last_lag;  // newest_version - episode version, last 100
+  idl::RejectCounters own_rejects;  // samples this monitor dropped
+};
+
+class RunMonitor {
+ public:
+  // Joins the domain and opens the CSV files (truncated). kInternal / kInvalidArgument from DDS
+  // or an unwritable run_dir.
+  static Result<std::unique_ptr<RunMonitor>> Create(const MonitorOptions& options);
+  ~RunMonitor();
+
+  // Waits up to `wait` for EpisodeStats, then takes whatever Status / PolicyWeights arrived.
+  Status Poll(std::chrono::milliseconds wait);
+
+  const MonitorTotals& totals() const { return totals_; }
+  // Last status of every process incarnation, keyed by (process_id, pid).
+  const std::map<std::pair<std::string, uint32_t>, idl::StatusMsg>& statuses() const {
+    return statuses_;
+  }
+  // The newest valid weights received (nullopt before the first).
+  const std::optional<idl::PolicyWeightsMsg>& latest_weights() const { return weights_; }
+  // Sum over learner processes (role starting with "learner") of their latest reject total.
+  uint64_t learner_rejects() const;
+  // Rolling episodes/s and env steps/s over the last ~10 s.
+  double episodes_per_s() const;
+  double steps_per_s() const;
+  double elapsed_seconds() const;
+
+ private:
+  struct Impl;
+  explicit RunMonitor(std::unique_ptr<Impl> impl);
+  void OnEpisode(const idl::EpisodeStatsMsg& msg);
+  void OnStatus(const idl::StatusMsg& msg);
+  void OnWeights(idl::PolicyWeightsMsg&& msg);
+
+  std::unique_ptr<Impl> impl_;
+  MonitorTotals totals_;
+  std::map<std::pair<std::string, uint32_t>, idl::StatusMsg> statuses_;
+  std::optional<idl::PolicyWeightsMsg> weights_;
+};
+
+}  // namespace cemrrl::deploy

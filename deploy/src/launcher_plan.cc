@@ -1,0 +1,160 @@
+#include "launcher_plan.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+
+#include "cemrrl/idl/config.h"
+#include "cemrrl/idl/participant.h"
+#include "cli_util.h"
+
+namespace cemrrl::deploy {
+namespace fs = std::filesystem;
+namespace {
+
+std::string Absolute(const std::string& path) {
+  std::error_code ec;
+  const fs::path p = fs::absolute(path, ec);
+  return ec ? path : p.lexically_normal().string();
+}
+
+// A relative DDS config path is looked up from the working directory, then from the config
+// file's folder and its ancestors (deploy/configs/x.pbtxt names deploy/cyclonedds/...).
+std::string FindRelative(const std::string& path, const std::string& config_path) {
+  std::error_code ec;
+  if (fs::path(path).is_absolute() || fs::exists(path, ec)) return Absolute(path);
+  fs::path dir = fs::absolute(config_path, ec).parent_path();
+  for (int up = 0; up < 4 && !dir.empty(); ++up, dir = dir.parent_path()) {
+    if (fs::exists(dir / path, ec)) return (dir / path).lexically_normal().string();
+  }
+  return "";
+}
+
+// Priority: --dds-config, then $CEMRRL_DDS_CONFIG, then config.distributed.cyclone_config,
+// then the built-in loopback XML written into the run folder.
+Result<std::string> ChooseDdsConfig(const LaunchOptions& o, const proto::RunConfig& c,
+                                    const std::string& run_dir, bool* write_builtin) {
+  *write_builtin = false;
+  const char* env = std::getenv("CEMRRL_DDS_CONFIG");
+  std::string wanted = !o.dds_config.empty() ? o.dds_config : (env && *env ? env : "");
+  if (wanted.rfind("file://", 0) == 0) wanted = wanted.substr(7);
+  if (!wanted.empty()) {
+    const std::string found = FindRelative(wanted, o.config_path);
+    if (found.empty()) return NotFound("--dds-config '" + wanted + "': no such file");
+    return found;
+  }
+  const std::string from_config = FindRelative(c.distributed().cyclone_config(), o.config_path);
+  if (!from_config.empty()) return from_config;
+  *write_builtin = true;
+  return Absolute(run_dir + "/cyclonedds.xml");
+}
+
+Status CheckOptions(const LaunchOptions& o, const proto::RunConfig& c, int actors) {
+  if (o.config_path.empty()) return InvalidArgument("--config FILE is required");
+  if (actors < 0 || actors > 60) {
+    return InvalidArgument("number of actors " + std::to_string(actors) + ": must be in [0, 60]");
+  }
+  if (o.first_actor_id < 0) return InvalidArgument("--first-actor-id must be >= 0");
+  if (o.max_restarts < 0) return InvalidArgument("--max-restarts must be >= 0");
+  const int domain = o.domain_id >= 0 ? o.domain_id : c.distributed().domain_id();
+  if (domain < 0 || domain > 230) {
+    return InvalidArgument("DDS domain id " + std::to_string(domain) + ": must be in [0, 230]");
+  }
+  if (actors == 0 && o.learners == LearnerLayout::kNone) {
+    return InvalidArgument("nothing to start: no actors and --learners none");
+  }
+  return OkStatus();
+}
+
+std::vector<std::string> CommonArgs(const LaunchOptions& o, const LaunchPlan& p) {
+  std::vector<std::string> a = {Absolute(o.self_exe), "", "--config", Absolute(o.config_path)};
+  std::vector<std::string> sets = o.overrides;
+  sets.push_back("distributed.domain_id=" + std::to_string(p.domain_id));
+  sets.push_back("distributed.cyclone_config=" + p.dds_config);
+  sets.push_back("distributed.num_actors=" + std::to_string(p.config.distributed().num_actors()));
+  sets.push_back("train.checkpoint_dir=" + p.checkpoint_dir);
+  for (const std::string& s : sets) {
+    a.push_back("--set");
+    a.push_back(s);
+  }
+  return a;
+}
+
+void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
+  std::vector<std::string> common = CommonArgs(o, *p);
+  auto make = [&](const std::string& sub, std::vector<std::string> extra) {
+    std::vector<std::string> argv = common;
+    argv[1] = sub;
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    argv.push_back("--run-id");
+    argv.push_back(p->run_id);
+    return argv;
+  };
+  if (o.learners == LearnerLayout::kBoth) {
+    p->learners.push_back({"learner-both", false, -1, make("learner", {"--role", "both"})});
+  } else if (o.learners == LearnerLayout::kSplit) {
+    p->learners.push_back({"learner-intrinsic", false, -1, make("learner", {"--role", "intrinsic"})});
+    p->learners.push_back({"learner-ac", false, -1, make("learner", {"--role", "actor-critic"})});
+  }
+  for (int i = 0; i < actors; ++i) {
+    const int id = o.first_actor_id + i;
+    p->actors.push_back({"actor-" + std::to_string(id), true, id,
+                         make("actor", {"--actor-id", std::to_string(id)})});
+  }
+}
+
+}  // namespace
+
+std::string DefaultRunId(const std::string& base) {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof(buf), "%Y%m%d-%H%M%S", &tm);
+  return base + "-" + buf + "-" + std::to_string(::getpid());
+}
+
+Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
+  if (o.config_path.empty()) return InvalidArgument("--config FILE is required");
+  LaunchPlan p;
+  CEMRRL_ASSIGN_OR_RETURN(p.config, idl::LoadConfig(o.config_path, o.overrides));
+  const int actors = o.num_actors >= 0 ? o.num_actors : p.config.distributed().num_actors();
+  CEMRRL_RETURN_IF_ERROR(CheckOptions(o, p.config, actors));
+  if (o.num_actors >= 0) p.config.mutable_distributed()->set_num_actors(o.num_actors);
+  p.run_id = o.run_id.empty() ? DefaultRunId(p.config.run_id()) : o.run_id;
+  p.config.set_run_id(p.run_id);
+  p.run_dir = Absolute(o.runs_dir + "/" + p.run_id);
+  p.log_dir = p.run_dir + "/logs";
+  p.checkpoint_dir = p.run_dir + "/checkpoints";
+  p.domain_id = static_cast<uint32_t>(o.domain_id >= 0 ? o.domain_id : p.config.distributed().domain_id());
+  p.config.mutable_distributed()->set_domain_id(static_cast<int>(p.domain_id));
+  p.episodes = o.episodes >= 0 ? o.episodes : p.config.train().episodes();
+  if (p.episodes < 1) return InvalidArgument("--episodes must be >= 1, got " + std::to_string(p.episodes));
+  p.config.mutable_train()->set_episodes(p.episodes);
+  p.config.mutable_train()->set_checkpoint_dir(p.checkpoint_dir);
+  p.config.mutable_train()->set_metrics_path(p.run_dir + "/metrics.csv");
+  p.eval_episodes = o.eval_episodes >= 0 ? o.eval_episodes : static_cast<int>(p.config.eval().episodes());
+  CEMRRL_ASSIGN_OR_RETURN(p.dds_config,
+                          ChooseDdsConfig(o, p.config, p.run_dir, &p.write_builtin_dds));
+  p.config.mutable_distributed()->set_cyclone_config(p.dds_config);
+  p.child_env = {"CYCLONEDDS_URI=file://" + p.dds_config, "CEMRRL_DDS_CONFIG=" + p.dds_config};
+  AddChildren(o, actors, &p);
+  return p;
+}
+
+Status PrepareRunDir(const LaunchPlan& p) {
+  std::error_code ec;
+  fs::create_directories(p.log_dir, ec);
+  if (ec) return Internal("cannot create '" + p.log_dir + "': " + ec.message());
+  fs::create_directories(p.checkpoint_dir, ec);
+  if (ec) return Internal("cannot create '" + p.checkpoint_dir + "': " + ec.message());
+  if (p.write_builtin_dds) {
+    // $CEMRRL_DDS_CONFIG is unset on this path, so "" resolves to the built-in loopback XML.
+    CEMRRL_RETURN_IF_ERROR(WriteTextFile(p.dds_config, idl::ResolveDdsConfig("")));
+  }
+  return WriteTextFile(p.run_dir + "/config.pbtxt", idl::ConfigToText(p.config));
+}
+
+}  // namespace cemrrl::deploy

@@ -1,0 +1,46 @@
+// What the launcher will start, worked out before anything starts (so a bad config or
+// option is exit 2 with nothing running): the loaded config, run id and folders, the DDS
+// configuration and domain for every process, and each child's command line.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/proto/config.pb.h"
+#include "launcher.h"
+
+namespace cemrrl::deploy {
+
+struct ChildSpec {
+  std::string name;  // "actor-3", "learner-both", ...; also its log file name
+  bool actor = false;
+  int actor_id = -1;
+  std::vector<std::string> argv;  // argv[0] = the cemrrl binary
+};
+
+struct LaunchPlan {
+  proto::RunConfig config;  // with the launcher's overrides applied
+  std::string run_id;
+  std::string run_dir, log_dir, checkpoint_dir;
+  std::string dds_config;  // absolute file path given to the children and the monitor
+  bool write_builtin_dds = false;  // dds_config is the built-in loopback XML, to be written
+  uint32_t domain_id = 0;
+  int64_t episodes = 0;
+  int eval_episodes = 0;
+  std::vector<std::string> child_env;  // "CYCLONEDDS_URI=file://...", "CEMRRL_DDS_CONFIG=..."
+  std::vector<ChildSpec> learners, actors;
+};
+
+// "<base>-<UTC yyyymmdd-hhmmss>-<pid>": unique per launch on one host.
+std::string DefaultRunId(const std::string& base);
+
+// Loads the config (LoadConfig errors as they are) and builds the plan. InvalidArgument for
+// bad options (naming the flag), NotFound for a missing DDS configuration file.
+Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& options);
+
+// Creates run_dir/logs and writes run_dir/config.pbtxt (the effective configuration).
+Status PrepareRunDir(const LaunchPlan& plan);
+
+}  // namespace cemrrl::deploy
