@@ -70,7 +70,7 @@ Result<proto::RunConfig> BuildConfig(const TrainFlags& f, const proto::Checkpoin
 
 std::atomic<learner::InProcessTrainer*> g_trainer{nullptr};
 
-extern "C" void OnStopSignal(int) {
+void OnTrainStopSignal(int) {  // internal linkage: no clash with other commands
   // Only an atomic store: RequestStop is signal-safe; the loop checkpoints and exits.
   if (learner::InProcessTrainer* t = g_trainer.load()) t->RequestStop();
 }
@@ -166,8 +166,8 @@ int Run(const TrainFlags& f) {
   const int64_t every =
       f.checkpoint_every >= 0 ? f.checkpoint_every : config->train().checkpoint_every_episodes();
   g_trainer.store(&t);
-  std::signal(SIGINT, OnStopSignal);
-  std::signal(SIGTERM, OnStopSignal);
+  std::signal(SIGINT, OnTrainStopSignal);
+  std::signal(SIGTERM, OnTrainStopSignal);
   const Status s = TrainLoop(t, *config, total, every, f.keep, paths);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
