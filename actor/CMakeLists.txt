@@ -5,3 +5,8 @@ add_library(cemrrl_actor ${CEMRRL_ACTOR_SRCS})
 target_include_directories(cemrrl_actor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cemrrl_actor PUBLIC cemrrl_sim cemrrl_nn cemrrl_base)
+
+# process/: the DDS actor process loop (cemrrl_actor_process), needs the idl bridge.
+if(TARGET cemrrl_idl_bridge)
+  add_subdirectory(process)
+endif()

@@ -24,3 +24,8 @@ target_link_libraries(cemrrl_inproc PUBLIC cemrrl_learner cemrrl_actor)
 if(TARGET inproc_bench)
   target_link_libraries(inproc_bench PRIVATE cemrrl_inproc)
 endif()
+
+# process/: the DDS learner process loops (cemrrl_learner_process), needs the idl bridge.
+if(TARGET cemrrl_idl_bridge)
+  add_subdirectory(process)
+endif()

@@ -1,0 +1,64 @@
+// The actor process loop over DDS (`cemrrl actor`): a RolloutActor whose weights come from
+// cemrrl/policy_weights and whose steps go to cemrrl/transition (one sample per env step)
+// and cemrrl/episode_stats (one per episode). The RolloutActor itself is the same object
+// the in-process trainer drives; only the transport lives here (ARCHITECTURE §2).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "cemrrl/actor/rollout_actor.h"
+#include "cemrrl/base/result.h"
+
+namespace cemrrl::actor {
+
+struct ActorProcessOptions {
+  ActorOptions actor;           // K envs, seeds, policy layout (the learner's)
+  std::string run_id;           // DDS partition and the run id of every message
+  uint32_t domain_id = 0;
+  std::string dds_config;       // participant.h ParticipantOptions::config
+  int64_t episodes = 0;         // this actor's episode budget; 0 = until stopped
+  int64_t max_policy_lag = 2;   // an episode starts only if staged >= learner newest - lag
+  // Lock-step (1 actor, 1 env): before episode n+1, wait for LockstepVersion(n+1, ...).
+  bool lockstep = false;
+  int64_t warmup_episodes = 10;
+  int ac_updates_per_episode = 1;
+  int32_t transition_depth = 0;  // writer keep-all limit; 0 = topic default
+  double status_period_s = 1.0;  // cemrrl/status
+  double log_period_s = 5.0;     // spdlog progress line
+};
+
+// The weights version a faithful actor-critic learner holds after ingesting `episodes`
+// episodes: max(0, episodes - warmup) * updates_per_episode (ActorCriticLearner's warm-up).
+int64_t LockstepVersion(int64_t episodes, int64_t warmup, int updates_per_episode);
+
+struct ActorProcessCounters {
+  int64_t steps = 0, episodes = 0;
+  int64_t backpressure_stalls = 0;  // transition writes that blocked max_blocking and retried
+  int64_t weight_updates = 0;       // accepted weight messages
+  int64_t max_lag_seen = 0;         // newest known - version acted with, at episode starts
+};
+
+class ActorProcess {
+ public:
+  // Opens the participant, topics and endpoints. Errors: transport setup (kInternal /
+  // kInvalidArgument naming the endpoint), lockstep with more than one env.
+  static Result<std::unique_ptr<ActorProcess>> Create(const ActorProcessOptions& options);
+  ~ActorProcess();
+
+  // Waits for a learner (first weights, a transition reader), then steps the envs round
+  // robin until `stop` or the episode budget is spent. Returns OK on either; an error only
+  // if the transport fails. Thread: the caller's; `stop` may be set from a signal handler.
+  Status Run(const std::atomic<bool>& stop);
+
+  const ActorProcessCounters& counters() const;
+
+ private:
+  struct Impl;
+  explicit ActorProcess(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cemrrl::actor

@@ -1,0 +1,218 @@
+#include "cemrrl/actor/actor_process.h"
+
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <optional>
+
+#include "actor_transport.h"
+#include "cemrrl/idl/bridge.h"
+
+namespace cemrrl::actor {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+idl::Outcome ToIdl(sim::Outcome o) {
+  switch (o) {
+    case sim::Outcome::kRunning: return idl::Outcome::kRunning;
+    case sim::Outcome::kSuccess: return idl::Outcome::kSuccess;
+    case sim::Outcome::kCollision: return idl::Outcome::kCollision;
+    case sim::Outcome::kTimeout: return idl::Outcome::kTimeout;
+  }
+  return idl::Outcome::kRunning;
+}
+
+idl::EpisodeSummary Summarise(const EpisodeStats& s) {
+  idl::EpisodeSummary e;
+  e.actor = static_cast<uint32_t>(s.actor);
+  e.env = static_cast<uint32_t>(s.env);
+  e.episode = s.episode;
+  e.outcome = ToIdl(s.metrics.outcome);
+  e.steps = static_cast<uint32_t>(s.metrics.steps);
+  e.nav_time = s.metrics.nav_time;
+  e.afe = s.metrics.afe;
+  for (int r = 0; r < nn::kRobots; ++r) e.ext_return[r] = s.metrics.ext_return[r];
+  e.policy_version = static_cast<uint64_t>(s.policy_version);
+  return e;
+}
+
+}  // namespace
+
+int64_t LockstepVersion(int64_t episodes, int64_t warmup, int updates_per_episode) {
+  return std::max<int64_t>(0, episodes - warmup) * updates_per_episode;
+}
+
+struct ActorProcess::Impl {
+  Impl(ActorProcessOptions o, RolloutActor a, ActorTransport t)
+      : options(std::move(o)), actor(std::move(a)), tx(std::move(t)) {}
+  ActorProcessOptions options;
+  RolloutActor actor;
+  ActorTransport tx;
+  ActorProcessCounters counters;
+  std::vector<bool> at_start;  // env k's next StepEnv begins an episode
+  int64_t started = 0;         // episodes begun (the budget counts these)
+  nn::Step step;
+  nn::StepInfo info;
+  EpisodeStats ended;
+  idl::TransitionMsg msg;
+  nn::PolicyWeights incoming;
+  Clock::time_point t0 = Clock::now(), last_status = t0, last_log = t0;
+  int64_t steps_at_log = 0;
+
+  Status TakeWeights(milliseconds timeout);
+  Status WaitFor(const std::atomic<bool>& stop, int64_t version, const char* why);
+  Status Gate(const std::atomic<bool>& stop);
+  Status StepOnce(int env, const std::atomic<bool>& stop);
+  void Periodic(bool force);
+};
+
+Status ActorProcess::Impl::TakeWeights(milliseconds timeout) {
+  CEMRRL_ASSIGN_OR_RETURN(bool got, tx.PollWeights(timeout, actor.staged_version(), &incoming));
+  if (!got) return OkStatus();
+  CEMRRL_RETURN_IF_ERROR(actor.SetWeights(incoming));
+  ++counters.weight_updates;
+  return OkStatus();
+}
+
+// Blocks (flushed, polling weights) until the staged version reaches `version` or stop.
+Status ActorProcess::Impl::WaitFor(const std::atomic<bool>& stop, int64_t version,
+                                   const char* why) {
+  tx.transitions.Flush();
+  Clock::time_point since = Clock::now();
+  while (actor.staged_version() < version && !stop.load()) {
+    CEMRRL_RETURN_IF_ERROR(TakeWeights(milliseconds(50)));
+    if (Since(since) > options.log_period_s) {
+      spdlog::info("waiting for policy version {} ({}), have {}", version, why,
+                   actor.staged_version());
+      since = Clock::now();
+    }
+    Periodic(false);
+  }
+  return OkStatus();
+}
+
+// Before an episode starts: lock-step order, then the staleness bound (ARCHITECTURE §5).
+Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
+  if (options.lockstep) {
+    const int64_t want = LockstepVersion(counters.episodes, options.warmup_episodes,
+                                         options.ac_updates_per_episode);
+    return WaitFor(stop, want, "lock-step");
+  }
+  const int64_t newest = tx.PollLearnerVersion();
+  const int64_t lag = newest - actor.staged_version();
+  counters.max_lag_seen = std::max(counters.max_lag_seen, lag);
+  if (lag > options.max_policy_lag) {
+    return WaitFor(stop, newest - options.max_policy_lag, "max_policy_lag");
+  }
+  return OkStatus();
+}
+
+Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
+  const bool ended_now = actor.StepEnv(env, &step, &info, &ended);
+  const idl::Outcome outcome = ended_now ? ToIdl(ended.metrics.outcome) : idl::Outcome::kRunning;
+  idl::ToTransitionMsg(options.run_id, info, step, outcome, &msg);
+  CEMRRL_RETURN_IF_ERROR(tx.WriteTransition(msg, stop, &counters.backpressure_stalls));
+  ++counters.steps;
+  if (!ended_now) return OkStatus();
+  at_start[env] = true;
+  ++counters.episodes;
+  const idl::EpisodeStatsMsg stats = idl::ToEpisodeStatsMsg(options.run_id, Summarise(ended));
+  Status st = tx.stats.Write(stats);
+  while (st.code() == ErrorCode::kUnavailable && !st.ok() && !stop.load()) st = tx.stats.Write(stats);
+  return st;
+}
+
+void ActorProcess::Impl::Periodic(bool force) {
+  const Clock::time_point now = Clock::now();
+  const double elapsed = std::max(1e-9, Since(t0));
+  if (force || Since(last_status) >= options.status_period_s) {
+    last_status = now;
+    idl::StatusMsg s;
+    s.run_id = options.run_id;
+    s.process_id = "actor-" + std::to_string(options.actor.actor_id);
+    s.role = "actor";
+    s.pid = static_cast<uint32_t>(getpid());
+    s.steps = static_cast<uint64_t>(counters.steps);
+    s.updates = static_cast<uint64_t>(counters.weight_updates);
+    s.policy_version = static_cast<uint64_t>(std::max<int64_t>(0, actor.staged_version()));
+    s.rejects = tx.validator.counters();
+    s.steps_per_s = static_cast<float>(counters.steps / elapsed);
+    s.episodes = static_cast<uint64_t>(counters.episodes);
+    (void)tx.status.Write(s);  // best effort
+  }
+  if (force || Since(last_log) >= options.log_period_s) {
+    const double dt = std::max(1e-9, Since(last_log));
+    spdlog::info("{} steps ({:.0f}/s now, {:.0f}/s avg), {} episodes, policy v{} (max lag {}), "
+                 "{} back-pressure stalls, {} weights rejected",
+                 counters.steps, (counters.steps - steps_at_log) / dt, counters.steps / elapsed,
+                 counters.episodes, actor.staged_version(), counters.max_lag_seen,
+                 counters.backpressure_stalls, tx.validator.counters().total());
+    last_log = now;
+    steps_at_log = counters.steps;
+  }
+}
+
+Result<std::unique_ptr<ActorProcess>> ActorProcess::Create(const ActorProcessOptions& o) {
+  if (o.lockstep && o.actor.num_envs != 1) {
+    return InvalidArgument("lockstep needs distributed.envs_per_actor = 1, got " +
+                           std::to_string(o.actor.num_envs));
+  }
+  if (o.run_id.empty()) return InvalidArgument("actor: empty run id");
+  RolloutActor actor(o.actor);
+  const nn::Policy probe(o.actor.policy, 0);  // layout only: fingerprint and size
+  CEMRRL_ASSIGN_OR_RETURN(ActorTransport tx,
+                          ActorTransport::Create(o, actor.obs_dim(), actor.joint_dim(),
+                                                 probe.fingerprint(), probe.values().size()));
+  auto impl = std::make_unique<Impl>(o, std::move(actor), std::move(tx));
+  impl->at_start.assign(static_cast<size_t>(o.actor.num_envs), true);
+  return std::unique_ptr<ActorProcess>(new ActorProcess(std::move(impl)));
+}
+
+ActorProcess::ActorProcess(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ActorProcess::~ActorProcess() = default;
+const ActorProcessCounters& ActorProcess::counters() const { return impl_->counters; }
+
+Status ActorProcess::Run(const std::atomic<bool>& stop) {
+  Impl& m = *impl_;
+  // A learner is up once its weights (transient-local: the newest at once) and its
+  // transition reader are here; volatile transitions written earlier would be lost.
+  spdlog::info("actor {}: {} envs, waiting for policy weights and a transition reader",
+               m.options.actor.actor_id, m.actor.num_envs());
+  CEMRRL_RETURN_IF_ERROR(m.WaitFor(stop, 0, "first weights"));
+  while (!stop.load() && !m.tx.transitions.WaitForReaders(1, milliseconds(100)).ok()) {
+  }
+  (void)m.tx.stats.WaitForReaders(1, milliseconds(2000));  // a monitor, if any, gets all
+  m.t0 = m.last_log = m.last_status = Clock::now();
+  const int64_t budget = m.options.episodes;
+  while (!stop.load()) {
+    CEMRRL_RETURN_IF_ERROR(m.TakeWeights(milliseconds(0)));
+    bool any = false;
+    for (int k = 0; k < m.actor.num_envs() && !stop.load(); ++k) {
+      if (m.at_start[k]) {
+        if (budget > 0 && m.started >= budget) continue;
+        CEMRRL_RETURN_IF_ERROR(m.Gate(stop));
+        if (stop.load()) break;
+        m.at_start[k] = false;
+        ++m.started;
+      }
+      any = true;
+      CEMRRL_RETURN_IF_ERROR(m.StepOnce(k, stop));
+    }
+    m.tx.transitions.Flush();
+    m.Periodic(false);
+    if (!any) break;  // budget spent and every env at an episode boundary
+  }
+  m.tx.transitions.Flush();
+  m.Periodic(true);
+  spdlog::info("actor {}: stopped after {} episodes", m.options.actor.actor_id,
+               m.counters.episodes);
+  return OkStatus();
+}
+
+}  // namespace cemrrl::actor

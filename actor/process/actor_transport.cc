@@ -1,0 +1,80 @@
+#include "actor_transport.h"
+
+#include <spdlog/spdlog.h>
+
+#include "cemrrl/idl/bridge.h"
+
+namespace cemrrl::actor {
+
+Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int obs_dim,
+                                              int joint_dim, uint64_t fingerprint,
+                                              size_t params) {
+  idl::ExpectedLayout layout;
+  layout.run_id = o.run_id;
+  layout.num_robots = nn::kRobots;
+  layout.obs_dim = static_cast<uint32_t>(obs_dim);
+  layout.joint_obs_dim = static_cast<uint32_t>(joint_dim);
+  layout.action_dim = nn::kActionDim;
+  layout.architectures = {fingerprint};
+  layout.param_counts.assign(nn::kRobots, params);
+
+  CEMRRL_ASSIGN_OR_RETURN(idl::Participant p,
+                          idl::Participant::Create({o.domain_id, o.dds_config}));
+  CEMRRL_ASSIGN_OR_RETURN(auto tt, idl::Topic<idl::TransitionMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::EpisodeStatsMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto ut, idl::Topic<idl::StatusMsg>::Create(p));
+  idl::EndpointOptions tx;
+  tx.max_samples = o.transition_depth;
+  tx.batch_writes = true;  // flushed once per round of env steps and before every wait
+  CEMRRL_ASSIGN_OR_RETURN(auto tw, idl::Writer<idl::TransitionMsg>::Create(p, tt, o.run_id, tx));
+  CEMRRL_ASSIGN_OR_RETURN(auto sw, idl::Writer<idl::EpisodeStatsMsg>::Create(p, st, o.run_id));
+  CEMRRL_ASSIGN_OR_RETURN(auto uw, idl::Writer<idl::StatusMsg>::Create(p, ut, o.run_id));
+  CEMRRL_ASSIGN_OR_RETURN(auto wr, idl::Reader<idl::PolicyWeightsMsg>::Create(p, wt, o.run_id));
+  CEMRRL_ASSIGN_OR_RETURN(auto ur, idl::Reader<idl::StatusMsg>::Create(p, ut, o.run_id));
+  return ActorTransport{std::move(p),  std::move(tt), std::move(wt), std::move(st),
+                        std::move(ut), std::move(tw), std::move(sw), std::move(uw),
+                        std::move(wr), std::move(ur), idl::Validator(std::move(layout)),
+                        {},            {},            -1};
+}
+
+Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int64_t have,
+                                         nn::PolicyWeights* out) {
+  CEMRRL_ASSIGN_OR_RETURN(size_t n, weights.Take(&weights_batch, 8, timeout));
+  if (n == 0) return false;
+  validator.DropInvalid(&weights_batch);
+  const idl::PolicyWeightsMsg* best = nullptr;
+  for (const idl::PolicyWeightsMsg& m : weights_batch) {
+    if (static_cast<int64_t>(m.version) > have && (!best || m.version > best->version)) best = &m;
+  }
+  if (best == nullptr) return false;
+  *out = idl::FromWeightsMsg(*best);
+  learner_version = std::max(learner_version, out->version);
+  return true;
+}
+
+int64_t ActorTransport::PollLearnerVersion() {
+  Result<size_t> n = learner_status.Take(&status_batch, 64, std::chrono::milliseconds(0));
+  if (n.ok()) {
+    validator.DropInvalid(&status_batch);
+    for (const idl::StatusMsg& s : status_batch) {
+      if (s.role == "learner-ac") {
+        learner_version = std::max(learner_version, static_cast<int64_t>(s.policy_version));
+      }
+    }
+  }
+  return learner_version;
+}
+
+Status ActorTransport::WriteTransition(const idl::TransitionMsg& msg,
+                                       const std::atomic<bool>& stop, int64_t* stalls) {
+  for (;;) {
+    Status st = transitions.Write(msg);
+    if (st.ok() || st.code() != ErrorCode::kUnavailable) return st;
+    // The learner's reader is full: faithful back-pressure. Keep the sample, retry.
+    if (++*stalls == 1) spdlog::info("transition writer blocked by a full learner queue");
+    if (stop.load()) return OkStatus();
+  }
+}
+
+}  // namespace cemrrl::actor

@@ -1,0 +1,38 @@
+// Shared by `cemrrl actor` and `cemrrl learner` (the distributed processes): stop signals,
+// the run's config with its DDS settings, and the effective run id.
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/proto/config.pb.h"
+
+namespace cemrrl::deploy {
+
+// Installs SIGINT/SIGTERM handlers that only set the returned flag (async-signal-safe); the
+// process loops poll it at least every ~100 ms and shut down cleanly.
+const std::atomic<bool>& InstallStopSignals();
+
+// What the distributed processes read from flags.
+struct ProcFlags {
+  std::string config;
+  std::vector<std::string> sets;
+  std::string run_id;  // empty = config.run_id
+  bool lockstep = false;  // same as --set distributed.lockstep=true
+  int64_t episodes = -1;  // -1 = from the config
+};
+
+// LoadConfig(config, sets [+ lockstep]); InvalidArgument also for lockstep with more than
+// one actor or env, or in throughput mode (lock-step is the faithful reference).
+Result<proto::RunConfig> LoadProcConfig(const ProcFlags& flags);
+
+// flags.run_id, else config.run_id; InvalidArgument if both are empty.
+Result<std::string> RunIdOf(const ProcFlags& flags, const proto::RunConfig& config);
+
+// distributed.cyclone_config as ParticipantOptions::config: the schema's default path
+// relative to a working directory that does not have it means the built-in loopback XML.
+std::string DdsConfigOf(const proto::RunConfig& config);
+
+}  // namespace cemrrl::deploy

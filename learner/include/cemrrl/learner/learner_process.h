@@ -1,0 +1,52 @@
+// The learner processes over DDS (`cemrrl learner --role ...`). The intrinsic role turns
+// cemrrl/transition samples into scored cemrrl/trajectory episodes with the same
+// IntrinsicLearner the in-process trainer calls; the actor-critic role turns trajectories
+// into cemrrl/policy_weights with the same ActorCriticLearner. Only the transport differs
+// (ARCHITECTURE §2); the DDS glue lives in learner/process/, outside cemrrl_learner.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+
+#include "cemrrl/base/result.h"
+#include "cemrrl/learner/ac_learner.h"
+#include "cemrrl/learner/intrinsic_learner.h"
+#include "cemrrl/learner/options.h"
+
+namespace cemrrl::learner {
+
+enum class LearnerRole { kIntrinsic, kActorCritic, kBoth };
+
+// "intrinsic", "actor-critic" or "both"; InvalidArgument naming the value otherwise.
+Result<LearnerRole> ParseLearnerRole(std::string_view text);
+
+struct LearnerProcessOptions {
+  TrainOptions train;
+  LearnerRole role = LearnerRole::kBoth;
+  std::string run_id;           // DDS partition and the expected run id of every sample
+  uint32_t domain_id = 0;
+  std::string dds_config;       // participant.h ParticipantOptions::config
+  // Faithful (false): a learner that is behind stops taking samples, its reader's keep-all
+  // limits fill and the reliable writers upstream block. Throughput (true): it takes
+  // everything and drops whole episodes beyond `backlog_episodes`, reporting the ratio.
+  bool throughput = false;
+  size_t backlog_episodes = 4;
+  int32_t transition_depth = 0;  // reader keep-all limits; 0 = topic default
+  int32_t trajectory_depth = 0;
+  int64_t episodes = 0;          // each role stops after ingesting this many; 0 = never
+  double status_period_s = 1.0;  // cemrrl/status
+  double log_period_s = 5.0;     // spdlog progress line
+  // Called once on the way out with the live learners (null for a role not run), e.g. to
+  // write a checkpoint on SIGTERM. May be empty.
+  std::function<void(ActorCriticLearner*, IntrinsicLearner*)> on_exit;
+};
+
+// Runs the role(s) until `stop` (may be set by a signal handler) or the episode budget;
+// kBoth runs the intrinsic role on a second thread, the trajectory still over DDS.
+// Returns OK on a clean stop; errors only for transport failures.
+Status RunLearnerProcess(const LearnerProcessOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace cemrrl::learner

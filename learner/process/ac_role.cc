@@ -1,0 +1,90 @@
+#include <spdlog/spdlog.h>
+
+#include "cemrrl/idl/bridge.h"
+#include "roles.h"
+
+namespace cemrrl::learner {
+
+Result<std::unique_ptr<AcRole>> AcRole::Create(const idl::Participant& p,
+                                               const LearnerProcessOptions& o) {
+  CEMRRL_ASSIGN_OR_RETURN(auto jt, idl::Topic<idl::TrajectoryMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::StatusMsg>::Create(p));
+  idl::EndpointOptions rx;
+  rx.max_samples = o.trajectory_depth;
+  CEMRRL_ASSIGN_OR_RETURN(auto reader, idl::Reader<idl::TrajectoryMsg>::Create(p, jt, o.run_id, rx));
+  CEMRRL_ASSIGN_OR_RETURN(auto weights, idl::Writer<idl::PolicyWeightsMsg>::Create(p, wt, o.run_id));
+  CEMRRL_ASSIGN_OR_RETURN(auto status, idl::Writer<idl::StatusMsg>::Create(p, st, o.run_id));
+  return std::unique_ptr<AcRole>(
+      new AcRole(o, std::move(reader), std::move(weights), std::move(status)));
+}
+
+AcRole::AcRole(const LearnerProcessOptions& o, idl::Reader<idl::TrajectoryMsg> r,
+               idl::Writer<idl::PolicyWeightsMsg> w, idl::Writer<idl::StatusMsg> s)
+    : options_(o),
+      learner_(o.train),
+      reader_(std::move(r)),
+      publisher_(std::move(w), o.run_id),
+      reporter_(std::move(s), o, "learner-ac"),
+      validator_(MakeLayout(o)) {}
+
+void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
+  const Status st = idl::FromTrajectoryMsg(msg, &episode_.first, &episode_.steps);
+  if (!st.ok()) {
+    ++dropped_;
+    spdlog::warn("dropped trajectory: {}", st.message());
+    return;
+  }
+  episode_.beta = msg.beta;
+  episode_.intrinsic_updates = static_cast<int64_t>(msg.intrinsic_version);
+  double sum = 0.0;
+  for (float r : msg.r_int) sum += r;
+  episode_.mean_r_int = sum / static_cast<double>(msg.r_int.size());
+  const AcReport report = learner_.IngestEpisode(episode_);
+  ++ingested_;
+  // New weights leave the training thread at once (WeightsPublisher's own thread).
+  if (report.updates > 0) publisher_.Offer(learner_.Weights());
+}
+
+void AcRole::Report(bool force) {
+  const AcCounters& c = learner_.counters();
+  idl::StatusMsg s;
+  s.steps = static_cast<uint64_t>(c.transitions);
+  s.updates = static_cast<uint64_t>(learner_.updates());
+  s.policy_version = static_cast<uint64_t>(learner_.updates());
+  s.rejects = validator_.counters();
+  s.episodes = static_cast<uint64_t>(ingested_);
+  s.dropped_episodes = static_cast<uint64_t>(dropped_);
+  reporter_.Tick(s, [&](double elapsed) {
+    const double ratio = received_ > 0 ? static_cast<double>(learner_.updates()) / received_ : 0;
+    return fmt::format(
+        "actor-critic: {} episodes received ({:.2f}/s), {} ingested, {} dropped, {} updates "
+        "({:.3f} per received episode), published v{} ({} superseded), {} rejected, update {:.2f}s",
+        received_, received_ / std::max(elapsed, 1e-9), ingested_, dropped_, learner_.updates(),
+        ratio, publisher_.published_version(), publisher_.superseded(),
+        validator_.counters().total(), c.update_seconds);
+  }, force);
+}
+
+Status AcRole::Run(const StopFn& stop) {
+  publisher_.Offer(learner_.Weights());  // version 0: actors start from the learner's nets
+  const size_t take_max = options_.throughput ? 256 : 1;
+  while (!stop() && !(options_.episodes > 0 && ingested_ >= options_.episodes)) {
+    CEMRRL_ASSIGN_OR_RETURN(size_t n, reader_.Take(&batch_, take_max, std::chrono::milliseconds(100)));
+    if (n > 0) validator_.DropInvalid(&batch_);
+    received_ += static_cast<int64_t>(batch_.size());
+    // Throughput mode: only the newest `backlog_episodes` of a burst are learned from.
+    size_t first = 0;
+    if (options_.throughput && batch_.size() > options_.backlog_episodes) {
+      first = batch_.size() - options_.backlog_episodes;
+      dropped_ += static_cast<int64_t>(first);
+    }
+    for (size_t i = first; i < batch_.size(); ++i) Ingest(batch_[i]);
+    Report(false);
+  }
+  publisher_.Stop();  // the last weights go out before we return
+  Report(true);
+  return OkStatus();
+}
+
+}  // namespace cemrrl::learner

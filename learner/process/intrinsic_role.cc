@@ -1,0 +1,105 @@
+#include <spdlog/spdlog.h>
+
+#include "cemrrl/idl/bridge.h"
+#include "roles.h"
+
+namespace cemrrl::learner {
+namespace {
+constexpr size_t kFaithfulTake = 64;  // small takes: a busy learner leaves the rest queued
+}
+
+Result<std::unique_ptr<IntrinsicRole>> IntrinsicRole::Create(const idl::Participant& p,
+                                                             const LearnerProcessOptions& o) {
+  CEMRRL_ASSIGN_OR_RETURN(auto tt, idl::Topic<idl::TransitionMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto jt, idl::Topic<idl::TrajectoryMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::StatusMsg>::Create(p));
+  idl::EndpointOptions rx;
+  rx.max_samples = o.transition_depth;  // the faithful back-pressure window
+  rx.coalesce = std::chrono::microseconds(500);
+  CEMRRL_ASSIGN_OR_RETURN(auto reader, idl::Reader<idl::TransitionMsg>::Create(p, tt, o.run_id, rx));
+  idl::EndpointOptions tx;
+  tx.max_samples = o.trajectory_depth;
+  CEMRRL_ASSIGN_OR_RETURN(auto writer, idl::Writer<idl::TrajectoryMsg>::Create(p, jt, o.run_id, tx));
+  CEMRRL_ASSIGN_OR_RETURN(auto status, idl::Writer<idl::StatusMsg>::Create(p, st, o.run_id));
+  return std::unique_ptr<IntrinsicRole>(
+      new IntrinsicRole(o, std::move(reader), std::move(writer), std::move(status)));
+}
+
+IntrinsicRole::IntrinsicRole(const LearnerProcessOptions& o, idl::Reader<idl::TransitionMsg> r,
+                             idl::Writer<idl::TrajectoryMsg> w, idl::Writer<idl::StatusMsg> s)
+    : options_(o),
+      learner_(o.train),
+      reader_(std::move(r)),
+      writer_(std::move(w)),
+      reporter_(std::move(s), o, "learner-intrinsic"),
+      validator_(MakeLayout(o)) {}
+
+// Feeds one whole episode, in step order, to the IntrinsicLearner and publishes the result.
+Status IntrinsicRole::Score(AssembledEpisode* ep, const StopFn& stop) {
+  bool finished = false;
+  for (size_t t = 0; t < ep->steps.size(); ++t) {
+    newest_version_ = std::max(newest_version_, ep->infos[t].policy_version);
+    finished = learner_.Ingest(ep->infos[t], ep->steps[t], &scored_);
+  }
+  if (!finished) return Internal("intrinsic learner did not finish an assembled episode");
+  idl::ToTrajectoryMsg(options_.run_id, scored_.first, scored_.steps, scored_.beta,
+                       static_cast<uint64_t>(scored_.intrinsic_updates), &out_);
+  // Reliable keep-all: a full actor-critic reader blocks us, and so, upstream, the actors.
+  Status st = writer_.Write(out_);
+  while (!st.ok() && st.code() == ErrorCode::kUnavailable && !stop()) st = writer_.Write(out_);
+  if (st.ok()) ++published_;
+  return st.ok() || stop() ? OkStatus() : st;
+}
+
+void IntrinsicRole::Report(bool force) {
+  const IntrinsicCounters& c = learner_.counters();
+  const AssemblerCounters& a = assembler_.counters();
+  idl::StatusMsg s;
+  s.steps = static_cast<uint64_t>(c.steps);
+  s.updates = static_cast<uint64_t>(c.updates);
+  s.policy_version = static_cast<uint64_t>(newest_version_);
+  s.rejects = validator_.counters();
+  s.episodes = static_cast<uint64_t>(c.episodes);
+  s.dropped_episodes = static_cast<uint64_t>(a.dropped_episodes + backlog_dropped_);
+  reporter_.Tick(s, [&](double elapsed) {
+    const double ratio = received_ > 0 ? static_cast<double>(c.updates) / received_ : 0.0;
+    return fmt::format(
+        "intrinsic: {} steps received ({:.0f}/s), {} ingested, {} updates ({:.3f} per received "
+        "step), {} episodes scored, dropped {} (order) + {} (backlog), {} rejected, score {:.2f}s "
+        "update {:.2f}s",
+        received_, received_ / std::max(elapsed, 1e-9), c.steps, c.updates, ratio, c.episodes,
+        a.dropped_episodes, backlog_dropped_, validator_.counters().total(), c.score_seconds,
+        c.update_seconds);
+  }, force);
+}
+
+Status IntrinsicRole::Run(const StopFn& stop) {
+  const bool throughput = options_.throughput;
+  const size_t take_max = throughput ? 4096 : kFaithfulTake;
+  while (!stop() && !(options_.episodes > 0 && learner_.counters().episodes >= options_.episodes)) {
+    const auto timeout = std::chrono::milliseconds(ready_.empty() ? 100 : 0);
+    CEMRRL_ASSIGN_OR_RETURN(size_t n, reader_.Take(&batch_, take_max, timeout));
+    if (n > 0) validator_.DropInvalid(&batch_);
+    for (const idl::TransitionMsg& msg : batch_) {
+      ++received_;
+      if (assembler_.Add(msg, &scratch_)) ready_.push_back(std::move(scratch_));
+    }
+    // Throughput mode keeps up by dropping the oldest whole episodes beyond the backlog.
+    while (throughput && ready_.size() > options_.backlog_episodes) {
+      ready_.pop_front();
+      ++backlog_dropped_;
+    }
+    // Faithful: score everything ready before taking more; throughput: one per round.
+    const size_t todo = throughput ? std::min<size_t>(1, ready_.size()) : ready_.size();
+    for (size_t i = 0; i < todo; ++i) {
+      scratch_ = std::move(ready_.front());
+      ready_.pop_front();
+      CEMRRL_RETURN_IF_ERROR(Score(&scratch_, stop));
+    }
+    Report(false);
+  }
+  Report(true);
+  return OkStatus();
+}
+
+}  // namespace cemrrl::learner

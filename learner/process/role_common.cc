@@ -1,0 +1,54 @@
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
+
+#include "cemrrl/nn/policy.h"
+#include "roles.h"
+
+namespace cemrrl::learner {
+
+idl::ExpectedLayout MakeLayout(const LearnerProcessOptions& o) {
+  idl::ExpectedLayout layout;
+  layout.run_id = o.run_id;
+  layout.num_robots = kRobots;
+  layout.obs_dim = static_cast<uint32_t>(o.train.dims.obs_dim);
+  layout.joint_obs_dim = static_cast<uint32_t>(o.train.dims.joint_dim);
+  layout.action_dim = nn::kActionDim;
+  const nn::Policy probe(o.train.actor, 0);  // layout only
+  layout.architectures = {probe.fingerprint()};
+  layout.param_counts.assign(kRobots, probe.values().size());
+  return layout;
+}
+
+RoleReporter::RoleReporter(idl::Writer<idl::StatusMsg> writer, const LearnerProcessOptions& o,
+                           std::string role)
+    : writer_(std::move(writer)), options_(o), role_(std::move(role)) {}
+
+void RoleReporter::Tick(const idl::StatusMsg& c, const std::function<std::string(double)>& line,
+                        bool force) {
+  const Clock::time_point now = Clock::now();
+  const double since_status = std::chrono::duration<double>(now - last_status_).count();
+  if (force || since_status >= options_.status_period_s) {
+    // Rates over the last status period.
+    const double dt = std::max(1e-9, since_status);
+    steps_rate_ = static_cast<float>((c.steps - steps_at_status_) / dt);
+    updates_rate_ = static_cast<float>((c.updates - updates_at_status_) / dt);
+    steps_at_status_ = c.steps;
+    updates_at_status_ = c.updates;
+    last_status_ = now;
+    idl::StatusMsg s = c;
+    s.run_id = options_.run_id;
+    s.process_id = role_;
+    s.role = role_;
+    s.pid = static_cast<uint32_t>(getpid());
+    s.steps_per_s = steps_rate_;
+    s.updates_per_s = updates_rate_;
+    (void)writer_.Write(s);  // best effort, keep-last 1
+  }
+  if (force || std::chrono::duration<double>(now - last_log_).count() >= options_.log_period_s) {
+    last_log_ = now;
+    spdlog::info("{}", line(std::chrono::duration<double>(now - t0_).count()));
+  }
+}
+
+}  // namespace cemrrl::learner

@@ -1,0 +1,126 @@
+// The learner process's roles and their shared plumbing (private to cemrrl_learner_process).
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cemrrl/idl/endpoints.h"
+#include "cemrrl/idl/participant.h"
+#include "cemrrl/idl/validate.h"
+#include "cemrrl/learner/learner_process.h"
+#include "episode_assembler.h"
+
+namespace cemrrl::learner {
+
+using StopFn = std::function<bool()>;
+
+// The samples a learner expects (run id, sizes, the actors' fingerprint).
+idl::ExpectedLayout MakeLayout(const LearnerProcessOptions& options);
+
+// Status ~1 Hz and a progress line every few seconds for one role.
+class RoleReporter {
+ public:
+  RoleReporter(idl::Writer<idl::StatusMsg> writer, const LearnerProcessOptions& options,
+               std::string role);
+  // Publishes / logs when their period elapsed (or force); `line` is called for the log.
+  void Tick(const idl::StatusMsg& counters, const std::function<std::string(double)>& line,
+            bool force = false);
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  idl::Writer<idl::StatusMsg> writer_;
+  const LearnerProcessOptions& options_;
+  std::string role_;
+  Clock::time_point t0_ = Clock::now(), last_status_ = t0_, last_log_ = t0_;
+  uint64_t steps_at_status_ = 0, updates_at_status_ = 0;
+  float steps_rate_ = 0, updates_rate_ = 0;
+};
+
+// Latest-value slot + thread: the training thread offers weights and never waits for the
+// 3-33 ms dds_write of a large sample (ARCHITECTURE §3); a newer offer replaces an
+// unpublished one (counted as superseded).
+class WeightsPublisher {
+ public:
+  WeightsPublisher(idl::Writer<idl::PolicyWeightsMsg> writer, std::string run_id);
+  ~WeightsPublisher();  // Stop()
+  void Offer(nn::PolicyWeights weights);
+  // Publishes what is pending, then joins the thread.
+  void Stop();
+  int64_t published_version() const;
+  int64_t superseded() const;
+
+ private:
+  void Loop();
+  idl::Writer<idl::PolicyWeightsMsg> writer_;
+  std::string run_id_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::optional<nn::PolicyWeights> pending_;
+  bool stopping_ = false;
+  int64_t published_ = -1, superseded_ = 0;
+  std::thread thread_;
+};
+
+// Transitions -> IntrinsicLearner -> scored trajectories.
+class IntrinsicRole {
+ public:
+  static Result<std::unique_ptr<IntrinsicRole>> Create(const idl::Participant& participant,
+                                                       const LearnerProcessOptions& options);
+  Status Run(const StopFn& stop);
+  IntrinsicLearner& learner() { return learner_; }
+
+ private:
+  IntrinsicRole(const LearnerProcessOptions& options, idl::Reader<idl::TransitionMsg> reader,
+                idl::Writer<idl::TrajectoryMsg> writer, idl::Writer<idl::StatusMsg> status);
+  Status Score(AssembledEpisode* episode, const StopFn& stop);
+  void Report(bool force);
+
+  const LearnerProcessOptions& options_;
+  IntrinsicLearner learner_;
+  idl::Reader<idl::TransitionMsg> reader_;
+  idl::Writer<idl::TrajectoryMsg> writer_;
+  RoleReporter reporter_;
+  idl::Validator validator_;
+  EpisodeAssembler assembler_;
+  std::vector<idl::TransitionMsg> batch_;
+  std::deque<AssembledEpisode> ready_;
+  AssembledEpisode scratch_;
+  ScoredEpisode scored_;
+  idl::TrajectoryMsg out_;
+  int64_t received_ = 0, backlog_dropped_ = 0, published_ = 0, newest_version_ = 0;
+};
+
+// Trajectories -> ActorCriticLearner -> policy weights (via WeightsPublisher).
+class AcRole {
+ public:
+  static Result<std::unique_ptr<AcRole>> Create(const idl::Participant& participant,
+                                                const LearnerProcessOptions& options);
+  Status Run(const StopFn& stop);
+  ActorCriticLearner& learner() { return learner_; }
+
+ private:
+  AcRole(const LearnerProcessOptions& options, idl::Reader<idl::TrajectoryMsg> reader,
+         idl::Writer<idl::PolicyWeightsMsg> weights, idl::Writer<idl::StatusMsg> status);
+  void Ingest(const idl::TrajectoryMsg& msg);
+  void Report(bool force);
+
+  const LearnerProcessOptions& options_;
+  ActorCriticLearner learner_;
+  idl::Reader<idl::TrajectoryMsg> reader_;
+  WeightsPublisher publisher_;
+  RoleReporter reporter_;
+  idl::Validator validator_;
+  std::vector<idl::TrajectoryMsg> batch_;
+  ScoredEpisode episode_;
+  int64_t received_ = 0, dropped_ = 0, ingested_ = 0;
+};
+
+}  // namespace cemrrl::learner
