@@ -7,9 +7,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
+#include "cemrrl/base/result.h"
 #include "cemrrl/base/rng.h"
 
 namespace cemrrl::replay {
@@ -62,7 +65,20 @@ class TransitionBuffer {
   uint64_t episode_id(size_t i) const;
   uint32_t step(size_t i) const;
 
+  // Checkpoints (format: replay/src/transition_buffer_snapshot.cc). Appends a versioned
+  // binary snapshot of the occupied slots, the episode index (order kept, so sampling
+  // continues bit for bit) and the counters to *out.
+  void AppendSnapshot(std::string* out) const;
+  // Replaces the whole state with a snapshot. Truncated / malformed bytes -> DataLoss, another
+  // capacity or record_dim -> FailedPrecondition; on error the buffer is untouched.
+  Status RestoreSnapshot(std::string_view snapshot);
+  // The checks of RestoreSnapshot without touching the buffer.
+  Status CheckSnapshot(std::string_view snapshot) const;
+
  private:
+  struct Parsed;
+  Status Parse(std::string_view snapshot, Parsed* out) const;
+
   struct Episode {
     uint64_t id = 0;
     std::vector<uint64_t> positions;  // logical insert positions, ascending
