@@ -26,6 +26,13 @@
       </Peers>
     </Discovery>
     <Internal>
+      <!-- Bigger socket buffers: an unbatched writer sends one datagram per sample and a
+           reader process that falls behind for a moment otherwise loses datagrams to a full
+           receive buffer (then NACK + retransmit). Requested, not required: a host with a
+           smaller net.core.rmem_max / wmem_max gets what it allows. Measured in
+           idl/dds/README.md (Benchmarks): unbatched cross-process ~1.5x. -->
+      <SocketReceiveBufferSize max="4MiB" />
+      <SocketSendBufferSize max="1MiB" />
       <Watermarks>
         <!-- >= 2x the largest weight blob (~3 MB) so a weight push never stalls on it. -->
         <WhcHigh>8MB</WhcHigh>
