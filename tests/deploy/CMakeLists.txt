@@ -9,3 +9,6 @@ foreach(src ${tests})
                                                     CEMRRL_SOURCE_DIR="${CEMRRL_ROOT}")
   add_dependencies(deploy_${name} cemrrl)
 endforeach()
+
+# procs/: multi-process tests of `cemrrl actor` / `cemrrl learner` (owner: procs).
+cemrrl_optional_subdirectory(procs)
