@@ -7,6 +7,8 @@
 #include <map>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "cemrrl/idl/checkpoint.h"
 
 namespace cemrrl::learner {
@@ -67,6 +69,45 @@ Status CheckBlocks(const std::vector<Block>& blocks,
   return OkStatus();
 }
 
+// The learners' replays by checkpoint name; the intrinsic one is absent for MR-SAC.
+struct ReplayView {
+  std::string name;
+  replay::TransitionBuffer* buffer;
+  std::function<int64_t()> progress;
+  std::function<void(int64_t)> set_progress;
+};
+
+std::vector<ReplayView> Replays(const TrainerViews& v) {
+  std::vector<ReplayView> out;
+  ActorCriticLearner* ac = v.ac;
+  IntrinsicLearner* in = v.intrinsic;
+  out.push_back({"ac", &ac->mutable_replay(), [ac] { return ac->warmup_progress(); },
+                 [ac](int64_t n) { ac->set_warmup_progress(n); }});
+  if (in->mutable_replay()) {
+    out.push_back({"intrinsic", in->mutable_replay(), [in] { return in->warmup_progress(); },
+                   [in](int64_t n) { in->set_warmup_progress(n); }});
+  }
+  return out;
+}
+
+// Matches every replay of the trainer to its snapshot and checks the bytes (nothing
+// written). *found stays empty when the checkpoint has no replays at all.
+Status CheckReplays(const proto::Checkpoint& ck, const std::vector<ReplayView>& replays,
+                    std::vector<const proto::ReplaySnapshot*>* found) {
+  if (ck.replays_size() == 0) return OkStatus();
+  for (const ReplayView& r : replays) {
+    const proto::ReplaySnapshot* snap = nullptr;
+    for (const proto::ReplaySnapshot& s : ck.replays()) {
+      if (s.name() == r.name) snap = &s;
+    }
+    if (!snap) return FailedPrecondition("checkpoint has no replay '" + r.name + "'");
+    const Status s = r.buffer->CheckSnapshot(snap->data());
+    if (!s.ok()) return Status(s.code(), "replay '" + r.name + "': " + s.message());
+    found->push_back(snap);
+  }
+  return OkStatus();
+}
+
 }  // namespace
 
 proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunConfig& config) {
@@ -94,6 +135,14 @@ proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunC
     s->set_name("counter/" + name);
     s->set_value(static_cast<double>(*value));  // exact below 2^53
   });
+  if (config.train().checkpoint_replay()) {
+    for (const ReplayView& r : Replays(views)) {
+      proto::ReplaySnapshot* snap = ck.add_replays();
+      snap->set_name(r.name);
+      r.buffer->AppendSnapshot(snap->mutable_data());
+      snap->set_warmup_progress(r.progress());
+    }
+  }
   proto::Counters* c = ck.mutable_counters();
   c->set_episodes(CheckpointCounter(ck, "episodes"));
   c->set_env_steps(CheckpointCounter(ck, "env_steps"));
@@ -129,6 +178,9 @@ Status RestoreCheckpoint(const proto::Checkpoint& ck, const TrainerViews& views)
     }
   });
   CEMRRL_RETURN_IF_ERROR(missing);
+  const std::vector<ReplayView> replays = Replays(views);
+  std::vector<const proto::ReplaySnapshot*> snaps;
+  CEMRRL_RETURN_IF_ERROR(CheckReplays(ck, replays, &snaps));
   for (const Block& b : blocks) {
     CopyTo(nets.at(b.name)->params(), b.values);
     if (!b.adam) continue;
@@ -142,6 +194,17 @@ Status RestoreCheckpoint(const proto::Checkpoint& ck, const TrainerViews& views)
   });
   views.visit_counters(
       [&](const std::string& name, int64_t* value) { *value = CheckpointCounter(ck, name); });
+  if (snaps.empty()) {
+    spdlog::warn("checkpoint has no replay contents (written with train.checkpoint_replay="
+                 "false): the resumed learners re-warm for train.warmup_episodes episodes "
+                 "and do not continue the saved run exactly");
+    for (const ReplayView& r : replays) r.set_progress(0);
+    return OkStatus();
+  }
+  for (size_t i = 0; i < replays.size(); ++i) {
+    CEMRRL_RETURN_IF_ERROR(replays[i].buffer->RestoreSnapshot(snaps[i]->data()));  // checked
+    replays[i].set_progress(snaps[i]->warmup_progress());
+  }
   return OkStatus();
 }
 

@@ -139,5 +139,23 @@ TEST(ProtoCheckpoint, Fnv1a64KnownVectors) {
   EXPECT_EQ(Fnv1a64("foobar", 6), 0x85944171f73967e8ULL);
 }
 
+TEST(ProtoCheckpoint, PayloadsOver64MegabytesRoundTrip) {
+  // Checkpoints with replay snapshots exceed protobuf's historical 64 MB parse limit.
+  const std::string path = TempPath("big.ckpt");
+  proto::Checkpoint ck;
+  proto::ReplaySnapshot* r = ck.add_replays();
+  r->set_name("ac");
+  r->mutable_data()->assign(70u << 20, '\0');
+  for (size_t i = 0; i < r->data().size(); i += 4093) (*r->mutable_data())[i] = char(i % 251);
+  r->set_warmup_progress(12);
+  ASSERT_TRUE(WriteCheckpointAtomic(path, ck).ok());
+  Result<proto::Checkpoint> back = ReadCheckpoint(path);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->replays_size(), 1);
+  EXPECT_EQ(back->replays(0).data(), r->data());
+  EXPECT_EQ(back->replays(0).warmup_progress(), 12);
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace cemrrl::idl

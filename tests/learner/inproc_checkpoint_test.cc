@@ -72,8 +72,8 @@ TEST(InprocCheckpoint, RestoreReproducesTheWholeStateAfterLearning) {
     std::unique_ptr<InProcessTrainer> b = Restored(c, saved);
     EXPECT_EQ(StateBytes(CaptureCheckpoint(ViewsOf(*b), c)), StateBytes(saved));
     EXPECT_EQ(b->counters().episodes, 4);
-    // The next episode is played with the restored weights and RNG streams: the same
-    // trajectory (r_int may differ: the restored intrinsic learner re-warms its replay).
+    // The next episode is played with the restored weights, RNG streams and replays: the
+    // same trajectory, r_int and updates (inproc_resume_test checks losses over episodes).
     const EpisodeReport ra = Play(*a, 1).at(0), rb = Play(*b, 1).at(0);
     EXPECT_EQ(ra.episode, rb.episode);
     EXPECT_EQ(ra.steps, rb.steps);
@@ -81,6 +81,9 @@ TEST(InprocCheckpoint, RestoreReproducesTheWholeStateAfterLearning) {
     EXPECT_EQ(ra.policy_version, rb.policy_version);
     for (int r = 0; r < kRobots; ++r) EXPECT_EQ(ra.ext_return[r], rb.ext_return[r]);
     EXPECT_EQ(ra.afe, rb.afe);
+    EXPECT_EQ(ra.mean_r_int, rb.mean_r_int);
+    EXPECT_EQ(ra.ac_updates, rb.ac_updates);
+    EXPECT_EQ(ra.intrinsic_updates, rb.intrinsic_updates);
   }
 }
 

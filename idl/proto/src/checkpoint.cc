@@ -3,11 +3,13 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <google/protobuf/io/coded_stream.h>
+
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <string_view>
 
 namespace cemrrl::idl {
@@ -34,20 +36,27 @@ Status IoError(const std::string& what, const std::string& path) {
   return Internal("checkpoint " + path + ": " + what + ": " + std::strerror(errno));
 }
 
-// Writes all bytes and fsyncs; the fd is always closed.
-Status WriteAndSync(const std::string& path, const std::string& bytes) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return IoError("open", path);
+// Writes all of `bytes` to fd.
+bool WriteAll(int fd, std::string_view bytes) {
   size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const Status s = IoError("write", path);
-      ::close(fd);
-      return s;
-    }
+    if (n <= 0) return false;
     done += static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// Writes header then payload (separately: no copy of a large payload) and fsyncs; the fd
+// is always closed.
+Status WriteAndSync(const std::string& path, std::string_view header, std::string_view payload) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return IoError("open", path);
+  if (!WriteAll(fd, header) || !WriteAll(fd, payload)) {
+    const Status s = IoError("write", path);
+    ::close(fd);
+    return s;
   }
   if (::fsync(fd) != 0) {
     const Status s = IoError("fsync", path);
@@ -81,6 +90,13 @@ uint64_t Fnv1a64(const void* data, size_t size) {
 }
 
 Status WriteCheckpointAtomic(const std::string& path, const proto::Checkpoint& checkpoint) {
+  // protobuf messages are limited to 2 GiB (int sizes); say so instead of failing opaquely.
+  const size_t estimate = checkpoint.ByteSizeLong();
+  if (estimate > static_cast<size_t>(INT_MAX) - 16) {
+    return FailedPrecondition("checkpoint " + path + ": payload of " + std::to_string(estimate) +
+                              " bytes exceeds protobuf's 2 GiB limit (set "
+                              "train.checkpoint_replay=false or shrink the replays)");
+  }
   std::string payload;
   if (checkpoint.has_format_version()) {
     if (!checkpoint.SerializeToString(&payload)) {
@@ -93,14 +109,13 @@ Status WriteCheckpointAtomic(const std::string& path, const proto::Checkpoint& c
       return Internal("checkpoint " + path + ": serialization failed");
     }
   }
-  std::string bytes(kMagic, sizeof(kMagic));
-  PutLe(&bytes, kHeaderVersion, 4);
-  PutLe(&bytes, 0, 4);
-  PutLe(&bytes, payload.size(), 8);
-  PutLe(&bytes, Fnv1a64(payload.data(), payload.size()), 8);
-  bytes += payload;
+  std::string header(kMagic, sizeof(kMagic));
+  PutLe(&header, kHeaderVersion, 4);
+  PutLe(&header, 0, 4);
+  PutLe(&header, payload.size(), 8);
+  PutLe(&header, Fnv1a64(payload.data(), payload.size()), 8);
   const std::string tmp = path + ".tmp";
-  CEMRRL_RETURN_IF_ERROR(WriteAndSync(tmp, bytes));
+  CEMRRL_RETURN_IF_ERROR(WriteAndSync(tmp, header, payload));
   if (std::rename(tmp.c_str(), path.c_str()) != 0) return IoError("rename from " + tmp, path);
   SyncParentDir(path);
   return OkStatus();
@@ -113,8 +128,12 @@ Result<proto::Checkpoint> ReadCheckpoint(const std::string& path) {
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) return NotFound("checkpoint " + path + ": cannot open for reading");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string where = "checkpoint " + path + ": ";
+  // One sized read (checkpoints with replays reach hundreds of MB).
+  std::string bytes(static_cast<size_t>(std::filesystem::file_size(path, ec)), '\0');
+  if (ec || !in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) {
+    return DataLoss(where + "read failed");
+  }
   if (bytes.size() < kHeaderSize) {
     return DataLoss(where + "truncated header (" + std::to_string(bytes.size()) + " of " +
                     std::to_string(kHeaderSize) + " bytes)");
@@ -136,8 +155,17 @@ Result<proto::Checkpoint> ReadCheckpoint(const std::string& path) {
   if (Fnv1a64(payload.data(), payload.size()) != GetLe(bytes, 24, 8)) {
     return DataLoss(where + "checksum mismatch (corrupt payload)");
   }
+  if (payload.size() > static_cast<size_t>(INT_MAX)) {
+    return DataLoss(where + "payload of " + std::to_string(payload.size()) +
+                    " bytes exceeds protobuf's 2 GiB limit");
+  }
+  // An explicit stream with the total-bytes limit raised to the 2 GiB maximum: older
+  // protobuf defaults refuse messages over 64 MB, and replay snapshots are larger.
+  google::protobuf::io::CodedInputStream stream(reinterpret_cast<const uint8_t*>(payload.data()),
+                                                static_cast<int>(payload.size()));
+  stream.SetTotalBytesLimit(INT_MAX);
   proto::Checkpoint checkpoint;
-  if (!checkpoint.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+  if (!checkpoint.ParseFromCodedStream(&stream) || !stream.ConsumedEntireMessage()) {
     return DataLoss(where + "payload does not parse as cemrrl.proto.Checkpoint");
   }
   if (checkpoint.format_version() > kCheckpointFormatVersion) {

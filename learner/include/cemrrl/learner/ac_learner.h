@@ -36,8 +36,8 @@ class ActorCriticLearner {
   explicit ActorCriticLearner(const TrainOptions& options);
 
   // Inserts the episode (a timeout is terminal only if timeouts_terminal), then, unless
-  // fewer than warmup_episodes episodes had been ingested before it by this object (a
-  // restored learner re-warms its empty replay), runs the updates with
+  // fewer than warmup_episodes episodes had been ingested before it (warmup_progress: a
+  // learner restored without its replay re-warms), runs the updates with
   // the episode's beta (used by CEMRRL's actor loss).
   AcReport IngestEpisode(const ScoredEpisode& episode);
 
@@ -49,9 +49,14 @@ class ActorCriticLearner {
 
   // Networks, optimizers, temperatures, the SAC noise RNG (checkpoints).
   MultiRobotSac& sac() { return sac_; }
-  // The replay-sampling RNG (checkpoints). The replay itself is not checkpointed.
+  // The replay-sampling RNG (checkpoints).
   Rng& rng() { return rng_; }
   const replay::TransitionBuffer& replay() const { return replay_; }
+  // Checkpoints: the replay and the warm-up progress (episodes ingested since the replay was
+  // last empty; updates start once it reaches warmup_episodes).
+  replay::TransitionBuffer& mutable_replay() { return replay_; }
+  int64_t warmup_progress() const { return ingested_since_start_; }
+  void set_warmup_progress(int64_t episodes) { ingested_since_start_ = episodes; }
 
  private:
   void SampleBatch();

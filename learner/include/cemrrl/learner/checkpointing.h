@@ -2,7 +2,8 @@
 // moments and step, SAC temperatures, log beta, every RNG and counter, and the config.
 // Decoupled from the trainer type (cemrrl_learner does not depend on actor/): the trainer
 // is seen through TrainerViews; ViewsOf(trainer) builds them for InProcessTrainer.
-// Replay contents are not saved (the trainer's design: a resumed run re-warms its buffers).
+// With train.checkpoint_replay (default) both learners' replays and warm-up progress are
+// saved too, so a resumed run continues bit for bit; without, a resumed run re-warms.
 #pragma once
 
 #include <functional>
@@ -37,13 +38,15 @@ TrainerViews ViewsOf(Trainer& t) {
           [&t](const CounterVisitor& v) { t.VisitCounters(v); }};
 }
 
-// The whole state as a Checkpoint (role "inproc", created_unix_ms now).
+// The whole state as a Checkpoint (role "inproc", created_unix_ms now); replays included
+// iff config.train().checkpoint_replay().
 proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunConfig& config);
 
 // Overwrites the trainer's state. The trainer must have been built from a config with the
 // same architecture: a missing block, a size or fingerprint mismatch -> FailedPrecondition
-// naming the block; nothing is half-restored for networks (all checked first). The caller
-// then calls the trainer's AfterRestore().
+// naming the block; a malformed replay snapshot -> DataLoss naming the replay; everything is
+// checked before anything is written. A checkpoint without replays restores with warm-up
+// progress 0 (logged warning). The caller then calls the trainer's AfterRestore().
 Status RestoreCheckpoint(const proto::Checkpoint& checkpoint, const TrainerViews& views);
 
 // The three actors' weights ("robot<i>.actor") for policies of `config`; version = the

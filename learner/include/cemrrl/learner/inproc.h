@@ -67,9 +67,9 @@ class InProcessTrainer {
   const TrainOptions& options() const { return options_; }
   const TrainerCounters& counters() const { return counters_; }
 
-  // Checkpoint access (all state except replay contents, which are NOT checkpointed: a
-  // resumed run refills its buffers and re-warms). Networks + Adam: sac().VisitState and,
-  // if intrinsic().reward(), its VisitState + log_beta()/beta_adam(); counters below.
+  // Checkpoint access. Networks + Adam: sac().VisitState and, if intrinsic().reward(), its
+  // VisitState + log_beta()/beta_adam(); replays + warm-up progress via the learners'
+  // mutable_replay()/set_warmup_progress(); RNGs and counters below.
   ActorCriticLearner& ac() { return ac_; }
   IntrinsicLearner& intrinsic() { return intrinsic_; }
   actor::RolloutActor& rollout() { return actor_; }

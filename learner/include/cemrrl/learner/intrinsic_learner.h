@@ -51,9 +51,14 @@ class IntrinsicLearner {
   IntrinsicCounters& mutable_counters() { return counters_; }  // restore
   // Null for MR-SAC. Networks, optimizers and log beta for checkpoints.
   IntrinsicReward* reward() { return reward_.get(); }
-  // The replay-sampling RNG (checkpoints). The replay itself is not checkpointed.
+  // The replay-sampling RNG (checkpoints).
   Rng& rng() { return rng_; }
   const replay::TransitionBuffer* replay() const { return replay_.get(); }
+  // Checkpoints: the replay (null for MR-SAC) and the warm-up progress (episodes completed
+  // since the replay was last empty; fast updates start once it reaches warmup_episodes).
+  replay::TransitionBuffer* mutable_replay() { return replay_.get(); }
+  int64_t warmup_progress() const { return completed_since_start_; }
+  void set_warmup_progress(int64_t episodes) { completed_since_start_ = episodes; }
 
  private:
   void UpdateOnce(double lr);
@@ -65,7 +70,7 @@ class IntrinsicLearner {
   std::unique_ptr<replay::TransitionBuffer> replay_;
   Rng rng_;
   IntrinsicCounters counters_;
-  int64_t completed_since_start_ = 0;  // warm-up counter (not restored: replay re-warms)
+  int64_t completed_since_start_ = 0;  // warm-up counter (restored with the replay)
   StepInfo open_info_;
   bool open_ = false;
   std::vector<Step> open_steps_;  // [0, open_len_) used; longer: reusable buffers

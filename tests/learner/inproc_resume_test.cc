@@ -1,0 +1,152 @@
+// Exact resume past warm-up (issue: "checkpoint save -> load -> identical continuation"):
+// train N episodes == train K, checkpoint (replays + warm-up progress included), restore into
+// a fresh trainer, train N-K, bit for bit in returns, r_int, losses and temperatures; and a
+// checkpoint written without replays still restores, re-warming.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cemrrl/idl/config.h"
+#include "cemrrl/learner/checkpointing.h"
+#include "cemrrl/learner/inproc.h"
+
+namespace cemrrl::learner {
+namespace {
+
+proto::RunConfig Config(const std::string& algorithm, bool replay) {
+  const std::string text = "seed: 5\nscenario: \"circle_crossing(humans=2,profile=paper,"
+                           "time_limit=4)\"\nalgorithm: " + algorithm +
+                           "\ntrain { warmup_episodes: 2 checkpoint_replay: " +
+                           (replay ? "true" : "false") + " }"
+                           "\nsac { batch_size: 16 replay_capacity: 60 }"  // wraps: eviction
+                           "\nintrinsic { batch_size: 16 replay_capacity: 50 }"
+                           "\nnetworks { actor_hidden: [16] critic_hidden: [16] rnd_hidden: [16]"
+                           " rnd_out: 8 embedding_hidden: [16] embedding_dim: 8"
+                           " inverse_hidden: [16] attention_dim: 8 attention_heads: 2"
+                           " attention_ffn: 16 }";
+  Result<proto::RunConfig> c = idl::ParseConfig(text, "resume_test");
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return *c;
+}
+
+std::unique_ptr<InProcessTrainer> Make(const proto::RunConfig& config) {
+  Result<std::unique_ptr<InProcessTrainer>> t = InProcessTrainer::Create(config);
+  EXPECT_TRUE(t.ok()) << t.status().ToString();
+  return std::move(t).value();
+}
+
+std::vector<EpisodeReport> Play(InProcessTrainer& t, int episodes) {
+  std::vector<EpisodeReport> out;
+  t.Run(episodes, [&](const EpisodeReport& r) { out.push_back(r); });
+  return out;
+}
+
+// Every learned or played figure of an episode (timings excluded), exactly.
+void ExpectSameEpisode(const EpisodeReport& a, const EpisodeReport& b) {
+  SCOPED_TRACE("episode " + std::to_string(a.episode));
+  EXPECT_EQ(a.episode, b.episode);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.outcome, b.outcome);
+  for (int r = 0; r < kRobots; ++r) EXPECT_EQ(a.ext_return[r], b.ext_return[r]);
+  EXPECT_EQ(a.mean_r_int, b.mean_r_int);
+  EXPECT_EQ(a.policy_version, b.policy_version);
+  EXPECT_EQ(a.ac_updates, b.ac_updates);
+  EXPECT_EQ(a.intrinsic_updates, b.intrinsic_updates);
+  EXPECT_EQ(a.ac.updates, b.ac.updates);
+  EXPECT_EQ(a.ac.lr, b.ac.lr);
+  for (int r = 0; r < kRobots; ++r) {
+    EXPECT_EQ(a.ac.last[r].critic_loss, b.ac.last[r].critic_loss);
+    EXPECT_EQ(a.ac.last[r].actor_loss, b.ac.last[r].actor_loss);
+    EXPECT_EQ(a.ac.last[r].alpha_loss, b.ac.last[r].alpha_loss);
+    EXPECT_EQ(a.ac.last[r].mean_q, b.ac.last[r].mean_q);
+    EXPECT_EQ(a.alpha[r], b.alpha[r]);
+  }
+  EXPECT_EQ(a.intrinsic.rnd_loss, b.intrinsic.rnd_loss);
+  EXPECT_EQ(a.intrinsic.inverse_loss, b.intrinsic.inverse_loss);
+  EXPECT_EQ(a.intrinsic.beta_loss, b.intrinsic.beta_loss);
+  EXPECT_EQ(a.beta, b.beta);
+  EXPECT_EQ(a.fast_lr, b.fast_lr);
+}
+
+TEST(InprocResume, CheckpointAfterUpdatesContinuesBitForBit) {
+  for (const char* algorithm : {"CEMRRL", "MR_SAC"}) {
+    SCOPED_TRACE(algorithm);
+    const proto::RunConfig c = Config(algorithm, true);
+    std::unique_ptr<InProcessTrainer> whole = Make(c);
+    const std::vector<EpisodeReport> ref = Play(*whole, 8);
+
+    std::unique_ptr<InProcessTrainer> first = Make(c);
+    const std::vector<EpisodeReport> head = Play(*first, 5);
+    for (int k = 0; k < 5; ++k) ExpectSameEpisode(head[k], ref[k]);  // determinism baseline
+    ASSERT_GT(first->ac().updates(), 0);  // updates happened before the capture
+    ASSERT_GT(first->ac().replay().total_inserted(), first->ac().replay().capacity());
+    const proto::Checkpoint saved = CaptureCheckpoint(ViewsOf(*first), c);
+    first.reset();  // nothing survives but the checkpoint
+
+    std::unique_ptr<InProcessTrainer> resumed = Make(c);
+    ASSERT_TRUE(RestoreCheckpoint(saved, ViewsOf(*resumed)).ok());
+    ASSERT_TRUE(resumed->AfterRestore().ok());
+    const std::vector<EpisodeReport> tail = Play(*resumed, 3);
+    ASSERT_EQ(tail.size(), 3u);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GT(tail[k].ac.updates, 0);
+      ExpectSameEpisode(tail[k], ref[5 + k]);
+    }
+    EXPECT_EQ(resumed->ac().updates(), whole->ac().updates());
+  }
+}
+
+TEST(InprocResume, CheckpointWithoutReplayRestoresAndReWarms) {
+  const proto::RunConfig c = Config("CEMRRL", false);
+  std::unique_ptr<InProcessTrainer> a = Make(c);
+  Play(*a, 3);
+  ASSERT_GT(a->ac().updates(), 0);
+  const proto::Checkpoint saved = CaptureCheckpoint(ViewsOf(*a), c);
+  EXPECT_EQ(saved.replays_size(), 0);
+  const proto::Checkpoint with_replay = CaptureCheckpoint(ViewsOf(*a), Config("CEMRRL", true));
+  ASSERT_EQ(with_replay.replays_size(), 2);
+  EXPECT_GT(with_replay.ByteSizeLong(), saved.ByteSizeLong());
+
+  std::unique_ptr<InProcessTrainer> b = Make(c);
+  ASSERT_TRUE(RestoreCheckpoint(saved, ViewsOf(*b)).ok());
+  ASSERT_TRUE(b->AfterRestore().ok());
+  EXPECT_EQ(b->ac().updates(), a->ac().updates());
+  EXPECT_EQ(b->ac().warmup_progress(), 0);
+  EXPECT_EQ(b->ac().replay().size(), 0u);
+  // The first episode after the restore is warm-up again (no updates); the original learns.
+  const EpisodeReport ra = Play(*a, 1).at(0), rb = Play(*b, 1).at(0);
+  EXPECT_GT(ra.ac.updates, 0);
+  EXPECT_EQ(rb.ac.updates, 0);
+  EXPECT_EQ(rb.ac_updates, ra.ac_updates - ra.ac.updates);
+}
+
+TEST(InprocResume, CorruptOrMissingReplaySnapshotIsRefusedBeforeAnythingIsWritten) {
+  const proto::RunConfig c = Config("CEMRRL", true);
+  std::unique_ptr<InProcessTrainer> a = Make(c);
+  Play(*a, 3);
+  const proto::Checkpoint saved = CaptureCheckpoint(ViewsOf(*a), c);
+  proto::Checkpoint truncated = saved;
+  for (proto::ReplaySnapshot& r : *truncated.mutable_replays()) {
+    if (r.name() == "intrinsic") r.mutable_data()->resize(r.data().size() / 2);
+  }
+  std::unique_ptr<InProcessTrainer> b = Make(c);
+  const std::string before = CaptureCheckpoint(ViewsOf(*b), c).networks(0).SerializeAsString();
+  const Status s = RestoreCheckpoint(truncated, ViewsOf(*b));
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), ErrorCode::kDataLoss);
+  EXPECT_NE(s.message().find("replay 'intrinsic'"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("truncated"), std::string::npos) << s.message();
+  EXPECT_EQ(CaptureCheckpoint(ViewsOf(*b), c).networks(0).SerializeAsString(), before);
+  EXPECT_EQ(b->ac().replay().size(), 0u);
+
+  proto::Checkpoint missing = saved;
+  missing.mutable_replays()->RemoveLast();
+  const Status m = RestoreCheckpoint(missing, ViewsOf(*b));
+  EXPECT_EQ(m.code(), ErrorCode::kFailedPrecondition);
+  EXPECT_NE(m.message().find("has no replay"), std::string::npos) << m.message();
+}
+
+}  // namespace
+}  // namespace cemrrl::learner
