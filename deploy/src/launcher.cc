@@ -81,12 +81,26 @@ std::string LogPath(const RunState& s, const ChildSpec& c) {
   return s.plan.log_dir + "/" + c.name + ".log";
 }
 
+// <run_dir>/processes.txt, "name pid restarts" per line, rewritten at every (re)start so
+// operators and tests can find the live children.
+Status WriteProcessTable(const RunState& s) {
+  std::string text;
+  for (const std::vector<Slot>* group : {&s.learners, &s.actors}) {
+    for (const Slot& x : *group) {
+      if (x.pids.empty()) continue;
+      text += x.spec.name + " " + std::to_string(x.pids.back()) + " " +
+              std::to_string(x.restarts) + "\n";
+    }
+  }
+  return WriteTextFile(s.plan.run_dir + "/processes.txt", text);
+}
+
 Status Start(RunState& s, Slot& slot) {
   CEMRRL_ASSIGN_OR_RETURN(slot.proc, ChildProcess::Spawn(slot.spec.argv, s.plan.child_env,
                                                          LogPath(s, slot.spec)));
   slot.pids.push_back(slot.proc.pid());
   slot.restart_pending = false;
-  return OkStatus();
+  return WriteProcessTable(s);
 }
 
 void StopRun(RunState& s, int code, const std::string& reason) {

@@ -76,7 +76,8 @@ Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) 
       "wall_s,episode,actor,env,actor_episode,outcome,steps,nav_time,afe,return_ext,"
       "return_int,policy_version,version_lag\n"));
   CEMRRL_ASSIGN_OR_RETURN(File status, OpenCsv(o.run_dir + "/status.csv",
-      "wall_s,process_id,role,pid,steps,updates,policy_version,rejects_total,rejects_run_id,"
+      "wall_s,process_id,role,pid,steps,updates,policy_version,episodes,dropped_episodes,"
+      "rejects_total,rejects_run_id,"
       "rejects_dims,rejects_non_finite,rejects_fingerprint,rejects_checksum,rejects_other,"
       "steps_per_s,updates_per_s\n"));
   auto impl = std::unique_ptr<Impl>(new Impl{std::move(p), std::move(st), std::move(stt),
@@ -145,10 +146,12 @@ void RunMonitor::OnStatus(const idl::StatusMsg& s) {
   }
   const auto& c = s.rejects.by_cause;
   std::fprintf(impl_->status_csv.get(),
-               "%.3f,%s,%s,%u,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%.2f,%.2f\n",
+               "%.3f,%s,%s,%u,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%.2f,%.2f\n",
                elapsed_seconds(), s.process_id.c_str(), s.role.c_str(), s.pid,
                static_cast<unsigned long long>(s.steps), static_cast<unsigned long long>(s.updates),
                static_cast<unsigned long long>(s.policy_version),
+               static_cast<unsigned long long>(s.episodes),
+               static_cast<unsigned long long>(s.dropped_episodes),
                static_cast<unsigned long long>(s.rejects.total()),
                static_cast<unsigned long long>(c[0]), static_cast<unsigned long long>(c[1]),
                static_cast<unsigned long long>(c[2]), static_cast<unsigned long long>(c[3]),

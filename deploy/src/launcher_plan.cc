@@ -74,6 +74,9 @@ std::vector<std::string> CommonArgs(const LaunchOptions& o, const LaunchPlan& p)
   sets.push_back("distributed.domain_id=" + std::to_string(p.domain_id));
   sets.push_back("distributed.cyclone_config=" + p.dds_config);
   sets.push_back("distributed.num_actors=" + std::to_string(p.config.distributed().num_actors()));
+  // Actors play their share of this and exit 0; the learners get --episodes 0 instead, so
+  // the launcher stops them (SIGTERM) after draining and they write the final checkpoint.
+  sets.push_back("train.episodes=" + std::to_string(p.episodes));
   sets.push_back("train.checkpoint_dir=" + p.checkpoint_dir);
   for (const std::string& s : sets) {
     a.push_back("--set");
@@ -93,10 +96,13 @@ void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
     return argv;
   };
   if (o.learners == LearnerLayout::kBoth) {
-    p->learners.push_back({"learner-both", false, -1, make("learner", {"--role", "both"})});
+    p->learners.push_back(
+        {"learner-both", false, -1, make("learner", {"--role", "both", "--episodes", "0"})});
   } else if (o.learners == LearnerLayout::kSplit) {
-    p->learners.push_back({"learner-intrinsic", false, -1, make("learner", {"--role", "intrinsic"})});
-    p->learners.push_back({"learner-ac", false, -1, make("learner", {"--role", "actor-critic"})});
+    p->learners.push_back({"learner-intrinsic", false, -1,
+                           make("learner", {"--role", "intrinsic", "--episodes", "0"})});
+    p->learners.push_back({"learner-ac", false, -1,
+                           make("learner", {"--role", "actor-critic", "--episodes", "0"})});
   }
   for (int i = 0; i < actors; ++i) {
     const int id = o.first_actor_id + i;
@@ -122,7 +128,12 @@ Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
   CEMRRL_ASSIGN_OR_RETURN(p.config, idl::LoadConfig(o.config_path, o.overrides));
   const int actors = o.num_actors >= 0 ? o.num_actors : p.config.distributed().num_actors();
   CEMRRL_RETURN_IF_ERROR(CheckOptions(o, p.config, actors));
-  if (o.num_actors >= 0) p.config.mutable_distributed()->set_num_actors(o.num_actors);
+  // Actor ids must be < distributed.num_actors in every process (the learner sizes its
+  // streams by it): an id range beyond the config widens it.
+  const int id_end = o.first_actor_id + actors;
+  if (o.num_actors >= 0 || id_end > p.config.distributed().num_actors()) {
+    p.config.mutable_distributed()->set_num_actors(id_end);
+  }
   p.run_id = o.run_id.empty() ? DefaultRunId(p.config.run_id()) : o.run_id;
   p.config.set_run_id(p.run_id);
   p.run_dir = Absolute(o.runs_dir + "/" + p.run_id);

@@ -36,7 +36,9 @@ Status WriteRunSummary(const LaunchPlan& plan, const RunMonitor& monitor,
     const std::string k = "status." + s.process_id + "." + std::to_string(s.pid) + ".";
     o << k << "role=" << s.role << "\n" << k << "steps=" << s.steps << "\n"
       << k << "updates=" << s.updates << "\n" << k << "policy_version=" << s.policy_version
-      << "\n" << k << "rejects_total=" << s.rejects.total() << "\n";
+      << "\n" << k << "episodes=" << s.episodes << "\n"
+      << k << "dropped_episodes=" << s.dropped_episodes << "\n"
+      << k << "rejects_total=" << s.rejects.total() << "\n";
     for (int c = 0; c < idl::kNumRejectCauses; ++c) {
       o << k << "rejects." << idl::RejectCauseName(static_cast<idl::RejectCause>(c)) << "="
         << s.rejects.by_cause[c] << "\n";

@@ -24,7 +24,8 @@ struct ProcessRecord {
 // first_policy_version, max_policy_version (over EpisodeStats), newest_policy_version,
 // weights_received, monitor_rejects, learner_rejects, restarts_total, restarts.<name>,
 // pids.<name> (comma list), episodes.actor<id>, max_version.actor<id>, and per process
-// incarnation status.<process_id>.<pid>.{role,steps,updates,policy_version,rejects_total,
+// incarnation status.<process_id>.<pid>.{role,steps,updates,policy_version,episodes,
+// dropped_episodes,rejects_total,
 // rejects.<cause>} from its last Status sample.
 Status WriteRunSummary(const LaunchPlan& plan, const RunMonitor& monitor,
                        const std::vector<ProcessRecord>& processes,

@@ -1,0 +1,68 @@
+// Multi-process training on loopback (ARCHITECTURE §2–3): the launcher starts one learner
+// process (role both) and three actor processes; policy versions must rise, every actor must
+// act with new versions, and every episode an actor produced must be ingested or dropped
+// with a counted reason by the learner.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "netns_harness.h"
+
+namespace cemrrl::testing {
+namespace {
+
+using std::chrono::seconds;
+
+TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) {
+  const fs::path dir = FreshDir("loopback");
+  const std::string run = UniqueRunId("loopback");
+  constexpr int kActors = 3, kEpisodes = 45;
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--actors", std::to_string(kActors), "--episodes", std::to_string(kEpisodes),
+                        "--run-id", run, "--runs-dir", (dir / "runs").string(), "--domain",
+                        std::to_string(TestDomain(1)), "--eval-episodes", "2", "--max-seconds", "50"},
+                       dir / "launcher.log");
+  ASSERT_EQ(launcher.Wait(seconds(80)), 0) << ReadText(dir / "launcher.log");
+  const fs::path run_dir = dir / "runs" / run;
+  const auto summary = ReadKeyValues(run_dir / "summary.txt");
+  ASSERT_FALSE(summary.empty());
+
+  // Actors play train.episodes split in shares, so the run produces exactly kEpisodes.
+  EXPECT_EQ(Int(summary, "episodes"), kEpisodes);
+  EXPECT_EQ(Int(summary, "restarts_total"), 0);
+  EXPECT_GT(Int(summary, "newest_policy_version"), 0);
+  const auto rows = ReadCsv(run_dir / "metrics.csv");
+  ASSERT_EQ(rows.size(), static_cast<size_t>(kEpisodes));
+  for (int a = 0; a < kActors; ++a) {
+    EXPECT_EQ(Int(summary, "episodes.actor" + std::to_string(a)), kEpisodes / kActors) << a;
+    // Each actor's versions never go back and rise during the run (new weights reached it).
+    std::vector<long long> versions;
+    for (const auto& r : rows) {
+      if (std::atoi(r.at("actor").c_str()) == a) versions.push_back(std::atoll(r.at("policy_version").c_str()));
+    }
+    ASSERT_FALSE(versions.empty()) << a;
+    EXPECT_TRUE(std::is_sorted(versions.begin(), versions.end())) << "actor " << a;
+    EXPECT_GT(versions.back(), versions.front()) << "actor " << a << " never acted with new weights";
+  }
+
+  // Accounting, from the learner's own Status counters: produced = ingested + dropped.
+  const long long ingested = SumStatus(summary, "learner-intrinsic", "episodes");
+  const long long dropped = SumStatus(summary, "learner-intrinsic", "dropped_episodes");
+  EXPECT_EQ(ingested + dropped, kEpisodes);
+  EXPECT_EQ(dropped, 0) << "a clean run drops nothing";
+  EXPECT_EQ(SumStatus(summary, "learner-ac", "episodes"), ingested);
+  long long steps = 0;
+  for (const auto& r : rows) steps += std::atoll(r.at("steps").c_str());
+  EXPECT_EQ(SumStatus(summary, "learner-intrinsic", "steps"), steps);
+  EXPECT_EQ(Int(summary, "learner_rejects"), 0);
+  EXPECT_EQ(Int(summary, "monitor_rejects"), 0);
+
+  // Ended with the learner's final checkpoint and the evaluation table.
+  EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-latest.ckpt"));
+  EXPECT_NE(ReadText(run_dir / "eval.md").find("| CEMRRL"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cemrrl::testing
