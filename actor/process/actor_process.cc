@@ -97,18 +97,48 @@ Status ActorProcess::Impl::WaitFor(const std::atomic<bool>& stop, int64_t versio
   return OkStatus();
 }
 
-// Before an episode starts: lock-step order, then the staleness bound (ARCHITECTURE §5).
+// Episodes the actor-critic learner has ingested, from the freshest signal: its status
+// (~1 Hz) or, past warm-up, the weights version (version = (ingested - warmup) * U).
+int64_t LearnerIngested(const ActorTransport& tx, const ActorProcessOptions& o) {
+  int64_t ingested = tx.learner_episodes;
+  if (tx.learner_version > 0 && o.ac_updates_per_episode > 0) {
+    ingested = std::max(ingested, tx.learner_version / o.ac_updates_per_episode + o.warmup_episodes);
+  }
+  return ingested;
+}
+
+// Before an episode starts: lock-step order, then the staleness bound (ARCHITECTURE §5):
+// wait while our weights are more than max_policy_lag versions behind the learner's, and
+// while the episodes not yet learned from (queued anywhere) would be learned from that late.
 Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
   if (options.lockstep) {
     const int64_t want = LockstepVersion(counters.episodes, options.warmup_episodes,
                                          options.ac_updates_per_episode);
     return WaitFor(stop, want, "lock-step");
   }
-  const int64_t newest = tx.PollLearnerVersion();
+  tx.PollStatus();
+  const int64_t newest = tx.learner_version;
   const int64_t lag = newest - actor.staged_version();
   counters.max_lag_seen = std::max(counters.max_lag_seen, lag);
   if (lag > options.max_policy_lag) {
-    return WaitFor(stop, newest - options.max_policy_lag, "max_policy_lag");
+    CEMRRL_RETURN_IF_ERROR(WaitFor(stop, newest - options.max_policy_lag, "max_policy_lag"));
+  }
+  const int64_t allowed =
+      std::max<int64_t>(1, options.max_policy_lag / std::max(1, options.ac_updates_per_episode));
+  const std::string id = "actor-" + std::to_string(options.actor.actor_id);
+  const Clock::time_point since = Clock::now();
+  tx.transitions.Flush();
+  while (!stop.load()) {
+    const int64_t ingested = LearnerIngested(tx, options);
+    if (ingested < 0 || tx.EpisodesInFlight(id, counters.episodes, ingested) <= allowed) break;
+    if (Since(since) > 10.0) {  // lost statuses must not stall the run for good
+      spdlog::warn("episodes in flight above {} for 10 s; starting anyway", allowed);
+      break;
+    }
+    ++counters.inflight_waits;
+    CEMRRL_RETURN_IF_ERROR(TakeWeights(milliseconds(20)));
+    tx.PollStatus();
+    Periodic(false);
   }
   return OkStatus();
 }
@@ -149,10 +179,10 @@ void ActorProcess::Impl::Periodic(bool force) {
   if (force || Since(last_log) >= options.log_period_s) {
     const double dt = std::max(1e-9, Since(last_log));
     spdlog::info("{} steps ({:.0f}/s now, {:.0f}/s avg), {} episodes, policy v{} (max lag {}), "
-                 "{} back-pressure stalls, {} weights rejected",
+                 "{} back-pressure stalls, {} in-flight waits, {} weights rejected",
                  counters.steps, (counters.steps - steps_at_log) / dt, counters.steps / elapsed,
                  counters.episodes, actor.staged_version(), counters.max_lag_seen,
-                 counters.backpressure_stalls, tx.validator.counters().total());
+                 counters.backpressure_stalls, counters.inflight_waits, tx.validator.counters().total());
     last_log = now;
     steps_at_log = counters.steps;
   }

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "cemrrl/idl/bridge.h"
 
 namespace cemrrl::actor {
@@ -25,7 +27,9 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
   CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::EpisodeStatsMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto ut, idl::Topic<idl::StatusMsg>::Create(p));
   idl::EndpointOptions tx;
-  tx.max_samples = o.transition_depth;
+  // Unacknowledged samples this writer may hold. Small, so the back-pressure window is the
+  // learner's reader queue (distributed.transition_queue_depth), not reader + writer.
+  tx.max_samples = std::min<int32_t>(o.transition_depth > 0 ? o.transition_depth : 1024, 1024);
   tx.batch_writes = true;  // flushed once per round of env steps and before every wait
   CEMRRL_ASSIGN_OR_RETURN(auto tw, idl::Writer<idl::TransitionMsg>::Create(p, tt, o.run_id, tx));
   CEMRRL_ASSIGN_OR_RETURN(auto sw, idl::Writer<idl::EpisodeStatsMsg>::Create(p, st, o.run_id));
@@ -53,17 +57,32 @@ Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int6
   return true;
 }
 
-int64_t ActorTransport::PollLearnerVersion() {
+void ActorTransport::PollStatus() {
   Result<size_t> n = learner_status.Take(&status_batch, 64, std::chrono::milliseconds(0));
-  if (n.ok()) {
-    validator.DropInvalid(&status_batch);
-    for (const idl::StatusMsg& s : status_batch) {
-      if (s.role == "learner-ac") {
-        learner_version = std::max(learner_version, static_cast<int64_t>(s.policy_version));
+  if (!n.ok()) return;
+  validator.DropInvalid(&status_batch);
+  for (const idl::StatusMsg& s : status_batch) {
+    if (s.role == "actor") {
+      actor_episodes[s.process_id] = static_cast<int64_t>(s.episodes);
+    } else if (s.role == "learner-ac") {
+      learner_version = std::max(learner_version, static_cast<int64_t>(s.policy_version));
+      if (s.pid != learner_pid) {
+        // A (re)started learner counts from 0: episodes before it will never reach it.
+        learner_pid = s.pid;
+        actor_baseline = 0;
+        for (const auto& [id, e] : actor_episodes) actor_baseline += e;
+        actor_baseline -= static_cast<int64_t>(s.episodes);
       }
+      learner_episodes = static_cast<int64_t>(s.episodes);
     }
   }
-  return learner_version;
+}
+
+int64_t ActorTransport::EpisodesInFlight(const std::string& own_id, int64_t own_episodes,
+                                         int64_t ingested) const {
+  int64_t produced = own_episodes;
+  for (const auto& [id, e] : actor_episodes) produced += id == own_id ? 0 : e;
+  return std::max<int64_t>(0, produced - actor_baseline - ingested);
 }
 
 Status ActorTransport::WriteTransition(const idl::TransitionMsg& msg,

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,8 +25,13 @@ struct ActorTransport {
   // the newest valid one in *out (version > *have) and true, else false.
   Result<bool> PollWeights(std::chrono::milliseconds timeout, int64_t have,
                            nn::PolicyWeights* out);
-  // Newest policy version any actor-critic learner reported on cemrrl/status (or -1).
-  int64_t PollLearnerVersion();
+  // Reads cemrrl/status: the actor-critic learner's newest version and ingested episodes,
+  // and every actor's produced episodes (a restarted learner, new pid, rebases the count).
+  void PollStatus();
+  // Episodes produced by all actors (ours: `own_episodes`, the others' from their status)
+  // since the learner started that it has not ingested yet (it reports `ingested`).
+  int64_t EpisodesInFlight(const std::string& own_id, int64_t own_episodes,
+                           int64_t ingested) const;
   // Writes, retrying while the reliable writer is blocked by a full reader (back-pressure
   // from a faithful learner) until `stop`; *stalls counts the retries.
   Status WriteTransition(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,
@@ -45,6 +51,10 @@ struct ActorTransport {
   std::vector<idl::PolicyWeightsMsg> weights_batch;
   std::vector<idl::StatusMsg> status_batch;
   int64_t learner_version = -1;
+  int64_t learner_episodes = -1;
+  uint32_t learner_pid = 0;
+  std::map<std::string, int64_t> actor_episodes;  // process id -> episodes (status)
+  int64_t actor_baseline = 0;                     // all actors' episodes at learner start
 };
 
 }  // namespace cemrrl::actor

@@ -1,5 +1,7 @@
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "cemrrl/idl/bridge.h"
 #include "roles.h"
 
@@ -40,6 +42,9 @@ void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   double sum = 0.0;
   for (float r : msg.r_int) sum += r;
   episode_.mean_r_int = sum / static_cast<double>(msg.r_int.size());
+  const int64_t lag = learner_.updates() - episode_.first.policy_version;
+  lag_sum_ += lag;
+  lag_max_ = std::max(lag_max_, lag);
   const AcReport report = learner_.IngestEpisode(episode_);
   ++ingested_;
   // New weights leave the training thread at once (WeightsPublisher's own thread).
@@ -59,9 +64,11 @@ void AcRole::Report(bool force) {
     const double ratio = received_ > 0 ? static_cast<double>(learner_.updates()) / received_ : 0;
     return fmt::format(
         "actor-critic: {} episodes received ({:.2f}/s), {} ingested, {} dropped, {} updates "
-        "({:.3f} per received episode), published v{} ({} superseded), {} rejected, update {:.2f}s",
+        "({:.3f} per received episode), published v{} ({} superseded), policy lag mean {:.1f} "
+        "max {}, {} rejected, update {:.2f}s",
         received_, received_ / std::max(elapsed, 1e-9), ingested_, dropped_, learner_.updates(),
         ratio, publisher_.published_version(), publisher_.superseded(),
+        ingested_ > 0 ? static_cast<double>(lag_sum_) / ingested_ : 0.0, lag_max_,
         validator_.counters().total(), c.update_seconds);
   }, force);
 }

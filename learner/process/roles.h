@@ -121,6 +121,8 @@ class AcRole {
   std::vector<idl::TrajectoryMsg> batch_;
   ScoredEpisode episode_;
   int64_t received_ = 0, dropped_ = 0, ingested_ = 0;
+  // Version lag at ingestion: our updates minus the version that played the episode.
+  int64_t lag_sum_ = 0, lag_max_ = 0;
 };
 
 }  // namespace cemrrl::learner

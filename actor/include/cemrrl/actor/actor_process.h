@@ -20,7 +20,9 @@ struct ActorProcessOptions {
   uint32_t domain_id = 0;
   std::string dds_config;       // participant.h ParticipantOptions::config
   int64_t episodes = 0;         // this actor's episode budget; 0 = until stopped
-  int64_t max_policy_lag = 2;   // an episode starts only if staged >= learner newest - lag
+  // An episode starts only when staged >= learner newest - lag and at most
+  // max(1, lag / ac_updates_per_episode) episodes of all actors await the learner.
+  int64_t max_policy_lag = 2;
   // Lock-step (1 actor, 1 env): before episode n+1, wait for LockstepVersion(n+1, ...).
   bool lockstep = false;
   int64_t warmup_episodes = 10;
@@ -39,6 +41,7 @@ struct ActorProcessCounters {
   int64_t backpressure_stalls = 0;  // transition writes that blocked max_blocking and retried
   int64_t weight_updates = 0;       // accepted weight messages
   int64_t max_lag_seen = 0;         // newest known - version acted with, at episode starts
+  int64_t inflight_waits = 0;       // 20 ms waits for the learner to catch up (max_policy_lag)
 };
 
 class ActorProcess {
