@@ -123,6 +123,7 @@ Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
   if (lag > options.max_policy_lag) {
     CEMRRL_RETURN_IF_ERROR(WaitFor(stop, newest - options.max_policy_lag, "max_policy_lag"));
   }
+  if (options.throughput) return OkStatus();
   const int64_t allowed =
       std::max<int64_t>(1, options.max_policy_lag / std::max(1, options.ac_updates_per_episode));
   const std::string id = "actor-" + std::to_string(options.actor.actor_id);

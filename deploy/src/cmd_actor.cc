@@ -56,6 +56,7 @@ Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
   o.dds_config = DdsConfigOf(c);
   o.episodes = f.proc.episodes >= 0 ? f.proc.episodes : EpisodeShare(c, f.actor_id);
   o.max_policy_lag = d.max_policy_lag();
+  o.throughput = d.mode() == proto::DistributedConfig::THROUGHPUT;
   o.lockstep = d.lockstep();
   o.warmup_episodes = train.warmup_episodes;
   o.ac_updates_per_episode = train.ac_updates_per_episode;

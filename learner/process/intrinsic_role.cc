@@ -6,6 +6,7 @@
 namespace cemrrl::learner {
 namespace {
 constexpr size_t kFaithfulTake = 64;  // small takes: a busy learner leaves the rest queued
+constexpr std::chrono::milliseconds kThroughputSlice{20};
 }
 
 Result<std::unique_ptr<IntrinsicRole>> IntrinsicRole::Create(const idl::Participant& p,
@@ -89,9 +90,10 @@ Status IntrinsicRole::Run(const StopFn& stop) {
       ready_.pop_front();
       ++backlog_dropped_;
     }
-    // Faithful: score everything ready before taking more; throughput: one per round.
-    const size_t todo = throughput ? std::min<size_t>(1, ready_.size()) : ready_.size();
-    for (size_t i = 0; i < todo; ++i) {
+    // Faithful: score everything ready before taking more. Throughput: score for at most
+    // kThroughputSlice, then take again (the backlog rule above drops the excess).
+    const auto slice_end = std::chrono::steady_clock::now() + kThroughputSlice;
+    while (!ready_.empty() && (!throughput || std::chrono::steady_clock::now() < slice_end)) {
       scratch_ = std::move(ready_.front());
       ready_.pop_front();
       CEMRRL_RETURN_IF_ERROR(Score(&scratch_, stop));

@@ -23,6 +23,9 @@ struct ActorProcessOptions {
   // An episode starts only when staged >= learner newest - lag and at most
   // max(1, lag / ac_updates_per_episode) episodes of all actors await the learner.
   int64_t max_policy_lag = 2;
+  // Throughput mode: learners drop what they cannot learn from, so only the weights part
+  // of the bound applies (dropped episodes would never leave "in flight").
+  bool throughput = false;
   // Lock-step (1 actor, 1 env): before episode n+1, wait for LockstepVersion(n+1, ...).
   bool lockstep = false;
   int64_t warmup_episodes = 10;
