@@ -32,11 +32,22 @@ std::vector<std::string> Lines(const std::string& text) {
   return out;
 }
 
-// The first `n` CSV columns of a line (the rest are wall-clock timings).
-std::string Columns(const std::string& line, int n) {
-  size_t pos = 0;
-  for (int i = 0; i < n && pos != std::string::npos; ++i) pos = line.find(',', pos + 1);
-  return line.substr(0, pos);
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string cell; std::getline(ss, cell, ',');) out.push_back(cell);
+  return out;
+}
+
+// Every column of a metrics row except the wall-clock timings (header "*_seconds").
+std::vector<std::string> WithoutTimings(const std::string& header, const std::string& line) {
+  const std::vector<std::string> names = Split(header), cells = Split(line);
+  std::vector<std::string> out;
+  for (size_t i = 0; i < cells.size(); ++i) {
+    const std::string& n = i < names.size() ? names[i] : std::string();
+    if (n.size() < 8 || n.compare(n.size() - 8, 8, "_seconds") != 0) out.push_back(cells[i]);
+  }
+  return out;
 }
 
 TEST(TrainCli, TrainWritesMetricsAndCheckpointsThatEvalLoads) {
@@ -64,25 +75,34 @@ TEST(TrainCli, TrainWritesMetricsAndCheckpointsThatEvalLoads) {
 }
 
 TEST(TrainCli, ResumeContinuesTheSameRun) {
-  // Long warm-up: no learner updates, so the continuation is defined exactly by the
-  // checkpointed RNGs, counters and weights (the replay is not checkpointed).
+  // Warm-up 1: the learners update from episode 1 on, so the checkpoint at episode 3 holds
+  // trained networks, Adam moments and non-empty replays; the resumed run must reproduce the
+  // uninterrupted one in every column (returns, r_int, losses, temperatures), timings aside.
   const fs::path dir = TempDir("resume");
-  const std::string common = " --set train.episodes=1000 --set train.warmup_episodes=100";
-  const RunResult a = Cemrrl("train --inproc --config " + kSmoke + common + " --episodes 4 --out " +
+  const std::string common = " --set train.episodes=1000 --set train.warmup_episodes=1";
+  const RunResult a = Cemrrl("train --inproc --config " + kSmoke + common + " --episodes 6 --out " +
                                  (dir / "a").string(), dir);
   ASSERT_EQ(a.exit_code, 0) << a.err;
   const RunResult b1 = Cemrrl("train --inproc --config " + kSmoke + common +
-                                  " --episodes 2 --out " + (dir / "b").string(), dir);
+                                  " --episodes 3 --out " + (dir / "b").string(), dir);
   ASSERT_EQ(b1.exit_code, 0) << b1.err;
   const RunResult b2 = Cemrrl("train --inproc --resume " +
                                   (dir / "b" / "checkpoints" / "latest.ckpt").string() +
-                                  " --episodes 4 --out " + (dir / "b").string(), dir);
+                                  " --episodes 6 --out " + (dir / "b").string(), dir);
   ASSERT_EQ(b2.exit_code, 0) << b2.err;
+  EXPECT_EQ(b2.err.find("no replay contents"), std::string::npos) << b2.err;
   const std::vector<std::string> ra = Lines(ReadFile(dir / "a" / "metrics.csv"));
   const std::vector<std::string> rb = Lines(ReadFile(dir / "b" / "metrics.csv"));
-  ASSERT_EQ(ra.size(), 5u);
-  ASSERT_EQ(rb.size(), 5u);  // the resumed run appended episodes 2 and 3
-  for (size_t i = 0; i < ra.size(); ++i) EXPECT_EQ(Columns(ra[i], 14), Columns(rb[i], 14)) << i;
+  ASSERT_EQ(ra.size(), 7u);
+  ASSERT_EQ(rb.size(), 7u);  // the resumed run appended episodes 3 to 5
+  EXPECT_EQ(ra[0], rb[0]);
+  const std::vector<std::string> last = Split(ra[6]);
+  const std::vector<std::string> names = Split(ra[0]);
+  ASSERT_EQ(last.size(), names.size());
+  EXPECT_NE(last[13], "0") << "episode 5 ran no actor-critic updates";  // ac_updates_episode
+  for (size_t i = 1; i < ra.size(); ++i) {
+    EXPECT_EQ(WithoutTimings(ra[0], ra[i]), WithoutTimings(ra[0], rb[i])) << "row " << i;
+  }
   fs::remove_all(dir);
 }
 
