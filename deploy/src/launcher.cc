@@ -227,15 +227,18 @@ int64_t LearnerEpisodesHandled(const RunMonitor& m) {
 
 // After the actors stopped: lets running learners take what is still queued (every
 // produced episode ingested or dropped-and-counted) before they are told to stop.
+// Learners on another host (--learners none) are only watched, for a few seconds, so the
+// summary holds their (~1 Hz) counters of the last episodes.
 void DrainLearners(RunState& s, milliseconds limit) {
   bool any_running = false;
   for (const Slot& l : s.learners) any_running |= l.proc.running();
-  if (!any_running) return;
+  if (!any_running && !s.learners.empty()) return;
+  if (s.learners.empty()) limit = std::min(limit, milliseconds(3000));
   const Clock::time_point deadline = Clock::now() + limit;
   while (Clock::now() < deadline) {
     (void)s.monitor->Poll(milliseconds(100));
     if (LearnerEpisodesHandled(*s.monitor) >= s.monitor->totals().episodes) break;
-    bool running = false;
+    bool running = s.learners.empty();
     for (Slot& l : s.learners) running |= !l.proc.Poll().has_value() && l.proc.running();
     if (!running) break;
   }

@@ -48,7 +48,7 @@ TEST(DistributedIsolation, TwoRunsOnOneDomainDoNotSeeEachOther) {
     EXPECT_EQ(Int(summary, "monitor_rejects"), 0) << r.id;
     for (int a = r.actors; a < 3; ++a) EXPECT_EQ(Int(summary, "episodes.actor" + std::to_string(a)), -1);
   }
-  fs::remove_all(dir);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
 }  // namespace

@@ -61,7 +61,7 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
   // Ended with the learner's final checkpoint and the evaluation table.
   EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-latest.ckpt"));
   EXPECT_NE(ReadText(run_dir / "eval.md").find("| CEMRRL"), std::string::npos);
-  fs::remove_all(dir);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
 }  // namespace

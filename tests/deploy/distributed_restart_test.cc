@@ -3,6 +3,7 @@
 // the launcher then stops everything cleanly (final checkpoint, exit 0).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "netns_harness.h"
@@ -37,31 +38,40 @@ TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
   TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
                         "--actors", "3", "--episodes", "3000", "--run-id", run, "--runs-dir",
                         (dir / "runs").string(), "--domain", std::to_string(TestDomain(2)),
-                        "--eval-episodes", "0", "--max-seconds", "60"},
+                        "--eval-episodes", "0", "--max-seconds", "60", "--set",
+                        "distributed.max_policy_lag=1000000"},
                        dir / "launcher.log");
-  ASSERT_TRUE(WaitUntil([&] { return EpisodesOfActor(run_dir, 1) >= 5; }, seconds(30)))
-      << ReadText(dir / "launcher.log");
-  const auto [victim, restarts_before] = LiveProcess(run_dir, "actor-1");
-  ASSERT_GT(victim, 0);
-  ASSERT_EQ(restarts_before, 0);
-  ASSERT_EQ(::kill(victim, SIGKILL), 0);
-  const long long before = EpisodesOfActor(run_dir, 1);
-
-  // Same id, new process; then it trains on (new episodes of actor 1 arrive).
-  ASSERT_TRUE(WaitUntil([&] { auto p = LiveProcess(run_dir, "actor-1");
-                              return p.first > 0 && p.first != victim && p.second == 1; },
-                        seconds(10)));
-  ASSERT_TRUE(WaitUntil([&] { return EpisodesOfActor(run_dir, 1) >= before + 5; }, seconds(30)))
+  // Two kills, each once actor 1 is producing: an actor blocked at an episode boundary has
+  // no partial episode, so the lag gate is lifted (actors then wait only inside episodes, on
+  // back-pressure) and two kills make "both at a boundary" vanishingly unlikely.
+  for (int kill = 0; kill < 2; ++kill) {
+    const long long before = EpisodesOfActor(run_dir, 1);
+    ASSERT_TRUE(WaitUntil([&] { return EpisodesOfActor(run_dir, 1) >= before + 4; }, seconds(30)))
+        << ReadText(dir / "launcher.log");
+    const auto [victim, restarts_before] = LiveProcess(run_dir, "actor-1");
+    ASSERT_GT(victim, 0);
+    ASSERT_EQ(restarts_before, kill);
+    ASSERT_EQ(::kill(victim, SIGKILL), 0);
+    // Same id, new process.
+    ASSERT_TRUE(WaitUntil([&, victim = victim] {
+                  const auto p = LiveProcess(run_dir, "actor-1");
+                  return p.first > 0 && p.first != victim && p.second == kill + 1;
+                }, seconds(10)));
+  }
+  // Training continues with the restarted actor.
+  const long long after = EpisodesOfActor(run_dir, 1);
+  ASSERT_TRUE(WaitUntil([&] { return EpisodesOfActor(run_dir, 1) >= after + 4; }, seconds(30)))
       << ReadText(dir / "launcher.log");
   launcher.Signal(SIGTERM);
   ASSERT_EQ(launcher.Wait(seconds(45)), 0) << ReadText(dir / "launcher.log");
 
   const auto summary = ReadKeyValues(run_dir / "summary.txt");
   EXPECT_EQ(summary.at("stop_reason"), "stopped by SIGTERM");
-  EXPECT_EQ(Int(summary, "restarts.actor-1"), 1);
-  EXPECT_EQ(Int(summary, "restarts_total"), 1);
-  EXPECT_NE(summary.at("pids.actor-1").find(','), std::string::npos) << "two incarnations";
-  // The partial episode of the killed actor was dropped by the learner, and counted.
+  EXPECT_EQ(Int(summary, "restarts.actor-1"), 2);
+  EXPECT_EQ(Int(summary, "restarts_total"), 2);
+  EXPECT_EQ(std::count(summary.at("pids.actor-1").begin(), summary.at("pids.actor-1").end(), ','), 2)
+      << "three incarnations";
+  // The partial episode(s) of the killed actor were dropped by the learner, and counted.
   const long long ingested = SumStatus(summary, "learner-intrinsic", "episodes");
   const long long dropped = SumStatus(summary, "learner-intrinsic", "dropped_episodes");
   EXPECT_GE(dropped, 1);
@@ -69,7 +79,7 @@ TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
   EXPECT_EQ(ingested, Int(summary, "episodes"));
   EXPECT_GT(Int(summary, "max_version.actor1"), 0);
   EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-latest.ckpt"));
-  fs::remove_all(dir);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
 }  // namespace

@@ -173,7 +173,7 @@ bool WaitUntil(Pred pred, std::chrono::milliseconds timeout) {
 }
 
 inline int Shell(const std::string& cmd) {
-  const int st = std::system((cmd + " >/dev/null 2>&1").c_str());
+  const int st = std::system(("{ " + cmd + "; } >/dev/null 2>&1").c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
