@@ -85,7 +85,8 @@ RunPaths PathsFor(const TrainFlags& f, const proto::RunConfig& c) {
 }
 
 // Deletes all but the newest `keep` ckpt-<episodes>.ckpt files of `dir` (a paper-size
-// checkpoint is ~10 MB; 80 of them would fill a disk for nothing).
+// checkpoint is ~10 MB of networks plus, with train.checkpoint_replay, up to ~1 GB of
+// replays; 80 of them would fill a disk for nothing).
 void PruneCheckpoints(const std::string& dir, int keep) {
   std::vector<std::pair<int64_t, std::filesystem::path>> found;
   std::error_code ec;
@@ -104,7 +105,14 @@ Status SaveCheckpoint(learner::InProcessTrainer& t, const proto::RunConfig& c,
   const std::string numbered =
       dir + "/ckpt-" + std::to_string(t.counters().episodes) + ".ckpt";
   CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(numbered, ck));
-  CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(dir + "/latest.ckpt", ck));
+  // latest.ckpt: a hard link to the numbered file, swapped in by rename (atomic, and no
+  // second serialization + fsync of a replay-sized file); a full write where links fail.
+  const std::string latest = dir + "/latest.ckpt", tmp = latest + ".tmp";
+  std::error_code ec;
+  std::filesystem::remove(tmp, ec);
+  std::filesystem::create_hard_link(numbered, tmp, ec);
+  if (!ec) std::filesystem::rename(tmp, latest, ec);
+  if (ec) CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(latest, ck));
   if (keep > 0) PruneCheckpoints(dir, keep);
   spdlog::info("checkpoint {} (episode {})", numbered, t.counters().episodes);
   return OkStatus();
