@@ -17,6 +17,18 @@ namespace cemrrl::replay {
 
 static_assert(std::endian::native == std::endian::little, "snapshots are little-endian");
 
+struct TransitionBuffer::Parsed {
+  uint64_t size = 0, next_pos = 0, dropped = 0;
+  const char* slot_episode = nullptr;
+  const char* slot_step = nullptr;
+  const char* data = nullptr;
+  struct Ep {
+    uint64_t id = 0, flags = 0;
+    std::vector<uint64_t> positions;
+  };
+  std::vector<Ep> episodes;
+};
+
 namespace {
 
 constexpr char kMagic[8] = {'C', 'E', 'M', 'R', 'R', 'P', 'L', 'Y'};
@@ -63,19 +75,40 @@ Status Truncated(const Reader& r, const char* what) {
                   " while reading " + what);
 }
 
-}  // namespace
+// The episode index: ids unique, flags valid, positions ascending inside the stored window
+// and owned (slot_episode) by the episode that lists them.
+// (A template: the parse target is TransitionBuffer's private Parsed.)
+template <typename Parsed>
+Status ParseEpisodes(uint64_t count, size_t capacity, Reader* r, Parsed* p) {
+  // Each episode takes >= 24 bytes: a count larger than the rest is corrupt, not an allocation.
+  if (count > r->remaining() / 24) return Truncated(*r, "the episode index");
+  p->episodes.resize(static_cast<size_t>(count));
+  std::unordered_set<uint64_t> ids;
+  const uint64_t oldest = p->next_pos - p->size;
+  for (auto& ep : p->episodes) {
+    uint64_t n = 0;
+    if (!r->Take(&ep.id, 8) || !r->Take(&ep.flags, 8) || !r->Take(&n, 8) ||
+        n > r->remaining() / 8) {
+      return Truncated(*r, "the episode index");
+    }
+    ep.positions.resize(static_cast<size_t>(n));
+    r->Take(ep.positions.data(), n * 8);
+    const bool ended = ep.flags & kEnded, partial = ep.flags & kPartial;
+    bool ok = ids.insert(ep.id).second && ep.flags <= 3 && !(ended && partial) &&
+              (partial ? n == 0 : n > 0);
+    for (size_t k = 0; ok && k < n; ++k) {
+      const uint64_t pos = ep.positions[k];
+      ok = pos >= oldest && pos < p->next_pos && (k == 0 || pos > ep.positions[k - 1]);
+      uint64_t owner = 0;
+      if (ok) std::memcpy(&owner, p->slot_episode + (pos % capacity) * 8, 8);
+      ok = ok && owner == ep.id;
+    }
+    if (!ok) return DataLoss("replay snapshot: malformed episode " + std::to_string(ep.id));
+  }
+  return OkStatus();
+}
 
-struct TransitionBuffer::Parsed {
-  uint64_t size = 0, next_pos = 0, dropped = 0;
-  const char* slot_episode = nullptr;
-  const char* slot_step = nullptr;
-  const char* data = nullptr;
-  struct Ep {
-    uint64_t id = 0, flags = 0;
-    std::vector<uint64_t> positions;
-  };
-  std::vector<Ep> episodes;
-};
+}  // namespace
 
 void TransitionBuffer::AppendSnapshot(std::string* out) const {
   std::vector<size_t> open;
@@ -136,33 +169,7 @@ Status TransitionBuffer::Parse(std::string_view snapshot, Parsed* p) const {
   p->slot_step = p->slot_episode ? r.Skip(n * sizeof(uint32_t)) : nullptr;
   p->data = p->slot_step ? r.Skip(n * record_dim_ * sizeof(float)) : nullptr;
   if (!p->data) return Truncated(r, "the records");
-  // Each episode takes >= 24 bytes: a count larger than the rest is corrupt, not an allocation.
-  if (h[5] > r.remaining() / 24) return Truncated(r, "the episode index");
-  p->episodes.resize(static_cast<size_t>(h[5]));
-  std::unordered_set<uint64_t> ids;
-  const uint64_t oldest = p->next_pos - p->size;
-  for (Parsed::Ep& ep : p->episodes) {
-    uint64_t count = 0;
-    if (!r.Take(&ep.id, 8) || !r.Take(&ep.flags, 8) || !r.Take(&count, 8) ||
-        count > r.remaining() / 8) {
-      return Truncated(r, "the episode index");
-    }
-    ep.positions.resize(static_cast<size_t>(count));
-    r.Take(ep.positions.data(), count * 8);
-    const bool ended = ep.flags & kEnded, partial = ep.flags & kPartial;
-    bool ok = ids.insert(ep.id).second && ep.flags <= 3 && !(ended && partial) &&
-              (partial ? count == 0 : count > 0);
-    for (size_t k = 0; ok && k < count; ++k) {
-      const uint64_t pos = ep.positions[k];
-      uint64_t owner = 0;
-      if (pos >= oldest && pos < p->next_pos) {
-        std::memcpy(&owner, p->slot_episode + (pos % capacity_) * 8, 8);
-      }
-      ok = pos >= oldest && pos < p->next_pos && owner == ep.id &&
-           (k == 0 || pos > ep.positions[k - 1]);
-    }
-    if (!ok) return DataLoss("replay snapshot: malformed episode " + std::to_string(ep.id));
-  }
+  CEMRRL_RETURN_IF_ERROR(ParseEpisodes(h[5], capacity_, &r, p));
   if (r.remaining() != 0) {
     return DataLoss("replay snapshot: " + std::to_string(r.remaining()) + " trailing bytes");
   }
