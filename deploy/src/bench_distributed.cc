@@ -1,0 +1,320 @@
+// `cemrrl bench distributed`: the distributed runtime end to end, with real processes.
+//   push     latency from publishing a policy version (paper-size weights) until all K
+//            actor processes act with it: the probe is the weights writer and the only
+//            transition reader; actors swap at the next step (weight_swap STEP), so the
+//            first transition carrying version v marks "acting with v".
+//   scaling  env steps/s collected with 1, 2, 4, 8 actor processes (throughput mode, lag
+//            gate lifted), measured from metrics.csv after a warm-up third of the run.
+//   e2e      training episodes/s: distributed faithful run (launcher) vs `train --inproc`.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include "bench_suites.h"
+#include "cemrrl/idl/config.h"
+#include "cemrrl/idl/endpoints.h"
+#include "cemrrl/idl/participant.h"
+#include "cemrrl/idl/validate.h"
+#include "cemrrl/learner/options.h"
+#include "cemrrl/nn/policy.h"
+#include "cli_util.h"
+#include "launcher.h"
+#include "launcher_process.h"
+
+namespace cemrrl::deploy {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+struct DistBenchOptions {
+  std::string what = "all";  // push | scaling | e2e | all
+  std::string config = "deploy/configs/default.pbtxt";
+  int actors = 4;            // push
+  int pushes = 20;
+  std::string actor_counts = "1,2,4,8";
+  double seconds = 12;       // per scaling point
+  int episodes = 150;        // e2e
+  int domain = 90;
+};
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(q * (v.size() - 1) + 0.5)];
+}
+
+fs::path BenchDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("cemrrl_bench_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// Paper-size weights of the config's actor (the initial policy's values).
+Result<idl::PolicyWeightsMsg> MakeWeights(const proto::RunConfig& c, const std::string& run) {
+  CEMRRL_ASSIGN_OR_RETURN(learner::TrainOptions train, learner::MakeTrainOptions(c));
+  idl::PolicyWeightsMsg w;
+  w.run_id = run;
+  for (int r = 0; r < nn::kRobots; ++r) {
+    const nn::Policy p(train.actor, 1000 + r);
+    w.architecture = p.fingerprint();
+    w.robot_params.emplace_back(p.values().begin(), p.values().end());
+  }
+  return w;
+}
+
+std::vector<ChildProcess> SpawnActors(const DistBenchOptions& o, const std::string& run,
+                                      const fs::path& dir) {
+  std::vector<ChildProcess> actors;
+  for (int a = 0; a < o.actors; ++a) {
+    Result<ChildProcess> p = ChildProcess::Spawn(
+        {"/proc/self/exe", "actor", "--config", fs::absolute(o.config).string(), "--actor-id",
+         std::to_string(a), "--run-id", run, "--episodes", "0", "--set",
+         "distributed.num_actors=" + std::to_string(o.actors), "--set",
+         "distributed.domain_id=" + std::to_string(o.domain), "--set",
+         "distributed.weight_swap=STEP", "--set", "distributed.max_policy_lag=1000000"},
+        {}, (dir / ("actor-" + std::to_string(a) + ".log")).string());
+    if (p.ok()) actors.push_back(std::move(*p));
+  }
+  return actors;
+}
+
+// Takes transitions until every actor sent one with policy_version >= v (or timeout).
+bool WaitAllActing(idl::Reader<idl::TransitionMsg>& rx, int actors, uint64_t v, milliseconds timeout) {
+  std::vector<idl::TransitionMsg> batch;
+  std::set<uint32_t> acting;
+  const Clock::time_point deadline = Clock::now() + timeout;
+  while (static_cast<int>(acting.size()) < actors && Clock::now() < deadline) {
+    Result<size_t> n = rx.Take(&batch, 4096, milliseconds(1));
+    if (!n.ok()) return false;
+    for (const idl::TransitionMsg& t : batch) {
+      if (t.step.policy_version >= v) acting.insert(t.actor_id);
+    }
+  }
+  return static_cast<int>(acting.size()) >= actors;
+}
+
+// The probe: the weights writer and the (only) transition reader of the run.
+struct PushEndpoints {
+  idl::Participant p;
+  idl::Topic<idl::PolicyWeightsMsg> wt;
+  idl::Topic<idl::TransitionMsg> tt;
+  idl::Writer<idl::PolicyWeightsMsg> tx;
+  idl::Reader<idl::TransitionMsg> rx;
+};
+
+Result<std::unique_ptr<PushEndpoints>> OpenPush(int domain, const std::string& run) {
+  CEMRRL_ASSIGN_OR_RETURN(idl::Participant p, idl::Participant::Create({static_cast<uint32_t>(domain), ""}));
+  CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto tt, idl::Topic<idl::TransitionMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto tx, idl::Writer<idl::PolicyWeightsMsg>::Create(p, wt, run));
+  CEMRRL_ASSIGN_OR_RETURN(auto rx, idl::Reader<idl::TransitionMsg>::Create(p, tt, run));
+  return std::unique_ptr<PushEndpoints>(new PushEndpoints{std::move(p), std::move(wt), std::move(tt),
+                                                          std::move(tx), std::move(rx)});
+}
+
+int RunPush(const DistBenchOptions& o) {
+  Result<proto::RunConfig> c = idl::LoadConfig(o.config);
+  if (!c.ok()) return ReportError("bench distributed", c.status());
+  const std::string run = "bench-push-" + std::to_string(::getpid());
+  Result<idl::PolicyWeightsMsg> w = MakeWeights(*c, run);
+  if (!w.ok()) return ReportError("bench distributed", w.status());
+  Result<std::unique_ptr<PushEndpoints>> ends = OpenPush(o.domain, run);
+  if (!ends.ok()) return ReportError("bench distributed", ends.status());
+  idl::Writer<idl::PolicyWeightsMsg>& tx = (*ends)->tx;
+  idl::Reader<idl::TransitionMsg>& rx = (*ends)->rx;
+  w->version = 0;
+  w->checksum = idl::WeightsChecksum(*w);
+  (void)tx.Write(*w);
+  const fs::path dir = BenchDir("push");
+  std::vector<ChildProcess> actors = SpawnActors(o, run, dir);
+  if (!WaitAllActing(rx, o.actors, 0, milliseconds(30000))) {
+    return ReportError("bench distributed", Unavailable("actors did not start (logs in " + dir.string() + ")"));
+  }
+  std::vector<double> latency, write_ms;
+  for (int v = 1; v <= o.pushes; ++v) {
+    w->version = static_cast<uint64_t>(v);
+    w->checksum = idl::WeightsChecksum(*w);
+    const Clock::time_point t0 = Clock::now();
+    (void)tx.Write(*w);
+    const Clock::time_point t1 = Clock::now();
+    if (WaitAllActing(rx, o.actors, w->version, milliseconds(5000))) {
+      latency.push_back(Ms(Clock::now() - t0));
+      write_ms.push_back(Ms(t1 - t0));
+    }
+    WaitAllActing(rx, 1 << 20, UINT64_MAX, milliseconds(50));  // keep draining between pushes
+  }
+  for (ChildProcess& a : actors) a.Signal(SIGTERM);
+  for (ChildProcess& a : actors) a.StopWithin(milliseconds(5000));
+  size_t floats = 0;
+  for (const auto& r : w->robot_params) floats += r.size();
+  std::printf("\n### Weight push latency (%d actor processes, %zu floats = %.2f MB per version)\n\n"
+              "| pushes ok | median ms | p90 ms | max ms | writer blocked median ms |\n"
+              "|---|---|---|---|---|\n| %zu/%d | %.2f | %.2f | %.2f | %.2f |\n",
+              o.actors, floats, floats * 4.0 / 1e6, latency.size(), o.pushes,
+              Percentile(latency, 0.5), Percentile(latency, 0.9), Percentile(latency, 1.0),
+              Percentile(write_ms, 0.5));
+  fs::remove_all(dir);
+  return latency.empty() ? 1 : 0;
+}
+
+// Reads a launcher run: env steps/s over the last two thirds of metrics.csv.
+double CollectedStepsPerSecond(const fs::path& run_dir) {
+  std::ifstream in(run_dir / "metrics.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::pair<double, long>> rows;  // wall_s, steps
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<std::string> cells;
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    if (cells.size() > 6) rows.emplace_back(std::stod(cells[0]), std::stol(cells[6]));
+  }
+  if (rows.size() < 4) return 0;
+  const double t_begin = rows.back().first / 3.0;
+  long steps = 0;
+  double first = -1;
+  for (const auto& [t, s] : rows) {
+    if (t < t_begin) continue;
+    if (first < 0) first = t; else steps += s;
+  }
+  const double span = rows.back().first - first;
+  return span > 0 ? steps / span : 0;
+}
+
+std::map<std::string, std::string> Summary(const fs::path& run_dir) {
+  std::map<std::string, std::string> kv;
+  std::ifstream in(run_dir / "summary.txt");
+  for (std::string line; std::getline(in, line);) {
+    const size_t eq = line.find('=');
+    if (eq != std::string::npos) kv[line.substr(0, eq)] = line.substr(eq + 1);
+  }
+  return kv;
+}
+
+// Sum over "status.<who>.<pid><suffix>" entries of a summary.
+double SumStatus(const std::map<std::string, std::string>& s, const std::string& who,
+                 const std::string& suffix) {
+  double sum = 0;
+  const std::string prefix = "status." + who + ".";
+  for (const auto& [key, v] : s) {
+    if (key.rfind(prefix, 0) == 0 && key.size() > suffix.size() &&
+        key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+        key.find('.', prefix.size()) == key.size() - suffix.size()) {
+      sum += std::stod(v);
+    }
+  }
+  return sum;
+}
+
+LaunchOptions BaseLaunch(const DistBenchOptions& o, const fs::path& dir, const std::string& run) {
+  LaunchOptions l;
+  l.config_path = o.config;
+  l.run_id = run;
+  l.runs_dir = dir.string();
+  l.domain_id = o.domain;
+  l.eval_episodes = 0;
+  return l;
+}
+
+int RunScaling(const DistBenchOptions& o) {
+  Result<std::vector<int>> counts = ParseIntList(o.actor_counts, "--actor-counts");
+  if (!counts.ok()) return ReportError("bench distributed", counts.status());
+  const fs::path dir = BenchDir("scaling");
+  std::printf("\n### Collected env steps/s vs actor processes (throughput mode, %.0f s each)\n\n"
+              "| actor processes | env steps/s | episodes | intrinsic updates / step |\n"
+              "|---|---|---|---|\n", o.seconds);
+  for (int k : *counts) {
+    const std::string run = "bench-scale-" + std::to_string(k) + "-" + std::to_string(::getpid());
+    LaunchOptions l = BaseLaunch(o, dir, run);
+    l.num_actors = k;
+    l.episodes = 10000000;
+    l.max_seconds = o.seconds;
+    l.overrides = {"distributed.mode=THROUGHPUT", "distributed.max_policy_lag=1000000"};
+    if (RunDistributedTrain(l) != 0) return 1;
+    const auto s = Summary(dir / run);
+    const double updates = SumStatus(s, "learner-intrinsic", ".updates");
+    const double env_steps = s.count("env_steps") ? std::stod(s.at("env_steps")) : 0;
+    std::printf("| %d | %.0f | %s | %.3f |\n", k, CollectedStepsPerSecond(dir / run),
+                s.count("episodes") ? s.at("episodes").c_str() : "?",
+                env_steps > 0 ? updates / env_steps : 0.0);
+    std::fflush(stdout);
+  }
+  fs::remove_all(dir);
+  return 0;
+}
+
+int RunE2e(const DistBenchOptions& o) {
+  const fs::path dir = BenchDir("e2e");
+  const std::string run = "bench-e2e-" + std::to_string(::getpid());
+  LaunchOptions l = BaseLaunch(o, dir, run);
+  l.episodes = o.episodes;
+  const Clock::time_point t0 = Clock::now();
+  if (RunDistributedTrain(l) != 0) return 1;
+  const double dist_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const auto s = Summary(dir / run);
+  Result<proto::RunConfig> c = idl::LoadConfig(o.config);
+  const int actors = c.ok() ? c->distributed().num_actors() : -1;
+  const Clock::time_point t1 = Clock::now();
+  Result<ChildProcess> inproc = ChildProcess::Spawn(
+      {"/proc/self/exe", "train", "--inproc", "--config", fs::absolute(o.config).string(),
+       "--episodes", std::to_string(o.episodes), "--out", (dir / "inproc").string()},
+      {}, (dir / "inproc.log").string());
+  if (!inproc.ok()) return ReportError("bench distributed", inproc.status());
+  const ExitInfo info = inproc->StopWithin(std::chrono::minutes(30));
+  const double inproc_s = std::chrono::duration<double>(Clock::now() - t1).count();
+  std::printf("\n### End to end: training episodes/s, same config (%s), %d episodes\n\n"
+              "| mode | wall s | episodes/s | note |\n|---|---|---|---|\n"
+              "| distributed faithful (launcher, %d actors) | %.1f | %.2f | until every produced "
+              "episode is ingested (%s ingested), incl. process start |\n"
+              "| train --inproc | %.1f | %.2f | %s |\n",
+              o.config.c_str(), o.episodes, actors, dist_s, o.episodes / dist_s,
+              std::to_string(static_cast<long>(SumStatus(s, "learner-ac", ".episodes"))).c_str(), inproc_s, o.episodes / inproc_s, info.ToString().c_str());
+  fs::remove_all(dir);
+  return info.clean() ? 0 : 1;
+}
+
+std::function<int()> SetUp(CLI::App* sub) {
+  auto o = std::make_shared<DistBenchOptions>();
+  sub->add_option("--what", o->what, "push, scaling, e2e or all")->capture_default_str();
+  sub->add_option("--config", o->config, "Run configuration")->capture_default_str();
+  sub->add_option("--actors", o->actors, "push: actor processes")->capture_default_str();
+  sub->add_option("--pushes", o->pushes, "push: versions published")->capture_default_str();
+  sub->add_option("--actor-counts", o->actor_counts, "scaling: actor process counts")
+      ->capture_default_str();
+  sub->add_option("--seconds", o->seconds, "scaling: seconds per point")->capture_default_str();
+  sub->add_option("--episodes", o->episodes, "e2e: episodes per mode")->capture_default_str();
+  sub->add_option("--domain", o->domain, "DDS domain id")->capture_default_str();
+  return [o] {
+    std::printf("<!-- cemrrl bench distributed --what %s --config %s; %s -->\n", o->what.c_str(),
+                o->config.c_str(), MachineDescription().c_str());
+    int rc = 0;
+    if (o->what == "push" || o->what == "all") rc |= RunPush(*o);
+    if (o->what == "scaling" || o->what == "all") rc |= RunScaling(*o);
+    if (o->what == "e2e" || o->what == "all") rc |= RunE2e(*o);
+    return rc;
+  };
+}
+
+const BenchSuiteRegistrar kSuite{"distributed",
+                                 "Distributed runtime: weight push latency, actor scaling, "
+                                 "distributed vs in-process episodes/s",
+                                 &SetUp};
+
+}  // namespace
+}  // namespace cemrrl::deploy
