@@ -64,5 +64,47 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
+// One process per learner role: the single-role learners write no checkpoint, so the final
+// table comes from the newest PolicyWeights the launcher received over DDS.
+TEST(DistributedLoopback, SplitLearnersAndEvaluationOfTheWeightsReceived) {
+  const fs::path dir = FreshDir("split");
+  const std::string run = UniqueRunId("split");
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--actors", "2", "--episodes", "20", "--learners", "split", "--run-id", run,
+                        "--runs-dir", (dir / "runs").string(), "--domain",
+                        std::to_string(TestDomain(5)), "--eval-episodes", "2", "--max-seconds", "50"},
+                       dir / "launcher.log");
+  ASSERT_EQ(launcher.Wait(seconds(80)), 0) << ReadText(dir / "launcher.log");
+  const fs::path run_dir = dir / "runs" / run;
+  const auto summary = ReadKeyValues(run_dir / "summary.txt");
+  EXPECT_EQ(Int(summary, "episodes"), 20);
+  ASSERT_GT(Int(summary, "pids.learner-intrinsic"), 0);
+  ASSERT_GT(Int(summary, "pids.learner-ac"), 0);
+  EXPECT_NE(summary.at("pids.learner-intrinsic"), summary.at("pids.learner-ac"));
+  EXPECT_EQ(SumStatus(summary, "learner-intrinsic", "episodes") +
+                SumStatus(summary, "learner-intrinsic", "dropped_episodes"), 20);
+  EXPECT_EQ(SumStatus(summary, "learner-ac", "episodes"),
+            SumStatus(summary, "learner-intrinsic", "episodes"));
+  EXPECT_GT(Int(summary, "weights_received"), 0);
+  const std::string eval = ReadText(run_dir / "eval.md");
+  EXPECT_NE(eval.find("received over DDS"), std::string::npos) << eval;
+  EXPECT_NE(eval.find("| CEMRRL (policy v"), std::string::npos) << eval;
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
+// A bad value is reported with its field path, exit code 2, and nothing is started.
+TEST(DistributedLoopback, BadConfigurationExitsTwoBeforeStartingAnything) {
+  const fs::path dir = FreshDir("badcfg");
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--set", "sac.batch_size=0", "--run-id", UniqueRunId("bad"), "--runs-dir",
+                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(6))},
+                       dir / "launcher.log");
+  EXPECT_EQ(launcher.Wait(seconds(20)), 2);
+  EXPECT_NE(ReadText(dir / "launcher.log").find("batch_size"), std::string::npos)
+      << ReadText(dir / "launcher.log");
+  EXPECT_FALSE(fs::exists(dir / "runs"));
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace cemrrl::testing
