@@ -202,7 +202,7 @@ void CheckStopConditions(RunState& s) {
 }
 
 // SIGTERM to every process of the group, then wait (SIGKILL after `grace`).
-void StopGroup(std::vector<Slot>& group, milliseconds grace, RunState& s) {
+void StopGroup(std::vector<Slot>& group, milliseconds grace) {
   for (Slot& x : group) x.proc.Signal(SIGTERM);
   const Clock::time_point deadline = Clock::now() + grace;
   for (Slot& x : group) {
@@ -212,7 +212,6 @@ void StopGroup(std::vector<Slot>& group, milliseconds grace, RunState& s) {
     if (info.signaled && info.signal == SIGKILL) {
       Event(x.spec.name + " did not stop within " + std::to_string(grace.count()) + " ms: killed");
     }
-    (void)s;
   }
 }
 
@@ -247,9 +246,9 @@ void DrainLearners(RunState& s, milliseconds limit) {
 // Actors first (no new experience), then the learners (they write their final checkpoint).
 // The monitor keeps draining meanwhile so late EpisodeStats / Status still count.
 void StopChildren(RunState& s) {
-  StopGroup(s.actors, milliseconds(5000), s);
+  StopGroup(s.actors, milliseconds(5000));
   DrainLearners(s, milliseconds(10000));
-  StopGroup(s.learners, milliseconds(30000), s);
+  StopGroup(s.learners, milliseconds(30000));
   for (int i = 0; i < 3; ++i) (void)s.monitor->Poll(milliseconds(100));
 }
 
@@ -266,8 +265,8 @@ idl::ExpectedLayout MonitorLayout(const LaunchPlan& p) {
 }
 
 Status StartAll(RunState& s) {
-  for (const ChildSpec& c : s.plan.learners) s.learners.push_back(Slot{.spec = c});
-  for (const ChildSpec& c : s.plan.actors) s.actors.push_back(Slot{.spec = c});
+  for (const ChildSpec& c : s.plan.learners) s.learners.emplace_back().spec = c;
+  for (const ChildSpec& c : s.plan.actors) s.actors.emplace_back().spec = c;
   for (Slot& l : s.learners) CEMRRL_RETURN_IF_ERROR(Start(s, l));
   for (Slot& a : s.actors) CEMRRL_RETURN_IF_ERROR(Start(s, a));
   return OkStatus();

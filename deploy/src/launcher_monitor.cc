@@ -83,7 +83,8 @@ Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) 
   auto impl = std::unique_ptr<Impl>(new Impl{std::move(p), std::move(st), std::move(stt),
                                              std::move(wt), std::move(sr), std::move(str),
                                              std::move(wr), idl::Validator(o.layout),
-                                             std::move(metrics), std::move(status)});
+                                             std::move(metrics), std::move(status), Clock::now(),
+                                             {}, {}, {}, {}});
   return std::unique_ptr<RunMonitor>(new RunMonitor(std::move(impl)));
 }
 
@@ -178,18 +179,24 @@ double RunMonitor::elapsed_seconds() const {
   return std::chrono::duration<double>(Clock::now() - impl_->start).count();
 }
 
-double RunMonitor::episodes_per_s() const {
-  const auto& w = impl_->rate_window;
+namespace {
+// Rate of column `Col` over the rolling window; over the whole run while the window is
+// shorter than 2 s (a burst right after start would otherwise read as a huge rate).
+template <size_t Col, typename Window>
+double WindowRate(const Window& w, double elapsed, int64_t total) {
   if (w.size() < 2) return 0.0;
   const double dt = std::chrono::duration<double>(std::get<0>(w.back()) - std::get<0>(w.front())).count();
-  return dt > 0 ? (std::get<1>(w.back()) - std::get<1>(w.front())) / dt : 0.0;
+  if (dt < 2.0) return elapsed > 0 ? total / elapsed : 0.0;
+  return (std::get<Col>(w.back()) - std::get<Col>(w.front())) / dt;
+}
+}  // namespace
+
+double RunMonitor::episodes_per_s() const {
+  return WindowRate<1>(impl_->rate_window, elapsed_seconds(), totals_.episodes);
 }
 
 double RunMonitor::steps_per_s() const {
-  const auto& w = impl_->rate_window;
-  if (w.size() < 2) return 0.0;
-  const double dt = std::chrono::duration<double>(std::get<0>(w.back()) - std::get<0>(w.front())).count();
-  return dt > 0 ? (std::get<2>(w.back()) - std::get<2>(w.front())) / dt : 0.0;
+  return WindowRate<2>(impl_->rate_window, elapsed_seconds(), totals_.env_steps);
 }
 
 }  // namespace cemrrl::deploy
