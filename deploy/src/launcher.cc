@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <numeric>
@@ -215,28 +216,38 @@ void StopGroup(std::vector<Slot>& group, milliseconds grace) {
   }
 }
 
-// Episodes the intrinsic learner(s) dealt with: ingested + dropped, over every incarnation.
-int64_t LearnerEpisodesHandled(const RunMonitor& m) {
-  int64_t n = 0;
+// Episodes the intrinsic learner(s) ingested and dropped, summed over every incarnation.
+std::pair<int64_t, int64_t> LearnerEpisodes(const RunMonitor& m) {
+  int64_t ingested = 0, dropped = 0;
   for (const auto& [key, st] : m.statuses()) {
-    if (st.role == "learner-intrinsic") n += static_cast<int64_t>(st.episodes + st.dropped_episodes);
+    if (st.role != "learner-intrinsic") continue;
+    ingested += static_cast<int64_t>(st.episodes);
+    dropped += static_cast<int64_t>(st.dropped_episodes);
   }
-  return n;
+  return {ingested, dropped};
 }
 
-// After the actors stopped: lets running learners take what is still queued (every
-// produced episode ingested or dropped-and-counted) before they are told to stop.
-// Learners on another host (--learners none) are only watched, for a few seconds, so the
-// summary holds their (~1 Hz) counters of the last episodes.
+// After the actors stopped: lets the learners take what is still queued before they are
+// told to stop, until every completed episode is ingested (or, when some were dropped —
+// e.g. the partial episode of a killed actor also counts there — until the counters settle
+// for 2 s). Learners on another host (--learners none) are only watched for a few seconds,
+// so the summary holds their (~1 Hz) counters of the last episodes.
 void DrainLearners(RunState& s, milliseconds limit) {
   bool any_running = false;
   for (const Slot& l : s.learners) any_running |= l.proc.running();
   if (!any_running && !s.learners.empty()) return;
   if (s.learners.empty()) limit = std::min(limit, milliseconds(3000));
   const Clock::time_point deadline = Clock::now() + limit;
+  std::pair<int64_t, int64_t> last = LearnerEpisodes(*s.monitor);
+  Clock::time_point last_change = Clock::now();
   while (Clock::now() < deadline) {
     (void)s.monitor->Poll(milliseconds(100));
-    if (LearnerEpisodesHandled(*s.monitor) >= s.monitor->totals().episodes) break;
+    const std::pair<int64_t, int64_t> now = LearnerEpisodes(*s.monitor);
+    const int64_t produced = s.monitor->totals().episodes;
+    if (now.first >= produced) break;
+    if (now != last) last_change = Clock::now();
+    last = now;
+    if (now.first + now.second >= produced && Clock::now() - last_change > milliseconds(2000)) break;
     bool running = s.learners.empty();
     for (Slot& l : s.learners) running |= !l.proc.Poll().has_value() && l.proc.running();
     if (!running) break;
@@ -264,10 +275,40 @@ idl::ExpectedLayout MonitorLayout(const LaunchPlan& p) {
   return layout;
 }
 
+// Waits (up to `timeout`, or until the process died) for the first Status of every role in
+// `roles` from process `pid`.
+void WaitForRoles(RunState& s, Slot& slot, const std::vector<std::string>& roles,
+                  milliseconds timeout) {
+  const Clock::time_point deadline = Clock::now() + timeout;
+  const pid_t pid = slot.pids.back();
+  while (Clock::now() < deadline && g_stop_signal == 0) {
+    (void)s.monitor->Poll(milliseconds(50));
+    size_t seen = 0;
+    for (const std::string& r : roles) seen += s.monitor->statuses().count({r, static_cast<uint32_t>(pid)});
+    if (seen == roles.size()) return;
+    if (std::optional<ExitInfo> info = slot.proc.Poll()) return OnLearnerExit(s, slot, *info);
+  }
+}
+
+// Staggered start: each learner is up (its Status arrived) before the next process starts,
+// downstream first, so no writer publishes before its reader's process exists (a precaution:
+// with unicast discovery a late-bound participant may otherwise only be found at Cyclone's
+// next periodic SPDP, 30 s by default). Costs ~1 s per learner process.
 Status StartAll(RunState& s) {
   for (const ChildSpec& c : s.plan.learners) s.learners.emplace_back().spec = c;
   for (const ChildSpec& c : s.plan.actors) s.actors.emplace_back().spec = c;
-  for (Slot& l : s.learners) CEMRRL_RETURN_IF_ERROR(Start(s, l));
+  // Downstream first: the actor-critic reader exists before the intrinsic writer.
+  std::sort(s.learners.begin(), s.learners.end(), [](const Slot& a, const Slot& b) {
+    return (a.spec.name == "learner-ac") > (b.spec.name == "learner-ac");
+  });
+  for (Slot& l : s.learners) {
+    CEMRRL_RETURN_IF_ERROR(Start(s, l));
+    const std::vector<std::string> roles =
+        l.spec.name == "learner-both" ? std::vector<std::string>{"learner-intrinsic", "learner-ac"}
+                                      : std::vector<std::string>{l.spec.name};
+    WaitForRoles(s, l, roles, milliseconds(15000));
+    if (s.stopping) return OkStatus();
+  }
   for (Slot& a : s.actors) CEMRRL_RETURN_IF_ERROR(Start(s, a));
   return OkStatus();
 }

@@ -71,12 +71,17 @@ TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
   EXPECT_EQ(Int(summary, "restarts_total"), 2);
   EXPECT_EQ(std::count(summary.at("pids.actor-1").begin(), summary.at("pids.actor-1").end(), ','), 2)
       << "three incarnations";
-  // The partial episode(s) of the killed actor were dropped by the learner, and counted.
+  // Accounting. The partial episode of a killed actor is dropped by the learner and counted.
+  // An episode whose EpisodeStats left just before the kill may still miss its last
+  // (batched) transition: then it is dropped and counted too. So with 2 kills:
+  //   produced <= ingested + dropped <= produced + 2, and at least one drop.
   const long long ingested = SumStatus(summary, "learner-intrinsic", "episodes");
   const long long dropped = SumStatus(summary, "learner-intrinsic", "dropped_episodes");
+  const long long produced = Int(summary, "episodes");
   EXPECT_GE(dropped, 1);
-  // Every completed episode reached the learner (the monitor saw it, so did the learner).
-  EXPECT_EQ(ingested, Int(summary, "episodes"));
+  EXPECT_GE(ingested + dropped, produced);
+  EXPECT_LE(ingested + dropped, produced + 2);
+  EXPECT_LE(ingested, produced);
   EXPECT_GT(Int(summary, "max_version.actor1"), 0);
   EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-latest.ckpt"));
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
