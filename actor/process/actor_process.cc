@@ -16,6 +16,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
+// Longest wait at the in-flight gate with fresh learner status before starting anyway.
+constexpr double kInflightGiveUpS = 3.0;
+
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 idl::Outcome ToIdl(sim::Outcome o) {
@@ -127,13 +130,18 @@ Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
   const int64_t allowed =
       std::max<int64_t>(1, options.max_policy_lag / std::max(1, options.ac_updates_per_episode));
   const std::string id = "actor-" + std::to_string(options.actor.actor_id);
+  // The learner's ingested count comes from its best-effort ~1 Hz status: one older than
+  // ~1.5 periods is unknown, and an unknown count never blocks (it only bounds the lag).
+  const double fresh_s = std::max(1.5, 1.5 * options.status_period_s);
   const Clock::time_point since = Clock::now();
   tx.transitions.Flush();
   while (!stop.load()) {
     const int64_t ingested = LearnerIngested(tx, options);
-    if (ingested < 0 || tx.EpisodesInFlight(id, counters.episodes, ingested) <= allowed) break;
-    if (Since(since) > 10.0) {  // lost statuses must not stall the run for good
-      spdlog::warn("episodes in flight above {} for 10 s; starting anyway", allowed);
+    if (ingested < 0 || tx.LearnerStatusAge() > fresh_s) break;
+    if (tx.EpisodesInFlight(id, counters.episodes, ingested) <= allowed) break;
+    if (Since(since) > kInflightGiveUpS) {  // a miscount must not stall the run
+      spdlog::warn("episodes in flight above {} for {} s; starting anyway", allowed,
+                   kInflightGiveUpS);
       break;
     }
     ++counters.inflight_waits;
@@ -151,6 +159,9 @@ Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
   CEMRRL_RETURN_IF_ERROR(tx.WriteTransition(msg, stop, &counters.backpressure_stalls));
   ++counters.steps;
   if (!ended_now) return OkStatus();
+  // The episode's last transition leaves before its EpisodeStats: with batched writes an
+  // actor killed in between would leave an episode the launcher counts but no learner has.
+  tx.transitions.Flush();
   at_start[env] = true;
   ++counters.episodes;
   const idl::EpisodeStatsMsg stats = idl::ToEpisodeStatsMsg(options.run_id, Summarise(ended));

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <limits>
 
 #include "cemrrl/idl/bridge.h"
 
@@ -39,7 +40,9 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
   return ActorTransport{std::move(p),  std::move(tt), std::move(wt), std::move(st),
                         std::move(ut), std::move(tw), std::move(sw), std::move(uw),
                         std::move(wr), std::move(ur), idl::Validator(std::move(layout)),
-                        {},            {},            -1};
+                        {},            {},            -1,
+                        -1,            0,             {},
+                        0,             {},            {}};
 }
 
 Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int64_t have,
@@ -64,17 +67,29 @@ void ActorTransport::PollStatus() {
   for (const idl::StatusMsg& s : status_batch) {
     if (s.role == "actor") {
       actor_episodes[s.process_id] = static_cast<int64_t>(s.episodes);
-    } else if (s.role == "learner-ac") {
-      learner_version = std::max(learner_version, static_cast<int64_t>(s.policy_version));
-      if (s.pid != learner_pid) {
-        // A (re)started learner counts from 0: episodes before it will never reach it.
-        learner_pid = s.pid;
-        actor_baseline = 0;
-        for (const auto& [id, e] : actor_episodes) actor_baseline += e;
-        actor_baseline -= static_cast<int64_t>(s.episodes);
-      }
-      learner_episodes = static_cast<int64_t>(s.episodes);
+      continue;
     }
+    // Episodes a learner dropped (assembly order, backlog) never reach the actor-critic.
+    if (s.role == "learner-intrinsic" || s.role == "learner-ac") {
+      learner_dropped[s.role + "/" + s.process_id] = static_cast<int64_t>(s.dropped_episodes);
+    }
+    if (s.role != "learner-ac") continue;
+    learner_version = std::max(learner_version, static_cast<int64_t>(s.policy_version));
+    if (s.pid != learner_pid) {
+      // A restarted learner counts from 0: episodes before it will never reach it. The
+      // first learner started before the actors (launcher), so nothing predates it; the
+      // actors' counts here are stale (best effort), so never let the baseline go negative,
+      // which would count phantom episodes in flight for the rest of the run.
+      const bool restart = learner_pid != 0;
+      learner_pid = s.pid;
+      actor_baseline = 0;
+      if (restart) {
+        for (const auto& [id, e] : actor_episodes) actor_baseline += e;
+        actor_baseline = std::max<int64_t>(0, actor_baseline - static_cast<int64_t>(s.episodes));
+      }
+    }
+    learner_episodes = static_cast<int64_t>(s.episodes);
+    learner_seen = std::chrono::steady_clock::now();
   }
 }
 
@@ -82,7 +97,14 @@ int64_t ActorTransport::EpisodesInFlight(const std::string& own_id, int64_t own_
                                          int64_t ingested) const {
   int64_t produced = own_episodes;
   for (const auto& [id, e] : actor_episodes) produced += id == own_id ? 0 : e;
-  return std::max<int64_t>(0, produced - actor_baseline - ingested);
+  int64_t dropped = 0;
+  for (const auto& [id, d] : learner_dropped) dropped += d;
+  return std::max<int64_t>(0, produced - actor_baseline - ingested - dropped);
+}
+
+double ActorTransport::LearnerStatusAge() const {
+  if (learner_pid == 0) return std::numeric_limits<double>::infinity();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - learner_seen).count();
 }
 
 Status ActorTransport::WriteTransition(const idl::TransitionMsg& msg,

@@ -29,9 +29,13 @@ struct ActorTransport {
   // and every actor's produced episodes (a restarted learner, new pid, rebases the count).
   void PollStatus();
   // Episodes produced by all actors (ours: `own_episodes`, the others' from their status)
-  // since the learner started that it has not ingested yet (it reports `ingested`).
+  // since the learner started that it has not ingested (it reports `ingested`) nor that a
+  // learner reported dropped (those never arrive). Never negative.
   int64_t EpisodesInFlight(const std::string& own_id, int64_t own_episodes,
                            int64_t ingested) const;
+  // Seconds since the last actor-critic learner status arrived (infinity: none yet).
+  // Status is best effort: an old one says nothing about what the learner holds now.
+  double LearnerStatusAge() const;
   // Writes, retrying while the reliable writer is blocked by a full reader (back-pressure
   // from a faithful learner) until `stop`; *stalls counts the retries.
   Status WriteTransition(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,
@@ -55,6 +59,8 @@ struct ActorTransport {
   uint32_t learner_pid = 0;
   std::map<std::string, int64_t> actor_episodes;  // process id -> episodes (status)
   int64_t actor_baseline = 0;                     // all actors' episodes at learner start
+  std::map<std::string, int64_t> learner_dropped;  // role/process id -> dropped episodes
+  std::chrono::steady_clock::time_point learner_seen{};  // last learner-ac status, if any
 };
 
 }  // namespace cemrrl::actor
