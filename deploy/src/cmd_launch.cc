@@ -14,6 +14,8 @@ void AddLaunchFlags(CLI::App* sub, LaunchOptions* o, bool with_config_and_set) {
   if (with_config_and_set) {
     sub->add_option("--config", o->config_path, "Run configuration (.pbtxt)")->required();
     sub->add_option("--set", o->overrides, "Override a config field: a.b=value (repeatable)");
+    sub->add_option("--episodes", o->episodes, "Stop after this many episodes (default "
+                                               "train.episodes)");
   }
   sub->add_option("--run-id", o->run_id, "Run id (DDS partition, folder name); default "
                                          "<config run_id>-<UTC time>-<pid>");
@@ -35,8 +37,6 @@ void AddLaunchFlags(CLI::App* sub, LaunchOptions* o, bool with_config_and_set) {
                   "Learner processes: both (one process, --role both), split (intrinsic + "
                   "actor-critic), none (they run elsewhere)")
       ->transform(CLI::CheckedTransformer(kLayouts, CLI::ignore_case));
-  sub->add_option("--episodes", o->episodes, "Stop after this many episodes (default "
-                                             "train.episodes)");
   sub->add_option("--max-seconds", o->max_seconds, "Stop after this wall time (0 = no limit)")
       ->capture_default_str();
   sub->add_option("--max-restarts", o->max_restarts, "Restarts allowed per actor id")

@@ -19,6 +19,8 @@
 #include "cemrrl/learner/inproc.h"
 #include "cli_util.h"
 #include "command.h"
+#include "launcher.h"
+#include "launcher_flags.h"
 #include "train_metrics.h"
 
 namespace cemrrl::deploy {
@@ -26,6 +28,7 @@ namespace {
 
 struct TrainFlags {
   bool inproc = false;
+  LaunchOptions launch;  // the distributed run's own flags (without --inproc)
   std::string config;
   std::vector<std::string> sets;
   std::string algo;
@@ -144,12 +147,26 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
   return SaveCheckpoint(t, c, paths.checkpoint_dir, keep);
 }
 
-int Run(const TrainFlags& f) {
-  if (!f.inproc) {
-    return ReportError("train", InvalidArgument("only --inproc training is available from "
-                                                "`train`; the distributed run uses `cemrrl "
-                                                "actor` and `cemrrl learner`"));
+// Without --inproc: the launcher (learners + actor processes over DDS), same config flags.
+int RunDistributed(const TrainFlags& f) {
+  if (!f.resume.empty() || !f.out.empty() || f.checkpoint_every >= 0) {
+    return ReportError("train", InvalidArgument("--resume, --out and --checkpoint-every are "
+                                                "--inproc flags; the distributed run writes "
+                                                "runs/<run id>/ (see --runs-dir)"));
   }
+  if (f.config.empty()) return ReportError("train", InvalidArgument("--config is required"));
+  LaunchOptions o = f.launch;
+  o.config_path = f.config;
+  Result<std::vector<std::string>> algo = AlgoOverrides(f.algo);
+  if (!algo.ok()) return ReportError("train", algo.status());
+  o.overrides = *algo;
+  o.overrides.insert(o.overrides.end(), f.sets.begin(), f.sets.end());
+  if (f.episodes >= 0) o.episodes = f.episodes;
+  return RunDistributedTrain(o);
+}
+
+int Run(const TrainFlags& f) {
+  if (!f.inproc) return RunDistributed(f);
   std::unique_ptr<proto::Checkpoint> resume;
   if (!f.resume.empty()) {
     Result<proto::Checkpoint> ck = idl::ReadCheckpoint(f.resume);
@@ -185,7 +202,8 @@ int Run(const TrainFlags& f) {
 
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<TrainFlags>();
-  sub->add_flag("--inproc", f->inproc, "Algorithm 1 in one process (the only mode of `train`)");
+  sub->add_flag("--inproc", f->inproc,
+                "Algorithm 1 in one process (default: the distributed run over DDS)");
   sub->add_option("--config", f->config, "Run configuration (.pbtxt)");
   sub->add_option("--set", f->sets, "Override a config field: --set a.b=value (repeatable)");
   sub->add_option("--algo", f->algo, "mr-sac|cemrrl|cemrrl-att|mr-sac-att|eb-pe|nf-pe|nf-eb");
@@ -197,10 +215,14 @@ std::function<int()> SetUp(CLI::App* sub) {
       ->capture_default_str();
   sub->add_option("--resume", f->resume, "Continue from this checkpoint");
   sub->add_option("--out", f->out, "Run directory: metrics.csv, checkpoints/ (default: config)");
+  AddLaunchFlags(sub, &f->launch, /*with_config_and_set=*/false);
   return [f] { return Run(*f); };
 }
 
-const CommandRegistrar kReg{"train", "Train in one process (--inproc)", &SetUp};
+const CommandRegistrar kReg{"train",
+                            "Train: distributed over DDS on this host (default) or in one "
+                            "process (--inproc)",
+                            &SetUp};
 
 }  // namespace
 }  // namespace cemrrl::deploy
