@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <optional>
+#include <thread>
 
 #include "actor_transport.h"
 #include "cemrrl/idl/bridge.h"
@@ -18,6 +19,8 @@ using std::chrono::milliseconds;
 
 // Longest wait at the in-flight gate with fresh learner status before starting anyway.
 constexpr double kInflightGiveUpS = 3.0;
+// Longest stay after the last episode (below the launcher's 5 s SIGTERM grace).
+constexpr double kLingerS = 4.0;
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -72,6 +75,7 @@ struct ActorProcess::Impl {
   Status WaitFor(const std::atomic<bool>& stop, int64_t version, const char* why);
   Status Gate(const std::atomic<bool>& stop);
   Status StepOnce(int env, const std::atomic<bool>& stop);
+  void Linger();
   void Periodic(bool force);
 };
 
@@ -170,6 +174,24 @@ Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
   return st;
 }
 
+// At exit. Unacknowledged reliable transitions die with the writer (Cyclone lingers ~1 s),
+// and a faithful learner's full queue can hold them back longer under load: the finished
+// episodes would be counted by the launcher (EpisodeStats) but never reach the learner,
+// and the other actors' in-flight gates would wait on them. So stay up, bounded, even when
+// stopped, until the learner reports nothing in flight.
+void ActorProcess::Impl::Linger() {
+  tx.transitions.Flush();
+  const std::string id = "actor-" + std::to_string(options.actor.actor_id);
+  const Clock::time_point since = Clock::now();
+  while (Since(since) < kLingerS) {
+    tx.PollStatus();
+    const int64_t ingested = LearnerIngested(tx, options);
+    if (ingested < 0 || tx.EpisodesInFlight(id, counters.episodes, ingested) == 0) break;
+    std::this_thread::sleep_for(milliseconds(20));
+    Periodic(false);
+  }
+}
+
 void ActorProcess::Impl::Periodic(bool force) {
   const Clock::time_point now = Clock::now();
   const double elapsed = std::max(1e-9, Since(t0));
@@ -250,7 +272,8 @@ Status ActorProcess::Run(const std::atomic<bool>& stop) {
     m.Periodic(false);
     if (!any) break;  // budget spent and every env at an episode boundary
   }
-  m.tx.transitions.Flush();
+  m.Periodic(true);  // the other actors' gates count our episodes from this
+  m.Linger();
   m.Periodic(true);
   spdlog::info("actor {}: stopped after {} episodes", m.options.actor.actor_id,
                m.counters.episodes);
