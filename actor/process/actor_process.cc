@@ -19,8 +19,13 @@ using std::chrono::milliseconds;
 
 // Longest wait at the in-flight gate with fresh learner status before starting anyway.
 constexpr double kInflightGiveUpS = 3.0;
-// Longest stay after the last episode (below the launcher's 5 s SIGTERM grace).
+// Longest wait at the first gate for a first learner status.
+constexpr double kFirstStatusWaitS = 2.0;
+// Longest stay at exit once stopped (below the launcher's 5 s SIGTERM grace), and in all.
 constexpr double kLingerS = 4.0;
+constexpr double kLingerMaxS = 15.0;
+// Without any learner status (~1 Hz), how long to wait for one at exit.
+constexpr double kLingerUnknownS = 2.5;
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -70,12 +75,13 @@ struct ActorProcess::Impl {
   nn::PolicyWeights incoming;
   Clock::time_point t0 = Clock::now(), last_status = t0, last_log = t0;
   int64_t steps_at_log = 0;
+  bool waited_first_status = false;  // Gate's one wait for a first learner status
 
   Status TakeWeights(milliseconds timeout);
   Status WaitFor(const std::atomic<bool>& stop, int64_t version, const char* why);
   Status Gate(const std::atomic<bool>& stop);
   Status StepOnce(int env, const std::atomic<bool>& stop);
-  void Linger();
+  void Linger(const std::atomic<bool>& stop);
   void Periodic(bool force);
 };
 
@@ -141,6 +147,17 @@ Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
   tx.transitions.Flush();
   while (!stop.load()) {
     const int64_t ingested = LearnerIngested(tx, options);
+    // Before the first learner status (the launcher starts learners first, so one is
+    // due within ~1 s) an unknown count waits, once and briefly: a fast actor must not
+    // play its whole budget with version 0. Later, a stale status never blocks.
+    const bool first = tx.learner_pid == 0 && !waited_first_status;
+    if (first && Since(since) < kFirstStatusWaitS) {
+      ++counters.inflight_waits;
+      std::this_thread::sleep_for(milliseconds(20));
+      tx.PollStatus();
+      continue;
+    }
+    waited_first_status = true;
     if (ingested < 0 || tx.LearnerStatusAge() > fresh_s) break;
     if (tx.EpisodesInFlight(id, counters.episodes, ingested) <= allowed) break;
     if (Since(since) > kInflightGiveUpS) {  // a miscount must not stall the run
@@ -177,16 +194,20 @@ Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
 // At exit. Unacknowledged reliable transitions die with the writer (Cyclone lingers ~1 s),
 // and a faithful learner's full queue can hold them back longer under load: the finished
 // episodes would be counted by the launcher (EpisodeStats) but never reach the learner,
-// and the other actors' in-flight gates would wait on them. So stay up, bounded, even when
-// stopped, until the learner reports nothing in flight.
-void ActorProcess::Impl::Linger() {
+// and the other actors' in-flight gates would wait on them. So stay up until the learner
+// reports nothing in flight (no status yet: wait for one, briefly): at most kLingerS once
+// stopped (the launcher SIGKILLs after 5 s), kLingerMaxS in all.
+void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
   tx.transitions.Flush();
   const std::string id = "actor-" + std::to_string(options.actor.actor_id);
   const Clock::time_point since = Clock::now();
-  while (Since(since) < kLingerS) {
+  std::optional<Clock::time_point> stopped;
+  while (Since(since) < kLingerMaxS && !(stopped && Since(*stopped) >= kLingerS)) {
+    if (!stopped && stop.load()) stopped = Clock::now();
     tx.PollStatus();
     const int64_t ingested = LearnerIngested(tx, options);
-    if (ingested < 0 || tx.EpisodesInFlight(id, counters.episodes, ingested) == 0) break;
+    if (ingested < 0 && Since(since) > kLingerUnknownS) break;  // no learner-ac status here
+    if (ingested >= 0 && tx.EpisodesInFlight(id, counters.episodes, ingested) == 0) break;
     std::this_thread::sleep_for(milliseconds(20));
     Periodic(false);
   }
@@ -273,7 +294,7 @@ Status ActorProcess::Run(const std::atomic<bool>& stop) {
     if (!any) break;  // budget spent and every env at an episode boundary
   }
   m.Periodic(true);  // the other actors' gates count our episodes from this
-  m.Linger();
+  m.Linger(stop);
   m.Periodic(true);
   spdlog::info("actor {}: stopped after {} episodes", m.options.actor.actor_id,
                m.counters.episodes);
