@@ -204,11 +204,14 @@ void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
   std::optional<Clock::time_point> stopped;
   while (Since(since) < kLingerMaxS && !(stopped && Since(*stopped) >= kLingerS)) {
     if (!stopped && stop.load()) stopped = Clock::now();
+    // Delivered: every matched reader holds every transition we wrote.
+    if (tx.transitions.WaitForAcks(milliseconds(20)).ok()) break;
     tx.PollStatus();
     const int64_t ingested = LearnerIngested(tx, options);
-    if (ingested < 0 && Since(since) > kLingerUnknownS) break;  // no learner-ac status here
+    Result<int> readers = tx.transitions.MatchedReaders();
+    const bool no_reader = readers.ok() && *readers == 0;
+    if (ingested < 0 && no_reader && Since(since) > kLingerUnknownS) break;  // nobody to wait for
     if (ingested >= 0 && tx.EpisodesInFlight(id, counters.episodes, ingested) == 0) break;
-    std::this_thread::sleep_for(milliseconds(20));
     Periodic(false);
   }
 }

@@ -121,6 +121,15 @@ void Writer<T>::Flush() {
 }
 
 template <typename T>
+Status Writer<T>::WaitForAcks(std::chrono::milliseconds timeout) const {
+  const dds_return_t rc = dds_wait_for_acks(writer_.get(), DDS_MSECS(timeout.count()));
+  if (rc == DDS_RETCODE_TIMEOUT) {
+    return Unavailable(std::string("unacknowledged samples on ") + TopicTraits<T>::kName);
+  }
+  return detail::FromDds(rc, std::string("wait for acks on ") + TopicTraits<T>::kName);
+}
+
+template <typename T>
 Result<int> Writer<T>::MatchedReaders() const {
   dds_publication_matched_status_t status;
   CEMRRL_RETURN_IF_ERROR(

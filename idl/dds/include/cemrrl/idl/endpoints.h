@@ -40,6 +40,10 @@ class Writer {
   // once per vectorised env step, and before waiting for anything.
   void Flush();
 
+  // Waits until every matched reader acknowledged every sample written so far (reliable
+  // topics: the readers hold them); kUnavailable on timeout. Flush() first when batching.
+  Status WaitForAcks(std::chrono::milliseconds timeout) const;
+
   // Number of readers currently matched (same topic and partition).
   Result<int> MatchedReaders() const;
   // Waits until at least n readers matched; kUnavailable on timeout.
