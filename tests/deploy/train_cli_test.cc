@@ -147,9 +147,11 @@ TEST(TrainCli, BadInputsExitTwoWithOneLineNamingTheProblem) {
   EXPECT_NE(r.err.find("sac.batchsize"), std::string::npos) << r.err;
   EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
 
-  r = Cemrrl("train --config " + kSmoke, dir);  // no --inproc
+  // Without --inproc `train` is the distributed run: --resume is an --inproc flag.
+  r = Cemrrl("train --config " + kSmoke + " --resume " + (dir / "x.ckpt").string(), dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--inproc"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
 
   r = Cemrrl("train --inproc --config " + kSmoke + " --algo sac-9000", dir);
   EXPECT_EQ(r.exit_code, 2);
