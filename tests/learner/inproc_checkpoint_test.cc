@@ -14,35 +14,19 @@
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/idl/config.h"
 #include "cemrrl/learner/inproc.h"
+#include "tiny_trainer.h"
 
 namespace cemrrl::learner {
 namespace {
 
 proto::RunConfig Config(const std::string& algorithm, int warmup) {
-  const std::string text = "seed: 11\nscenario: \"circle_crossing(humans=2,profile=paper,"
-                           "time_limit=4)\"\nalgorithm: " + algorithm +
-                           "\ntrain { warmup_episodes: " + std::to_string(warmup) + " }"
-                           "\nsac { batch_size: 16 replay_capacity: 2000 }"
-                           "\nintrinsic { batch_size: 16 replay_capacity: 2000 }"
-                           "\nnetworks { actor_hidden: [16] critic_hidden: [16] rnd_hidden: [16]"
-                           " rnd_out: 8 embedding_hidden: [16] embedding_dim: 8"
-                           " inverse_hidden: [16] attention_dim: 8 attention_heads: 2"
-                           " attention_ffn: 16 }";
-  Result<proto::RunConfig> c = idl::ParseConfig(text, "checkpoint_test");
-  EXPECT_TRUE(c.ok()) << c.status().ToString();
-  return *c;
+  return TinyConfig({.seed = 11, .humans = 2, .algorithm = algorithm,
+                     .train = "warmup_episodes: " + std::to_string(warmup)},
+                    "checkpoint_test");
 }
 
 std::unique_ptr<InProcessTrainer> Make(const proto::RunConfig& config) {
-  Result<std::unique_ptr<InProcessTrainer>> t = InProcessTrainer::Create(config);
-  EXPECT_TRUE(t.ok()) << t.status().ToString();
-  return std::move(t).value();
-}
-
-std::vector<EpisodeReport> Play(InProcessTrainer& t, int episodes) {
-  std::vector<EpisodeReport> out;
-  t.Run(episodes, [&](const EpisodeReport& r) { out.push_back(r); });
-  return out;
+  return MakeTrainer(config);
 }
 
 // The state part of a checkpoint (the creation time differs between captures).

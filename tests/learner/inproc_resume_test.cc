@@ -11,37 +11,24 @@
 #include "cemrrl/idl/config.h"
 #include "cemrrl/learner/checkpointing.h"
 #include "cemrrl/learner/inproc.h"
+#include "tiny_trainer.h"
 
 namespace cemrrl::learner {
 namespace {
 
 proto::RunConfig Config(const std::string& algorithm, bool replay) {
-  const std::string text = "seed: 5\nscenario: \"circle_crossing(humans=2,profile=paper,"
-                           "time_limit=4)\"\nalgorithm: " + algorithm +
-                           "\ntrain { warmup_episodes: 2 checkpoint_replay: " +
-                           (replay ? "true" : "false") + " }"
-                           "\nsac { batch_size: 16 replay_capacity: 60 }"  // wraps: eviction
-                           "\nintrinsic { batch_size: 16 replay_capacity: 50 }"
-                           "\nnetworks { actor_hidden: [16] critic_hidden: [16] rnd_hidden: [16]"
-                           " rnd_out: 8 embedding_hidden: [16] embedding_dim: 8"
-                           " inverse_hidden: [16] attention_dim: 8 attention_heads: 2"
-                           " attention_ffn: 16 }";
-  Result<proto::RunConfig> c = idl::ParseConfig(text, "resume_test");
-  EXPECT_TRUE(c.ok()) << c.status().ToString();
-  return *c;
+  return TinyConfig({.seed = 5, .humans = 2, .algorithm = algorithm,
+                     .train = std::string("warmup_episodes: 2 checkpoint_replay: ") +
+                              (replay ? "true" : "false"),
+                     .sac_capacity = 60,  // wraps: eviction
+                     .intrinsic_capacity = 50},
+                    "resume_test");
 }
 
 std::unique_ptr<InProcessTrainer> Make(const proto::RunConfig& config) {
-  Result<std::unique_ptr<InProcessTrainer>> t = InProcessTrainer::Create(config);
-  EXPECT_TRUE(t.ok()) << t.status().ToString();
-  return std::move(t).value();
+  return MakeTrainer(config);
 }
 
-std::vector<EpisodeReport> Play(InProcessTrainer& t, int episodes) {
-  std::vector<EpisodeReport> out;
-  t.Run(episodes, [&](const EpisodeReport& r) { out.push_back(r); });
-  return out;
-}
 
 // Every learned or played figure of an episode (timings excluded), exactly.
 void ExpectSameEpisode(const EpisodeReport& a, const EpisodeReport& b) {

@@ -13,31 +13,16 @@
 #include <vector>
 
 #include "cemrrl/idl/config.h"
+#include "tiny_trainer.h"
 
 namespace cemrrl::learner {
 namespace {
 
 // A seconds-long CEMRRL run: 1 pedestrian, tiny nets and batches, 2 warm-up episodes.
 proto::RunConfig SmallConfig(uint64_t seed, const std::string& algorithm = "CEMRRL") {
-  const std::string text = "seed: " + std::to_string(seed) +
-                           "\nscenario: \"circle_crossing(humans=1,profile=paper,time_limit=4)\""
-                           "\nalgorithm: " + algorithm +
-                           "\ntrain { warmup_episodes: 2 }"
-                           "\nsac { batch_size: 16 replay_capacity: 2000 }"
-                           "\nintrinsic { batch_size: 16 replay_capacity: 2000 }"
-                           "\nnetworks { actor_hidden: [16] critic_hidden: [16] rnd_hidden: [16]"
-                           " rnd_out: 8 embedding_hidden: [16] embedding_dim: 8"
-                           " inverse_hidden: [16] attention_dim: 8 attention_heads: 2"
-                           " attention_ffn: 16 }";
-  Result<proto::RunConfig> c = idl::ParseConfig(text, "inproc_test");
-  EXPECT_TRUE(c.ok()) << c.status().ToString();
-  return *c;
-}
-
-std::unique_ptr<InProcessTrainer> MakeTrainer(const proto::RunConfig& config) {
-  Result<std::unique_ptr<InProcessTrainer>> t = InProcessTrainer::Create(config);
-  EXPECT_TRUE(t.ok()) << t.status().ToString();
-  return std::move(t).value();
+  return TinyConfig({.seed = seed, .humans = 1, .algorithm = algorithm,
+                     .train = "warmup_episodes: 2"},
+                    "inproc_test");
 }
 
 std::vector<EpisodeReport> RunReports(const proto::RunConfig& config, int episodes) {
