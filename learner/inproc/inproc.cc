@@ -90,6 +90,8 @@ EpisodeReport InProcessTrainer::RunEpisode() {
   r.outcome = stats.metrics.outcome;
   r.nav_time = stats.metrics.nav_time;
   r.afe = stats.metrics.afe;
+  r.hit_pedestrian = stats.metrics.hit_pedestrian;
+  r.hit_robot = stats.metrics.hit_robot;
   for (int i = 0; i < kRobots; ++i) {
     r.ext_return[i] = stats.metrics.ext_return[i];
     r.ext_return_sum += r.ext_return[i];

@@ -58,6 +58,8 @@ StepResult Env::Step(const JointAction& action) {
     }
   }
   m.outcome = res.outcome;
+  m.hit_pedestrian |= res.hit_pedestrian;
+  m.hit_robot |= res.hit_robot;
   Perceive();
   return res;
 }

@@ -26,7 +26,8 @@ double LeaderReward(const WorldModel& model, double d_min, bool reached, double 
   return r.progress_scale * (dist_before - dist_after);
 }
 
-double FollowerReward(const WorldModel& model, double d_min, double e) {
+double FollowerReward(const WorldModel& model, double d_min, double e, double e_before,
+                      double e_after) {
   const RewardParams& r = model.rewards;
   const double f = FormationShaping(model.profile, e);
   if (d_min < 0.0) {
@@ -34,8 +35,9 @@ double FollowerReward(const WorldModel& model, double d_min, double e) {
     return model.profile == Profile::kReference ? r.follower_collision + f
                                                 : r.follower_collision;
   }
-  if (d_min < r.discomfort_dist) return Discomfort(r, d_min);
-  return f;
+  const double shaping = r.formation_offset + r.formation_progress * (e_before - e_after);
+  if (d_min < r.discomfort_dist) return Discomfort(r, d_min) + shaping;
+  return f + shaping;
 }
 
 }  // namespace cemrrl::sim

@@ -176,6 +176,10 @@ const std::map<std::string, Setter>& ParamTable() {
         DoubleAt([](WorldModel& m) { return &m.rewards.discomfort_scale; });
     t["reward_success"] = DoubleAt([](WorldModel& m) { return &m.rewards.success; });
     t["reward_progress_scale"] = DoubleAt([](WorldModel& m) { return &m.rewards.progress_scale; });
+    t["reward_formation_offset"] =
+        DoubleAt([](WorldModel& m) { return &m.rewards.formation_offset; });
+    t["reward_formation_progress"] =
+        DoubleAt([](WorldModel& m) { return &m.rewards.formation_progress; });
     t["k_nearest"] = Int(&WorldModel::k_nearest);
     return t;
   }();

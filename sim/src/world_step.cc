@@ -92,6 +92,7 @@ struct Separation {
   std::array<double, kNumRobots> spec{};    // d_min of SPEC §2.3 (profile's pair set)
   std::array<double, kNumRobots> reward{};  // as spec, plus robot–robot collisions
   bool collision = false;
+  uint8_t hit_pedestrian = 0, hit_robot = 0;  // bit i = robot i
 };
 
 // (3) Swept separation d = min centre distance over the step − r_a − r_b for every
@@ -121,6 +122,8 @@ Separation Separations(const WorldModel& m, const WorldState& s,
     // collision reward even where d_min ignores robots (reference).
     out.reward[i] = d_rob < 0.0 ? std::min(out.spec[i], d_rob) : out.spec[i];
     out.collision = out.collision || d_ped < 0.0 || d_rob < 0.0;
+    if (d_ped < 0.0) out.hit_pedestrian |= static_cast<uint8_t>(1u << i);
+    if (d_rob < 0.0) out.hit_robot |= static_cast<uint8_t>(1u << i);
   }
   return out;
 }
@@ -176,7 +179,8 @@ void Rewards(const WorldModel& m, const Separation& sep, bool reached, double di
   res->rewards[0] = LeaderReward(m, sep.reward[0], reached, dist_before, dist_after);
   for (int f = 0; f < 2; ++f) {
     const double e = m.profile == Profile::kReference ? e_before[f] : res->formation_error[f];
-    res->rewards[f + 1] = FollowerReward(m, sep.reward[f + 1], e);
+    res->rewards[f + 1] =
+        FollowerReward(m, sep.reward[f + 1], e, e_before[f], res->formation_error[f]);
   }
 }
 
@@ -222,6 +226,8 @@ StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rn
   // (3) swept separations on the pre-move state.
   const Separation sep = Separations(model, *state, rv, hv);
   res.d_min = sep.spec;
+  res.hit_pedestrian = sep.hit_pedestrian;
+  res.hit_robot = sep.hit_robot;
   const std::array<double, 2> e_before{FormationError(*state, 1), FormationError(*state, 2)};
   const double dist_before = Norm(state->robots[0].position - state->robots[0].goal);
 

@@ -66,9 +66,24 @@ TEST(RewardsTest, FollowerEveryBranchBothProfiles) {
   };
   for (const FollowerCase& c : cases) {
     const WorldModel m = ProfilePreset(c.profile);
-    EXPECT_NEAR(FollowerReward(m, c.d_min, c.e), c.expected, 1e-12)
+    // The shaping terms are off in both presets: e_before, e_after do not matter.
+    EXPECT_NEAR(FollowerReward(m, c.d_min, c.e, 5.0, 1.0), c.expected, 1e-12)
         << "profile " << static_cast<int>(c.profile) << " d " << c.d_min << " e " << c.e;
   }
+}
+
+TEST(RewardsTest, FollowerOffsetAndFormationProgressApplyWithoutCollision) {
+  WorldModel m = ProfilePreset(Profile::kPaper);
+  m.rewards.formation_offset = 1.0;
+  m.rewards.formation_progress = 2.0;
+  m.rewards.follower_collision = -50.0;
+  // Formation error 1.5 → 1.2: F = −1, plus offset 1, plus 2·0.3.
+  EXPECT_NEAR(FollowerReward(m, 0.5, 1.2, 1.5, 1.2), -1.0 + 1.0 + 0.6, 1e-12);
+  // Moving away from the slot costs: 1.2 → 1.5.
+  EXPECT_NEAR(FollowerReward(m, 0.5, 1.5, 1.2, 1.5), -1.0 + 1.0 - 0.6, 1e-12);
+  // Discomfort keeps the shaping; a collision does not get it.
+  EXPECT_NEAR(FollowerReward(m, 0.1, 1.5, 1.5, 1.5), -0.05 + 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(FollowerReward(m, -0.1, 0.1, 1.5, 0.1), -50.0);
 }
 
 TEST(RewardsTest, ShapingTailDiffersByProfile) {

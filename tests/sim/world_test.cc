@@ -126,6 +126,8 @@ TEST(WorldTest, SweepCatchesFastPassThrough) {
   EXPECT_FALSE(r.truncated);
   EXPECT_NEAR(r.d_min[0], -0.6, 1e-12);  // passes through the centre: 0 − 0.3 − 0.3
   EXPECT_DOUBLE_EQ(r.rewards[0], -0.25);
+  EXPECT_EQ(r.hit_pedestrian, 0b001);  // the leader, with a pedestrian
+  EXPECT_EQ(r.hit_robot, 0);
 }
 
 // Leader and follower 1 head-on, 0.7 m apart, closing at 2 m/s (0.5 m per step): they
@@ -147,6 +149,9 @@ TEST(WorldTest, RobotRobotSweepCountsInPaperDmin) {
   EXPECT_NEAR(r.d_min[0], -0.4, 1e-12);
   EXPECT_NEAR(r.d_min[1], -0.4, 1e-12);
   EXPECT_DOUBLE_EQ(r.rewards[0], -0.25);
+  EXPECT_EQ(r.hit_robot, 0b011);  // leader and follower 1, with each other
+  EXPECT_EQ(r.hit_pedestrian, 0);
+  EXPECT_EQ(w.s.outcome, Outcome::kCollision);
 }
 
 TEST(WorldTest, ReferenceDminIgnoresRobotsButRobotCollisionStillEnds) {
@@ -171,6 +176,7 @@ TEST(WorldTest, CollisionBeatsSuccessInTheSameStep) {
   EXPECT_TRUE(r.terminated);
   EXPECT_EQ(w.s.outcome, Outcome::kCollision);
   EXPECT_DOUBLE_EQ(r.rewards[1], -0.25);
+  EXPECT_EQ(r.hit_pedestrian, 0b010);  // follower 1 only
 }
 
 TEST(WorldTest, SuccessBeatsTimeout) {

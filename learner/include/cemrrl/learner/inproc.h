@@ -27,6 +27,7 @@ struct EpisodeReport {
   int steps = 0;
   sim::Outcome outcome = sim::Outcome::kRunning;
   double nav_time = 0, afe = 0;    // s, m (sim::EpisodeMetrics)
+  int hit_pedestrian = 0, hit_robot = 0;  // bit i: robot i collided with a pedestrian / robot
   std::array<double, kRobots> ext_return{};  // undiscounted, per robot
   double ext_return_sum = 0;       // over robots
   double mean_r_int = 0;           // per step

@@ -23,6 +23,8 @@ struct EpisodeMetrics {
   std::array<double, kNumRobots> path_length{};  // m
   std::array<double, kNumRobots> ext_return{};   // undiscounted sum of extrinsic rewards
   int numerical_errors = 0;     // steps that hit NaN/Inf (the episode ended there)
+  // Robots that collided (bit i = robot i) with a pedestrian / with another robot.
+  int hit_pedestrian = 0, hit_robot = 0;
 };
 
 class Env {

@@ -18,7 +18,9 @@ double LeaderReward(const WorldModel& model, double d_min, bool reached, double 
                     double dist_after);
 
 // Follower (eq. fr). e: formation error ‖p^i − p⁰ − f^i‖ (post-move in the paper profile,
-// pre-move in the reference profile; the caller picks).
-double FollowerReward(const WorldModel& model, double d_min, double e);
+// pre-move in the reference profile; the caller picks). Without a collision it adds
+// rewards.formation_offset + rewards.formation_progress·(e_before − e_after).
+double FollowerReward(const WorldModel& model, double d_min, double e, double e_before,
+                      double e_after);
 
 }  // namespace cemrrl::sim

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -31,6 +32,11 @@ struct RewardParams {
   double discomfort_scale = 0.5;   // paper 0.5·d − 0.1; reference 2.5·(d − 0.2)
   double success = 100.0;          // paper 100; reference 10
   double progress_scale = 0.0;     // reference: 2·(‖p_t − g‖ − ‖p_{t+1} − g‖)
+  // Ours, off in both profiles (deploy/configs/shaped.pbtxt turns them on): a constant
+  // added to every non-collision follower reward, so that staying alive out of formation
+  // is not worse than crashing; and potential-based formation shaping k·(e_t − e_{t+1}).
+  double formation_offset = 0.0;
+  double formation_progress = 0.0;
 };
 
 struct WorldModel {
@@ -113,6 +119,8 @@ struct StepResult {
   bool truncated = false;   // time limit, or numerical trouble
   bool numerical_error = false;  // a NaN/Inf action or velocity: nothing moved, episode ended
   Outcome outcome = Outcome::kRunning;
+  // Who collided this step (bit i = robot i), with a pedestrian / with another robot.
+  uint8_t hit_pedestrian = 0, hit_robot = 0;
 };
 
 // Robot actions in policy space: each component in [−1, 1] (tanh output), robot-major.
