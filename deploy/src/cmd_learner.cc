@@ -1,13 +1,17 @@
 // `cemrrl learner --config FILE [--set k=v]... --role intrinsic|actor-critic|both
-// [--run-id R]`: the learner process(es) of a distributed run (learner::RunLearnerProcess).
-// Stops on SIGINT/SIGTERM or after --episodes (default train.episodes) ingested episodes;
-// with --role both a signal also writes a checkpoint (learner/checkpointing.h).
+// [--run-id R] [--resume FILE|DIR]`: the learner process(es) of a distributed run
+// (learner::RunLearnerProcess). Stops on SIGINT/SIGTERM or after --episodes (default
+// train.episodes) ingested episodes. Every role checkpoints its own part (learner/
+// learner_checkpoint.h) every train.checkpoint_every_episodes and when a signal stops it;
+// --resume restores that part (networks, Adam, counters: the policy version continues).
 #include <spdlog/spdlog.h>
 
+#include <memory>
 #include <string>
 
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/learner/checkpointing.h"
+#include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/learner/learner_process.h"
 #include "cli_util.h"
 #include "command.h"
@@ -19,36 +23,42 @@ namespace {
 struct LearnerFlags {
   ProcFlags proc;
   std::string role;
+  std::string resume;
 };
 
-// The learners' own state in checkpoint form (no actor RNGs: actors are separate processes).
-Status SaveLearnerCheckpoint(learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in,
-                             const proto::RunConfig& config) {
-  learner::TrainerViews v;
-  v.ac = ac;
-  v.intrinsic = in;
-  v.visit_rngs = [ac, in](const learner::RngVisitor& visit) {
-    visit("sac", ac->sac().rng());
-    visit("ac_replay", &ac->rng());
-    visit("intrinsic_replay", &in->rng());
-  };
-  v.visit_counters = [ac, in](const learner::CounterVisitor& visit) {
-    int64_t episodes = ac->counters().episodes, updates = ac->updates();
-    visit("episodes", &episodes);
-    visit("ac_updates", &updates);
-    visit("ac_episodes", &ac->mutable_counters().episodes);
-    visit("ac_transitions", &ac->mutable_counters().transitions);
-    visit("intrinsic_steps", &in->mutable_counters().steps);
-    visit("intrinsic_updates", &in->mutable_counters().updates);
-    visit("intrinsic_episodes", &in->mutable_counters().episodes);
-  };
-  const proto::Checkpoint ck = learner::CaptureCheckpoint(v, config);
+constexpr int kKeepCheckpoints = 3;  // numbered files per prefix besides <prefix>-latest
+
+// The final checkpoint of the role(s) run (no actor RNGs: actors are separate processes).
+Status SaveFinalCheckpoint(learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in,
+                           const proto::RunConfig& config) {
+  const proto::Checkpoint ck = learner::CaptureLearnerCheckpoint(ac, in, config);
   const std::string dir = config.train().checkpoint_dir();
   CEMRRL_RETURN_IF_ERROR(EnsureWritableDir(dir));
-  const std::string path = dir + "/learner-latest.ckpt";
-  CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(path, ck));
-  spdlog::info("checkpoint {} ({} actor-critic updates)", path, ac->updates());
+  const std::string prefix = learner::CheckpointPrefix(in != nullptr, ac != nullptr);
+  const int64_t episodes = learner::CheckpointCounter(ck, "episodes");
+  CEMRRL_RETURN_IF_ERROR(
+      learner::WriteLearnerCheckpoint(dir, prefix, episodes, ck, kKeepCheckpoints));
+  spdlog::info("checkpoint {}/{}-latest.ckpt ({} episodes, policy version {})", dir, prefix,
+               episodes, learner::CheckpointCounter(ck, "ac_updates"));
   return OkStatus();
+}
+
+// --resume FILE|DIR: the checkpoint for this role, read and checked before DDS starts.
+Result<proto::Checkpoint> LoadResume(const std::string& resume, learner::LearnerRole role,
+                                     std::string* path) {
+  const bool in = role != learner::LearnerRole::kActorCritic;
+  const bool ac = role != learner::LearnerRole::kIntrinsic;
+  Result<std::string> found = learner::FindLearnerCheckpoint(resume, in, ac);
+  if (!found.ok()) return Status(found.status().code(), "--resume: " + found.status().message());
+  *path = *found;
+  Result<proto::Checkpoint> ck = idl::ReadCheckpoint(*path);
+  if (!ck.ok()) return Status(ck.status().code(), "--resume: " + ck.status().message());
+  if ((in && !learner::HasIntrinsicPart(*ck)) || (ac && !learner::HasActorCriticPart(*ck))) {
+    return FailedPrecondition("--resume '" + *path + "': checkpoint of role '" + ck->role() +
+                              "' lacks the part of --role " +
+                              (in && ac ? "both" : in ? "intrinsic" : "actor-critic"));
+  }
+  return ck;
 }
 
 Result<learner::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
@@ -73,14 +83,36 @@ int Run(const LearnerFlags& f) {
   if (!config.ok()) return ReportError("learner", config.status());
   Result<learner::LearnerProcessOptions> options = BuildOptions(f, *config);
   if (!options.ok()) return ReportError("learner", options.status());
+  std::string resume_path;
+  std::unique_ptr<proto::Checkpoint> resume;
+  if (!f.resume.empty()) {
+    Result<proto::Checkpoint> ck = LoadResume(f.resume, options->role, &resume_path);
+    if (!ck.ok()) return ReportError("learner", ck.status());
+    resume = std::make_unique<proto::Checkpoint>(std::move(ck).value());
+  }
+  options->on_start = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
+    if (!resume) return OkStatus();
+    const Status st = learner::RestoreLearnerCheckpoint(*resume, ac, in);
+    if (!st.ok()) return Status(st.code(), "--resume '" + resume_path + "': " + st.message());
+    spdlog::info("resumed {} (role {}): {} episodes, policy version {}", resume_path,
+                 resume->role(), learner::CheckpointCounter(*resume, "episodes"),
+                 ac ? ac->updates() : -1);
+    resume.reset();  // a replay-sized message
+    return OkStatus();
+  };
+  const bool run_in = options->role != learner::LearnerRole::kActorCritic;
+  const bool run_ac = options->role != learner::LearnerRole::kIntrinsic;
+  learner::PeriodicCheckpointer periodic(*config, config->train().checkpoint_dir(),
+                                         config->train().checkpoint_every_episodes(), run_in,
+                                         run_ac, kKeepCheckpoints);
+  options->at_safe_point = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
+    if (ac) periodic.OnActorCritic(ac);
+    if (in) periodic.OnIntrinsic(in);
+  };
   Status checkpoint_status;
   options->on_exit = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
     if (!stop.load()) return;  // budget reached: the launcher decides what to keep
-    if (ac == nullptr || in == nullptr) {
-      spdlog::info("stop: no checkpoint for a single-role learner (needs --role both)");
-      return;
-    }
-    checkpoint_status = SaveLearnerCheckpoint(ac, in, *config);
+    checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
   };
   const Status st = learner::RunLearnerProcess(*options, stop);
   if (!st.ok()) return ReportError("learner", st);
@@ -97,6 +129,9 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "Stop after ingesting this many episodes (default: train.episodes; 0 = until "
                   "stopped)");
   sub->add_flag("--lockstep", f->proc.lockstep, "Same as --set distributed.lockstep=true");
+  sub->add_option("--resume", f->resume,
+                  "Restore this role's part from a checkpoint file, or the newest fitting one "
+                  "in a folder (checkpoints/ or a run folder)");
   return [f] { return Run(*f); };
 }
 

@@ -1,3 +1,4 @@
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -65,19 +66,27 @@ void AcRole::Report(bool force) {
     return fmt::format(
         "actor-critic: {} episodes received ({:.2f}/s), {} ingested, {} dropped, {} updates "
         "({:.3f} per received episode), published v{} ({} superseded), policy lag mean {:.1f} "
-        "max {}, {} rejected, update {:.2f}s",
+        "max {}, {} rejected, update {:.2f}s, waited {:.2f}s in Take",
         received_, received_ / std::max(elapsed, 1e-9), ingested_, dropped_, learner_.updates(),
         ratio, publisher_.published_version(), publisher_.superseded(),
         ingested_ > 0 ? static_cast<double>(lag_sum_) / ingested_ : 0.0, lag_max_,
-        validator_.counters().total(), c.update_seconds);
+        validator_.counters().total(), c.update_seconds, take_s_);
   }, force);
+}
+
+void AcRole::StartSession() {
+  reporter_.Rebase(static_cast<uint64_t>(learner_.counters().transitions),
+                   static_cast<uint64_t>(learner_.updates()));
 }
 
 Status AcRole::Run(const StopFn& stop) {
   publisher_.Offer(learner_.Weights());  // version 0: actors start from the learner's nets
   const size_t take_max = options_.throughput ? 256 : 1;
+  pthread_setname_np(pthread_self(), "actor-critic");  // per-thread CPU in bench / top -H
   while (!stop() && !(options_.episodes > 0 && ingested_ >= options_.episodes)) {
+    const auto t0 = std::chrono::steady_clock::now();
     CEMRRL_ASSIGN_OR_RETURN(size_t n, reader_.Take(&batch_, take_max, std::chrono::milliseconds(100)));
+    take_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (n > 0) validator_.DropInvalid(&batch_);
     received_ += static_cast<int64_t>(batch_.size());
     // Throughput mode: only the newest `backlog_episodes` of a burst are learned from.
@@ -88,6 +97,7 @@ Status AcRole::Run(const StopFn& stop) {
     }
     for (size_t i = first; i < batch_.size(); ++i) Ingest(batch_[i]);
     Report(false);
+    if (options_.at_safe_point) options_.at_safe_point(&learner_, nullptr);
   }
   publisher_.Stop();  // the last weights go out before we return
   Report(true);

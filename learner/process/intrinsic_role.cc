@@ -1,3 +1,4 @@
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 
 #include "cemrrl/idl/bridge.h"
@@ -7,6 +8,8 @@ namespace cemrrl::learner {
 namespace {
 constexpr size_t kFaithfulTake = 64;  // small takes: a busy learner leaves the rest queued
 constexpr std::chrono::milliseconds kThroughputSlice{20};
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 }
 
 Result<std::unique_ptr<IntrinsicRole>> IntrinsicRole::Create(const idl::Participant& p,
@@ -46,8 +49,10 @@ Status IntrinsicRole::Score(AssembledEpisode* ep, const StopFn& stop) {
   idl::ToTrajectoryMsg(options_.run_id, scored_.first, scored_.steps, scored_.beta,
                        static_cast<uint64_t>(scored_.intrinsic_updates), &out_);
   // Reliable keep-all: a full actor-critic reader blocks us, and so, upstream, the actors.
+  const Clock::time_point w0 = Clock::now();
   Status st = writer_.Write(out_);
   while (!st.ok() && st.code() == ErrorCode::kUnavailable && !stop()) st = writer_.Write(out_);
+  write_s_ += Seconds(Clock::now() - w0);
   if (st.ok()) ++published_;
   return st.ok() || stop() ? OkStatus() : st;
 }
@@ -60,26 +65,30 @@ void IntrinsicRole::Report(bool force) {
   s.updates = static_cast<uint64_t>(c.updates);
   s.policy_version = static_cast<uint64_t>(newest_version_);
   s.rejects = validator_.counters();
-  s.episodes = static_cast<uint64_t>(c.episodes);
+  s.episodes = static_cast<uint64_t>(c.episodes - episodes_base_);  // this process's
   s.dropped_episodes = static_cast<uint64_t>(a.dropped_episodes + backlog_dropped_);
   reporter_.Tick(s, [&](double elapsed) {
     const double ratio = received_ > 0 ? static_cast<double>(c.updates) / received_ : 0.0;
     return fmt::format(
         "intrinsic: {} steps received ({:.0f}/s), {} ingested, {} updates ({:.3f} per received "
         "step), {} episodes scored, dropped {} (order) + {} (backlog), {} rejected, score {:.2f}s "
-        "update {:.2f}s",
+        "update {:.2f}s, waited {:.2f}s in Take, {:.2f}s in trajectory Write",
         received_, received_ / std::max(elapsed, 1e-9), c.steps, c.updates, ratio, c.episodes,
         a.dropped_episodes, backlog_dropped_, validator_.counters().total(), c.score_seconds,
-        c.update_seconds);
+        c.update_seconds, take_s_, write_s_);
   }, force);
 }
 
 Status IntrinsicRole::Run(const StopFn& stop) {
   const bool throughput = options_.throughput;
   const size_t take_max = throughput ? 4096 : kFaithfulTake;
-  while (!stop() && !(options_.episodes > 0 && learner_.counters().episodes >= options_.episodes)) {
+  pthread_setname_np(pthread_self(), "intrinsic");  // per-thread CPU in bench / top -H
+  while (!stop() && !(options_.episodes > 0 &&
+                       learner_.counters().episodes - episodes_base_ >= options_.episodes)) {
     const auto timeout = std::chrono::milliseconds(ready_.empty() ? 100 : 0);
+    const Clock::time_point t0 = Clock::now();
     CEMRRL_ASSIGN_OR_RETURN(size_t n, reader_.Take(&batch_, take_max, timeout));
+    take_s_ += Seconds(Clock::now() - t0);
     if (n > 0) validator_.DropInvalid(&batch_);
     for (const idl::TransitionMsg& msg : batch_) {
       ++received_;
@@ -99,9 +108,17 @@ Status IntrinsicRole::Run(const StopFn& stop) {
       CEMRRL_RETURN_IF_ERROR(Score(&scratch_, stop));
     }
     Report(false);
+    if (options_.at_safe_point) options_.at_safe_point(nullptr, &learner_);
   }
   Report(true);
   return OkStatus();
+}
+
+// Resume (cmd_learner --resume): the learner was restored before Run.
+void IntrinsicRole::StartSession() {
+  const IntrinsicCounters& c = learner_.counters();
+  episodes_base_ = c.episodes;
+  reporter_.Rebase(static_cast<uint64_t>(c.steps), static_cast<uint64_t>(c.updates));
 }
 
 }  // namespace cemrrl::learner

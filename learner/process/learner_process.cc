@@ -29,6 +29,12 @@ Status RunLearnerProcess(const LearnerProcessOptions& o, const std::atomic<bool>
   if (run_ac) {
     CEMRRL_ASSIGN_OR_RETURN(ac, AcRole::Create(participant, o));
   }
+  if (o.on_start) {
+    CEMRRL_RETURN_IF_ERROR(o.on_start(ac ? &ac->learner() : nullptr,
+                                      intrinsic ? &intrinsic->learner() : nullptr));
+  }
+  if (intrinsic) intrinsic->StartSession();
+  if (ac) ac->StartSession();
   spdlog::info("learner: run '{}', domain {}, {} mode{}", o.run_id, o.domain_id,
                o.throughput ? "throughput" : "faithful", o.train.intrinsic_enabled ? "" : ", MR-SAC");
 

@@ -24,6 +24,11 @@ RoleReporter::RoleReporter(idl::Writer<idl::StatusMsg> writer, const LearnerProc
                            std::string role)
     : writer_(std::move(writer)), options_(o), role_(std::move(role)) {}
 
+void RoleReporter::Rebase(uint64_t steps, uint64_t updates) {
+  steps_at_status_ = steps;
+  updates_at_status_ = updates;
+}
+
 void RoleReporter::Tick(const idl::StatusMsg& c, const std::function<std::string(double)>& line,
                         bool force) {
   const Clock::time_point now = Clock::now();

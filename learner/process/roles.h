@@ -33,6 +33,8 @@ class RoleReporter {
   // Publishes / logs when their period elapsed (or force); `line` is called for the log.
   void Tick(const idl::StatusMsg& counters, const std::function<std::string(double)>& line,
             bool force = false);
+  // The counters' starting point for the rates (restored totals are not this run's work).
+  void Rebase(uint64_t steps, uint64_t updates);
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -76,6 +78,8 @@ class IntrinsicRole {
                                                        const LearnerProcessOptions& options);
   Status Run(const StopFn& stop);
   IntrinsicLearner& learner() { return learner_; }
+  // After a restore, before Run: status episodes and the budget count from here.
+  void StartSession();
 
  private:
   IntrinsicRole(const LearnerProcessOptions& options, idl::Reader<idl::TransitionMsg> reader,
@@ -96,6 +100,8 @@ class IntrinsicRole {
   ScoredEpisode scored_;
   idl::TrajectoryMsg out_;
   int64_t received_ = 0, backlog_dropped_ = 0, published_ = 0, newest_version_ = 0;
+  double take_s_ = 0, write_s_ = 0;  // seconds blocked in reader Take / trajectory Write
+  int64_t episodes_base_ = 0;  // restored episodes (StartSession)
 };
 
 // Trajectories -> ActorCriticLearner -> policy weights (via WeightsPublisher).
@@ -105,6 +111,8 @@ class AcRole {
                                                 const LearnerProcessOptions& options);
   Status Run(const StopFn& stop);
   ActorCriticLearner& learner() { return learner_; }
+  // After a restore, before Run: rates count from the restored counters.
+  void StartSession();
 
  private:
   AcRole(const LearnerProcessOptions& options, idl::Reader<idl::TrajectoryMsg> reader,
@@ -123,6 +131,7 @@ class AcRole {
   int64_t received_ = 0, dropped_ = 0, ingested_ = 0;
   // Version lag at ingestion: our updates minus the version that played the episode.
   int64_t lag_sum_ = 0, lag_max_ = 0;
+  double take_s_ = 0;  // seconds blocked in reader Take
 };
 
 }  // namespace cemrrl::learner

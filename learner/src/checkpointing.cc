@@ -23,11 +23,13 @@ struct Block {
 
 std::vector<Block> Blocks(const TrainerViews& v) {
   std::vector<Block> out;
-  v.ac->sac().VisitState([&](const std::string& name, nn::ParamBuffer<float>* p,
-                             nn::Adam<float>* adam) {
-    out.push_back({name, &p->values(), p->fingerprint(), adam});
-  });
-  if (IntrinsicReward* r = v.intrinsic->reward()) {
+  if (v.ac) {
+    v.ac->sac().VisitState([&](const std::string& name, nn::ParamBuffer<float>* p,
+                               nn::Adam<float>* adam) {
+      out.push_back({name, &p->values(), p->fingerprint(), adam});
+    });
+  }
+  if (IntrinsicReward* r = v.intrinsic ? v.intrinsic->reward() : nullptr) {
     r->VisitState([&](const std::string& name, nn::ParamBuffer<float>* p, nn::Adam<float>* adam) {
       out.push_back({"intrinsic." + name, &p->values(), p->fingerprint(), adam});
     });
@@ -81,9 +83,11 @@ std::vector<ReplayView> Replays(const TrainerViews& v) {
   std::vector<ReplayView> out;
   ActorCriticLearner* ac = v.ac;
   IntrinsicLearner* in = v.intrinsic;
-  out.push_back({"ac", &ac->mutable_replay(), [ac] { return ac->warmup_progress(); },
-                 [ac](int64_t n) { ac->set_warmup_progress(n); }});
-  if (in->mutable_replay()) {
+  if (ac) {
+    out.push_back({"ac", &ac->mutable_replay(), [ac] { return ac->warmup_progress(); },
+                   [ac](int64_t n) { ac->set_warmup_progress(n); }});
+  }
+  if (in && in->mutable_replay()) {
     out.push_back({"intrinsic", in->mutable_replay(), [in] { return in->warmup_progress(); },
                    [in](int64_t n) { in->set_warmup_progress(n); }});
   }
@@ -113,7 +117,7 @@ Status CheckReplays(const proto::Checkpoint& ck, const std::vector<ReplayView>& 
 proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunConfig& config) {
   proto::Checkpoint ck;
   ck.set_format_version(idl::kCheckpointFormatVersion);
-  ck.set_role("inproc");
+  ck.set_role(views.role);
   *ck.mutable_config() = config;
   for (const Block& b : Blocks(views)) {
     proto::NetworkParams* n = ck.add_networks();
@@ -148,7 +152,7 @@ proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunC
   c->set_env_steps(CheckpointCounter(ck, "env_steps"));
   c->set_ac_updates(CheckpointCounter(ck, "ac_updates"));
   c->set_intrinsic_updates(CheckpointCounter(ck, "intrinsic_updates"));
-  c->set_policy_version(views.ac->updates());
+  if (views.ac) c->set_policy_version(views.ac->updates());
   ck.set_created_unix_ms(std::chrono::duration_cast<std::chrono::milliseconds>(
                              std::chrono::system_clock::now().time_since_epoch())
                              .count());

@@ -22,12 +22,14 @@ namespace cemrrl::learner {
 using RngVisitor = std::function<void(const std::string& name, Rng* rng)>;
 using CounterVisitor = std::function<void(const std::string& name, int64_t* value)>;
 
-// Everything a checkpoint captures, by reference into a live trainer.
+// Everything a checkpoint captures, by reference into a live trainer. A learner process
+// running one role leaves the other learner null: only that part is captured / restored.
 struct TrainerViews {
   ActorCriticLearner* ac = nullptr;
   IntrinsicLearner* intrinsic = nullptr;
   std::function<void(const RngVisitor&)> visit_rngs;
   std::function<void(const CounterVisitor&)> visit_counters;
+  std::string role = "inproc";  // Checkpoint.role: "inproc", "both", "intrinsic", "actor_critic"
 };
 
 // Views of any trainer with ac(), intrinsic(), VisitRngs(), VisitCounters().
@@ -35,10 +37,10 @@ template <typename Trainer>
 TrainerViews ViewsOf(Trainer& t) {
   return {&t.ac(), &t.intrinsic(),
           [&t](const RngVisitor& v) { t.VisitRngs(v); },
-          [&t](const CounterVisitor& v) { t.VisitCounters(v); }};
+          [&t](const CounterVisitor& v) { t.VisitCounters(v); }, "inproc"};
 }
 
-// The whole state as a Checkpoint (role "inproc", created_unix_ms now); replays included
+// The whole state as a Checkpoint (role views.role, created_unix_ms now); replays included
 // iff config.train().checkpoint_replay().
 proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunConfig& config);
 

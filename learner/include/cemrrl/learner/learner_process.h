@@ -42,6 +42,13 @@ struct LearnerProcessOptions {
   // Called once on the way out with the live learners (null for a role not run), e.g. to
   // write a checkpoint on SIGTERM. May be empty.
   std::function<void(ActorCriticLearner*, IntrinsicLearner*)> on_exit;
+  // Called once the learners exist, before any sample is taken (--resume restores here);
+  // an error ends the process before it runs. Counters reported on cemrrl/status (episodes
+  // ingested) then count from this point. May be empty.
+  std::function<Status(ActorCriticLearner*, IntrinsicLearner*)> on_start;
+  // Called by each role from its own thread between two ingestions with its own learner
+  // (the other null), e.g. for periodic checkpoints. May be empty.
+  std::function<void(ActorCriticLearner*, IntrinsicLearner*)> at_safe_point;
 };
 
 // Runs the role(s) until `stop` (may be set by a signal handler) or the episode budget;
