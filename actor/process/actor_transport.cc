@@ -42,7 +42,8 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
                         std::move(wr), std::move(ur), idl::Validator(std::move(layout)),
                         {},            {},            -1,
                         -1,            0,             {},
-                        0,             {},            {}};
+                        0,             {},            {},
+                        -1,            {}};
 }
 
 Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int64_t have,
@@ -51,11 +52,24 @@ Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int6
   if (n == 0) return false;
   validator.DropInvalid(&weights_batch);
   const idl::PolicyWeightsMsg* best = nullptr;
+  bool restarted = false;
   for (const idl::PolicyWeightsMsg& m : weights_batch) {
-    if (static_cast<int64_t>(m.version) > have && (!best || m.version > best->version)) best = &m;
+    const int64_t v = static_cast<int64_t>(m.version);
+    if (v < weights_seen) {  // a new learner instance: its samples follow the old ones
+      restarted = true;
+      best = &m;
+    } else if (v > (best ? static_cast<int64_t>(best->version) : have)) {
+      best = &m;
+    }
+    weights_seen = v;
   }
   if (best == nullptr) return false;
   *out = idl::FromWeightsMsg(*best);
+  if (restarted) {
+    spdlog::info("policy weights v{} below v{} seen before: a new learner instance; taking them",
+                 out->version, have);
+    learner_version = out->version;  // the old instance's versions no longer bound the lag
+  }
   learner_version = std::max(learner_version, out->version);
   return true;
 }
@@ -73,7 +87,12 @@ void ActorTransport::PollStatus() {
     if (s.role == "learner-intrinsic" || s.role == "learner-ac") {
       learner_dropped[s.role + "/" + s.process_id] = static_cast<int64_t>(s.dropped_episodes);
     }
-    if (s.role != "learner-ac") continue;
+    if (s.role != "learner-ac" || retired_pids.count(s.pid) != 0) continue;
+    if (s.pid != learner_pid && learner_pid != 0) {
+      // A new instance (restarted, with or without --resume) speaks for the learner now.
+      retired_pids.insert(learner_pid);
+      learner_version = static_cast<int64_t>(s.policy_version);
+    }
     learner_version = std::max(learner_version, static_cast<int64_t>(s.policy_version));
     if (s.pid != learner_pid) {
       // A restarted learner counts from 0: episodes before it will never reach it. The

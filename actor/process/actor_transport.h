@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,10 @@ struct ActorTransport {
                                        int joint_dim, uint64_t fingerprint, size_t params);
 
   // Takes every pending weights message (waiting up to `timeout` for the first); returns
-  // the newest valid one in *out (version > *have) and true, else false.
+  // the newest valid one in *out (version > *have) and true, else false. A version below
+  // the last one seen on the topic comes from a new learner instance (one actor-critic
+  // writer per run, versions increase per instance): a learner restarted without --resume
+  // counts from 0 again, so it is taken too and the lag bound restarts from it.
   Result<bool> PollWeights(std::chrono::milliseconds timeout, int64_t have,
                            nn::PolicyWeights* out);
   // Reads cemrrl/status: the actor-critic learner's newest version and ingested episodes,
@@ -61,6 +65,8 @@ struct ActorTransport {
   int64_t actor_baseline = 0;                     // all actors' episodes at learner start
   std::map<std::string, int64_t> learner_dropped;  // role/process id -> dropped episodes
   std::chrono::steady_clock::time_point learner_seen{};  // last learner-ac status, if any
+  int64_t weights_seen = -1;           // newest version received on the weights topic
+  std::set<uint32_t> retired_pids;     // earlier learner-ac instances: late statuses ignored
 };
 
 }  // namespace cemrrl::actor

@@ -16,6 +16,10 @@ void AddLaunchFlags(CLI::App* sub, LaunchOptions* o, bool with_config_and_set) {
     sub->add_option("--set", o->overrides, "Override a config field: a.b=value (repeatable)");
     sub->add_option("--episodes", o->episodes, "Stop after this many episodes (default "
                                                "train.episodes)");
+    // `train` has its own --resume (a checkpoint for --inproc, this folder otherwise).
+    sub->add_option("--resume", o->resume,
+                    "Continue a run: its folder or checkpoints/ (the learners' newest "
+                    "checkpoints; --episodes counts from the restored episodes)");
   }
   sub->add_option("--run-id", o->run_id, "Run id (DDS partition, folder name); default "
                                          "<config run_id>-<UTC time>-<pid>");

@@ -149,9 +149,9 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
 
 // Without --inproc: the launcher (learners + actor processes over DDS), same config flags.
 int RunDistributed(const TrainFlags& f) {
-  if (!f.resume.empty() || !f.out.empty() || f.checkpoint_every >= 0) {
-    return ReportError("train", InvalidArgument("--resume, --out and --checkpoint-every are "
-                                                "--inproc flags; the distributed run writes "
+  if (!f.out.empty() || f.checkpoint_every >= 0) {
+    return ReportError("train", InvalidArgument("--out and --checkpoint-every are --inproc "
+                                                "flags; the distributed run writes "
                                                 "runs/<run id>/ (see --runs-dir)"));
   }
   if (f.config.empty()) return ReportError("train", InvalidArgument("--config is required"));
@@ -162,6 +162,7 @@ int RunDistributed(const TrainFlags& f) {
   o.overrides = *algo;
   o.overrides.insert(o.overrides.end(), f.sets.begin(), f.sets.end());
   if (f.episodes >= 0) o.episodes = f.episodes;
+  o.resume = f.resume;  // a run folder / checkpoints folder (launcher_plan.cc)
   return RunDistributedTrain(o);
 }
 
@@ -213,7 +214,9 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--keep-checkpoints", f->keep,
                   "Numbered checkpoints kept besides latest.ckpt (0 = all)")
       ->capture_default_str();
-  sub->add_option("--resume", f->resume, "Continue from this checkpoint");
+  sub->add_option("--resume", f->resume,
+                  "Continue from this checkpoint (--inproc), or a distributed run's folder / "
+                  "checkpoints folder (the learners resume; --episodes counts from there)");
   sub->add_option("--out", f->out, "Run directory: metrics.csv, checkpoints/ (default: config)");
   AddLaunchFlags(sub, &f->launch, /*with_config_and_set=*/false);
   return [f] { return Run(*f); };

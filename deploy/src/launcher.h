@@ -30,6 +30,9 @@ struct LaunchOptions {
   double max_seconds = 0;              // > 0: stop after this wall time (safety net)
   int max_restarts = 5;                // per actor id; one more crash ends the run (exit 1)
   int eval_episodes = -1;              // -1 = config.eval.episodes; 0 = no evaluation
+  // A previous run folder or its checkpoints/ (or a checkpoint file): the learners resume
+  // from its newest checkpoint(s); `episodes` stays the total, counted from the restored one.
+  std::string resume;
   std::string self_exe = "/proc/self/exe";  // the `cemrrl` binary the children run
 };
 

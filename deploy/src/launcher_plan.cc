@@ -2,11 +2,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
 
+#include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/idl/config.h"
+#include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/idl/participant.h"
 #include "cli_util.h"
 
@@ -85,6 +88,43 @@ std::vector<std::string> CommonArgs(const LaunchOptions& o, const LaunchPlan& p)
   return a;
 }
 
+// The newest checkpoint of `o.resume` with the wanted parts, read (and so checked) now.
+Result<std::string> ResumeFile(const LaunchOptions& o, bool intrinsic, bool ac,
+                               proto::Checkpoint* out) {
+  Result<std::string> path = learner::FindLearnerCheckpoint(o.resume, intrinsic, ac);
+  if (!path.ok()) return Status(path.status().code(), "--resume: " + path.status().message());
+  Result<proto::Checkpoint> ck = idl::ReadCheckpoint(*path);
+  if (!ck.ok()) return Status(ck.status().code(), "--resume: " + ck.status().message());
+  *out = std::move(ck).value();
+  return Absolute(*path);
+}
+
+// --resume: the learners' checkpoint files and the episodes already done, so the budget
+// (the total) counts from there and the actors play only the rest.
+Status PlanResume(const LaunchOptions& o, LaunchPlan* p) {
+  if (o.learners == LearnerLayout::kNone) {
+    return InvalidArgument("--resume: no learner is started here (--learners none); give "
+                           "the remote learners `cemrrl learner --resume` instead");
+  }
+  const bool split = o.learners == LearnerLayout::kSplit;
+  proto::Checkpoint ck;
+  CEMRRL_ASSIGN_OR_RETURN(p->resume_ac, ResumeFile(o, !split, true, &ck));
+  p->episodes_restored = std::max<int64_t>(0, learner::CheckpointCounter(ck, "episodes"));
+  if (split) {
+    proto::Checkpoint in;
+    CEMRRL_ASSIGN_OR_RETURN(p->resume_intrinsic, ResumeFile(o, true, false, &in));
+  } else {
+    p->resume_intrinsic = p->resume_ac;
+  }
+  if (p->episodes_restored >= p->episodes) {
+    return InvalidArgument("--resume: " + p->resume_ac + " already has " +
+                           std::to_string(p->episodes_restored) + " episodes, the run's total "
+                           "(--episodes / train.episodes) is " + std::to_string(p->episodes));
+  }
+  p->episodes -= p->episodes_restored;
+  return OkStatus();
+}
+
 void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
   std::vector<std::string> common = CommonArgs(o, *p);
   auto make = [&](const std::string& sub, std::vector<std::string> extra) {
@@ -95,14 +135,17 @@ void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
     argv.push_back(p->run_id);
     return argv;
   };
+  auto learner = [&](const char* role, const std::string& resume) {
+    std::vector<std::string> extra = {"--role", role, "--episodes", "0"};
+    if (!resume.empty()) extra.insert(extra.end(), {"--resume", resume});
+    return make("learner", extra);
+  };
   if (o.learners == LearnerLayout::kBoth) {
-    p->learners.push_back(
-        {"learner-both", false, -1, make("learner", {"--role", "both", "--episodes", "0"})});
+    p->learners.push_back({"learner-both", false, -1, learner("both", p->resume_ac)});
   } else if (o.learners == LearnerLayout::kSplit) {
-    p->learners.push_back({"learner-intrinsic", false, -1,
-                           make("learner", {"--role", "intrinsic", "--episodes", "0"})});
-    p->learners.push_back({"learner-ac", false, -1,
-                           make("learner", {"--role", "actor-critic", "--episodes", "0"})});
+    p->learners.push_back(
+        {"learner-intrinsic", false, -1, learner("intrinsic", p->resume_intrinsic)});
+    p->learners.push_back({"learner-ac", false, -1, learner("actor-critic", p->resume_ac)});
   }
   for (int i = 0; i < actors; ++i) {
     const int id = o.first_actor_id + i;
@@ -146,6 +189,7 @@ Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
   p.config.mutable_train()->set_episodes(p.episodes);
   p.config.mutable_train()->set_checkpoint_dir(p.checkpoint_dir);
   p.config.mutable_train()->set_metrics_path(p.run_dir + "/metrics.csv");
+  if (!o.resume.empty()) CEMRRL_RETURN_IF_ERROR(PlanResume(o, &p));
   p.eval_episodes = o.eval_episodes >= 0 ? o.eval_episodes : static_cast<int>(p.config.eval().episodes());
   CEMRRL_ASSIGN_OR_RETURN(p.dds_config,
                           ChooseDdsConfig(o, p.config, p.run_dir, &p.write_builtin_dds));

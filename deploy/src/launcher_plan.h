@@ -27,7 +27,9 @@ struct LaunchPlan {
   std::string dds_config;  // absolute file path given to the children and the monitor
   bool write_builtin_dds = false;  // dds_config is the built-in loopback XML, to be written
   uint32_t domain_id = 0;
-  int64_t episodes = 0;
+  int64_t episodes = 0;           // to play in this launch (the total minus the restored)
+  int64_t episodes_restored = 0;  // --resume: episodes in the actor-critic's checkpoint
+  std::string resume_intrinsic, resume_ac;  // --resume: the learners' checkpoint files
   int eval_episodes = 0;
   std::vector<std::string> child_env;  // "CYCLONEDDS_URI=file://...", "CEMRRL_DDS_CONFIG=..."
   std::vector<ChildSpec> learners, actors;
