@@ -147,10 +147,15 @@ TEST(TrainCli, BadInputsExitTwoWithOneLineNamingTheProblem) {
   EXPECT_NE(r.err.find("sac.batchsize"), std::string::npos) << r.err;
   EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
 
-  // Without --inproc `train` is the distributed run: --resume is an --inproc flag.
-  r = Cemrrl("train --config " + kSmoke + " --resume " + (dir / "x.ckpt").string(), dir);
+  // Without --inproc `train` is the distributed run: --out is an --inproc flag.
+  r = Cemrrl("train --config " + kSmoke + " --out " + (dir / "out").string(), dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--inproc"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
+  // There --resume is a previous run's folder: a missing one is named, nothing starts.
+  r = Cemrrl("train --config " + kSmoke + " --resume " + (dir / "x").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find((dir / "x").string()), std::string::npos) << r.err;
   EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
 
   r = Cemrrl("train --inproc --config " + kSmoke + " --algo sac-9000", dir);

@@ -1,0 +1,150 @@
+// Checkpoints of the distributed learner processes (learner/learner_checkpoint.h): each
+// role's part round-trips exactly into fresh learners, a part is refused by the other role,
+// two parts merge into a "both" checkpoint, and the periodic schedule writes atomically.
+#include "cemrrl/learner/learner_checkpoint.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "cemrrl/idl/checkpoint.h"
+#include "tiny_trainer.h"
+
+namespace cemrrl::learner {
+namespace {
+
+namespace fs = std::filesystem;
+
+proto::RunConfig Config() {
+  return TinyConfig({.seed = 5, .humans = 1, .algorithm = "CEMRRL", .train = "warmup_episodes: 1"},
+                    "role_checkpoint_test");
+}
+
+std::string StateBytes(proto::Checkpoint ck) {
+  ck.clear_created_unix_ms();
+  return ck.SerializeAsString();
+}
+
+// A trainer that learned for a few episodes: both learners' nets, Adam, replays moved.
+std::unique_ptr<InProcessTrainer> Trained(const proto::RunConfig& c) {
+  std::unique_ptr<InProcessTrainer> t = MakeTrainer(c);
+  Play(*t, 3);
+  EXPECT_GT(t->ac().updates(), 0);
+  EXPECT_GT(t->intrinsic().counters().updates, 0);
+  return t;
+}
+
+fs::path Dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("cemrrl_role_ckpt_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(RoleCheckpoint, EachRolePartRoundTripsIntoFreshLearners) {
+  const proto::RunConfig c = Config();
+  std::unique_ptr<InProcessTrainer> a = Trained(c);
+  const proto::Checkpoint in_part = CaptureLearnerCheckpoint(nullptr, &a->intrinsic(), c);
+  const proto::Checkpoint ac_part = CaptureLearnerCheckpoint(&a->ac(), nullptr, c);
+  EXPECT_EQ(in_part.role(), "intrinsic");
+  EXPECT_EQ(ac_part.role(), "actor_critic");
+  EXPECT_TRUE(HasIntrinsicPart(in_part) && !HasActorCriticPart(in_part));
+  EXPECT_TRUE(HasActorCriticPart(ac_part) && !HasIntrinsicPart(ac_part));
+  EXPECT_EQ(ac_part.counters().policy_version(), a->ac().updates());
+  EXPECT_EQ(CheckpointCounter(in_part, "intrinsic_updates"), a->intrinsic().counters().updates);
+  EXPECT_EQ(CheckpointCounter(ac_part, "intrinsic_updates"), -1) << "no other part's counters";
+
+  std::unique_ptr<InProcessTrainer> b = MakeTrainer(c);
+  ASSERT_NE(StateBytes(CaptureLearnerCheckpoint(nullptr, &b->intrinsic(), c)), StateBytes(in_part));
+  ASSERT_NE(StateBytes(CaptureLearnerCheckpoint(&b->ac(), nullptr, c)), StateBytes(ac_part));
+  ASSERT_TRUE(RestoreLearnerCheckpoint(in_part, nullptr, &b->intrinsic()).ok());
+  ASSERT_TRUE(RestoreLearnerCheckpoint(ac_part, &b->ac(), nullptr).ok());
+  // Parameters, Adam moments, counters, RNGs and replays: identical.
+  EXPECT_EQ(StateBytes(CaptureLearnerCheckpoint(nullptr, &b->intrinsic(), c)), StateBytes(in_part));
+  EXPECT_EQ(StateBytes(CaptureLearnerCheckpoint(&b->ac(), nullptr, c)), StateBytes(ac_part));
+  EXPECT_EQ(b->ac().updates(), a->ac().updates()) << "the policy version continues";
+  EXPECT_EQ(b->ac().Weights().version, a->ac().updates());
+  EXPECT_EQ(b->ac().Weights().robots[0], a->ac().Weights().robots[0]);
+  EXPECT_EQ(b->intrinsic().beta(), a->intrinsic().beta());
+  EXPECT_EQ(b->ac().replay().size(), a->ac().replay().size());
+}
+
+TEST(RoleCheckpoint, ARoleRefusesACheckpointWithoutItsPart) {
+  const proto::RunConfig c = Config();
+  std::unique_ptr<InProcessTrainer> a = Trained(c);
+  const proto::Checkpoint in_part = CaptureLearnerCheckpoint(nullptr, &a->intrinsic(), c);
+  const proto::Checkpoint ac_part = CaptureLearnerCheckpoint(&a->ac(), nullptr, c);
+  std::unique_ptr<InProcessTrainer> b = MakeTrainer(c);
+  const std::string before = StateBytes(CaptureLearnerCheckpoint(&b->ac(), &b->intrinsic(), c));
+  Status s = RestoreLearnerCheckpoint(in_part, &b->ac(), nullptr);
+  EXPECT_EQ(s.code(), ErrorCode::kFailedPrecondition);
+  EXPECT_NE(s.message().find("no actor-critic part"), std::string::npos) << s.message();
+  s = RestoreLearnerCheckpoint(ac_part, nullptr, &b->intrinsic());
+  EXPECT_EQ(s.code(), ErrorCode::kFailedPrecondition);
+  EXPECT_NE(s.message().find("no intrinsic-learner part"), std::string::npos) << s.message();
+  s = RestoreLearnerCheckpoint(ac_part, &b->ac(), &b->intrinsic());  // --role both
+  EXPECT_EQ(s.code(), ErrorCode::kFailedPrecondition);
+  EXPECT_EQ(StateBytes(CaptureLearnerCheckpoint(&b->ac(), &b->intrinsic(), c)), before)
+      << "nothing written by a refused restore";
+}
+
+TEST(RoleCheckpoint, MergedPartsRestoreLikeOneBothCheckpoint) {
+  const proto::RunConfig c = Config();
+  std::unique_ptr<InProcessTrainer> a = Trained(c);
+  proto::Checkpoint merged = CaptureLearnerCheckpoint(&a->ac(), nullptr, c);
+  MergeCheckpointPart(CaptureLearnerCheckpoint(nullptr, &a->intrinsic(), c), &merged);
+  EXPECT_EQ(merged.role(), "both");
+  const proto::Checkpoint both = CaptureLearnerCheckpoint(&a->ac(), &a->intrinsic(), c);
+  EXPECT_EQ(merged.networks_size(), both.networks_size());
+  EXPECT_EQ(merged.replays_size(), both.replays_size());
+  EXPECT_EQ(CheckpointCounter(merged, "episodes"), a->ac().counters().episodes);
+  std::unique_ptr<InProcessTrainer> b = MakeTrainer(c);
+  ASSERT_TRUE(RestoreLearnerCheckpoint(merged, &b->ac(), &b->intrinsic()).ok());
+  EXPECT_EQ(StateBytes(CaptureLearnerCheckpoint(&b->ac(), &b->intrinsic(), c)), StateBytes(both));
+  // The in-process trainer's checkpoint holds both parts too.
+  std::unique_ptr<InProcessTrainer> d = MakeTrainer(c);
+  ASSERT_TRUE(RestoreLearnerCheckpoint(CaptureCheckpoint(ViewsOf(*a), c), &d->ac(), nullptr).ok());
+  EXPECT_EQ(d->ac().updates(), a->ac().updates());
+}
+
+TEST(RoleCheckpoint, PeriodicWritesEveryNEpisodesAndFindsTheNewest) {
+  const proto::RunConfig c = Config();
+  std::unique_ptr<InProcessTrainer> t = MakeTrainer(c);
+  const fs::path dir = Dir("periodic");
+  PeriodicCheckpointer periodic(c, dir.string(), 2, true, true, 2);
+  for (int e = 0; e < 6; ++e) {
+    Play(*t, 1);
+    periodic.OnActorCritic(&t->ac());  // due at 2, 4, 6: the actor-critic part is taken
+    EXPECT_FALSE(fs::exists(dir / ("learner-" + std::to_string(e + 1) + ".ckpt")));
+    periodic.OnIntrinsic(&t->intrinsic());  // merged and written here
+  }
+  EXPECT_EQ(periodic.written(), 3);
+  EXPECT_FALSE(fs::exists(dir / "learner-2.ckpt")) << "pruned to the newest 2";
+  EXPECT_TRUE(fs::exists(dir / "learner-4.ckpt"));
+  ASSERT_TRUE(fs::exists(dir / "learner-6.ckpt"));
+  EXPECT_TRUE(fs::equivalent(dir / "learner-6.ckpt", dir / "learner-latest.ckpt"));
+  Result<proto::Checkpoint> ck = idl::ReadCheckpoint((dir / "learner-latest.ckpt").string());
+  ASSERT_TRUE(ck.ok()) << ck.status().ToString();
+  EXPECT_EQ(ck->role(), "both");
+  EXPECT_EQ(CheckpointCounter(*ck, "episodes"), 6);
+  EXPECT_EQ(ck->counters().policy_version(), t->ac().updates());
+
+  // A folder resolves to the newest checkpoint holding the wanted parts.
+  Result<std::string> found = FindLearnerCheckpoint(dir.string(), true, false);
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(fs::path(*found).filename(), "learner-latest.ckpt");
+  ASSERT_TRUE(WriteLearnerCheckpoint(dir.string(), "learner-ac", 7,
+                                     CaptureLearnerCheckpoint(&t->ac(), nullptr, c), 0).ok());
+  found = FindLearnerCheckpoint(dir.parent_path().string() + "/" + dir.filename().string(),
+                                false, true);
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(fs::path(*found).filename(), "learner-ac-latest.ckpt");
+  EXPECT_EQ(FindLearnerCheckpoint((dir / "nope").string(), true, true).status().code(),
+            ErrorCode::kNotFound);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cemrrl::learner
