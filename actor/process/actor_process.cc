@@ -76,6 +76,7 @@ struct ActorProcess::Impl {
   Clock::time_point t0 = Clock::now(), last_status = t0, last_log = t0;
   int64_t steps_at_log = 0;
   bool waited_first_status = false;  // Gate's one wait for a first learner status
+  double gate_s = 0, write_s = 0;    // seconds in Gate (lag + in flight) / transition writes
 
   Status TakeWeights(milliseconds timeout);
   Status WaitFor(const std::atomic<bool>& stop, int64_t version, const char* why);
@@ -177,7 +178,9 @@ Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
   const bool ended_now = actor.StepEnv(env, &step, &info, &ended);
   const idl::Outcome outcome = ended_now ? ToIdl(ended.metrics.outcome) : idl::Outcome::kRunning;
   idl::ToTransitionMsg(options.run_id, info, step, outcome, &msg);
+  const Clock::time_point w0 = Clock::now();
   CEMRRL_RETURN_IF_ERROR(tx.WriteTransition(msg, stop, &counters.backpressure_stalls));
+  write_s += Since(w0);
   ++counters.steps;
   if (!ended_now) return OkStatus();
   // The episode's last transition leaves before its EpisodeStats: with batched writes an
@@ -237,10 +240,12 @@ void ActorProcess::Impl::Periodic(bool force) {
   if (force || Since(last_log) >= options.log_period_s) {
     const double dt = std::max(1e-9, Since(last_log));
     spdlog::info("{} steps ({:.0f}/s now, {:.0f}/s avg), {} episodes, policy v{} (max lag {}), "
-                 "{} back-pressure stalls, {} in-flight waits, {} weights rejected",
+                 "{} back-pressure stalls, {} in-flight waits, {} weights rejected, {:.2f}s at "
+                 "the gate, {:.2f}s writing transitions",
                  counters.steps, (counters.steps - steps_at_log) / dt, counters.steps / elapsed,
                  counters.episodes, actor.staged_version(), counters.max_lag_seen,
-                 counters.backpressure_stalls, counters.inflight_waits, tx.validator.counters().total());
+                 counters.backpressure_stalls, counters.inflight_waits, tx.validator.counters().total(),
+                 gate_s, write_s);
     last_log = now;
     steps_at_log = counters.steps;
   }
@@ -284,7 +289,9 @@ Status ActorProcess::Run(const std::atomic<bool>& stop) {
     for (int k = 0; k < m.actor.num_envs() && !stop.load(); ++k) {
       if (m.at_start[k]) {
         if (budget > 0 && m.started >= budget) continue;
+        const Clock::time_point g0 = Clock::now();
         CEMRRL_RETURN_IF_ERROR(m.Gate(stop));
+        m.gate_s += Since(g0);
         if (stop.load()) break;
         m.at_start[k] = false;
         ++m.started;

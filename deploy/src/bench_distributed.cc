@@ -5,7 +5,9 @@
 //            first transition carrying version v marks "acting with v".
 //   scaling  env steps/s collected with 1, 2, 4, 8 actor processes (throughput mode, lag
 //            gate lifted), measured from metrics.csv after a warm-up third of the run.
-//   e2e      training episodes/s: distributed faithful run (launcher) vs `train --inproc`.
+//   e2e      training episodes/s and env steps/s (= intrinsic updates/s): distributed
+//            faithful run (launcher) vs `train --inproc`, in pairs, with medians and ratios
+//            and optionally CPU seconds per process and thread (/proc sampling).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -22,6 +24,7 @@
 #include <unistd.h>
 
 #include "bench_suites.h"
+#include "bench_threads.h"
 #include "cemrrl/idl/config.h"
 #include "cemrrl/idl/endpoints.h"
 #include "cemrrl/idl/participant.h"
@@ -47,6 +50,9 @@ struct DistBenchOptions {
   std::string actor_counts = "1,2,4,8";
   double seconds = 12;       // per scaling point
   int episodes = 150;        // e2e
+  int pairs = 1;             // e2e: (distributed, inproc) pairs
+  bool threads = false;      // e2e: print CPU by thread
+  bool keep = false;         // e2e: keep the run directories (process logs)
   int domain = 90;
 };
 
@@ -259,34 +265,117 @@ int RunScaling(const DistBenchOptions& o) {
   return 0;
 }
 
-int RunE2e(const DistBenchOptions& o) {
-  const fs::path dir = BenchDir("e2e");
-  const std::string run = "bench-e2e-" + std::to_string(::getpid());
+// Env steps of a `train --inproc` metrics.csv (column "steps").
+long InprocSteps(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  long steps = 0;
+  while (std::getline(in, line)) {
+    const size_t a = line.find(','), b = line.find(',', a + 1);
+    if (a != std::string::npos && b != std::string::npos) steps += std::stol(line.substr(a + 1, b - a - 1));
+  }
+  return steps;
+}
+
+struct E2eRun {
+  double wall_s = 0, episodes = 0, steps = 0, updates = 0;
+  std::string note, threads;
+  bool ok = false;
+  double eps() const { return wall_s > 0 ? episodes / wall_s : 0; }
+  double sps() const { return wall_s > 0 ? steps / wall_s : 0; }
+};
+
+// One distributed faithful run through the launcher (wall time includes process start and
+// the drain until every produced episode is ingested), with per-thread CPU.
+E2eRun RunDistributedOnce(const DistBenchOptions& o, const fs::path& dir, int pair) {
+  const std::string run = "bench-e2e-" + std::to_string(::getpid()) + "-" + std::to_string(pair);
   LaunchOptions l = BaseLaunch(o, dir, run);
   l.episodes = o.episodes;
+  E2eRun r;
+  ThreadCpuSampler cpu;
   const Clock::time_point t0 = Clock::now();
-  if (RunDistributedTrain(l) != 0) return 1;
-  const double dist_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  r.ok = RunDistributedTrain(l) == 0;
+  r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  cpu.Stop();
+  r.threads = cpu.Table(r.wall_s);
   const auto s = Summary(dir / run);
-  Result<proto::RunConfig> c = idl::LoadConfig(o.config);
-  const int actors = c.ok() ? c->distributed().num_actors() : -1;
-  const Clock::time_point t1 = Clock::now();
+  r.episodes = SumStatus(s, "learner-ac", ".episodes");
+  r.updates = SumStatus(s, "learner-intrinsic", ".updates");
+  r.steps = SumStatus(s, "learner-intrinsic", ".steps");
+  r.note = std::to_string(static_cast<long>(r.episodes)) + " episodes ingested, " +
+           std::to_string(static_cast<long>(r.updates)) + " intrinsic updates";
+  return r;
+}
+
+E2eRun RunInprocOnce(const DistBenchOptions& o, const fs::path& dir, int pair) {
+  E2eRun r;
+  const fs::path out = dir / ("inproc-" + std::to_string(pair));
+  ThreadCpuSampler cpu;
+  const Clock::time_point t0 = Clock::now();
   Result<ChildProcess> inproc = ChildProcess::Spawn(
       {"/proc/self/exe", "train", "--inproc", "--config", fs::absolute(o.config).string(),
-       "--episodes", std::to_string(o.episodes), "--out", (dir / "inproc").string()},
-      {}, (dir / "inproc.log").string());
-  if (!inproc.ok()) return ReportError("bench distributed", inproc.status());
+       "--episodes", std::to_string(o.episodes), "--out", out.string()},
+      {}, (dir / ("inproc-" + std::to_string(pair) + ".log")).string());
+  if (!inproc.ok()) {
+    r.note = inproc.status().ToString();
+    return r;
+  }
   const ExitInfo info = inproc->StopWithin(std::chrono::minutes(30));
-  const double inproc_s = std::chrono::duration<double>(Clock::now() - t1).count();
-  std::printf("\n### End to end: training episodes/s, same config (%s), %d episodes\n\n"
-              "| mode | wall s | episodes/s | note |\n|---|---|---|---|\n"
-              "| distributed faithful (launcher, %d actors) | %.1f | %.2f | until every produced "
-              "episode is ingested (%s ingested), incl. process start |\n"
-              "| train --inproc | %.1f | %.2f | %s |\n",
-              o.config.c_str(), o.episodes, actors, dist_s, o.episodes / dist_s,
-              std::to_string(static_cast<long>(SumStatus(s, "learner-ac", ".episodes"))).c_str(), inproc_s, o.episodes / inproc_s, info.ToString().c_str());
-  fs::remove_all(dir);
-  return info.clean() ? 0 : 1;
+  r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  cpu.Stop();
+  r.threads = cpu.Table(r.wall_s);
+  r.ok = info.clean();
+  r.episodes = o.episodes;
+  r.steps = static_cast<double>(InprocSteps(out / "metrics.csv"));
+  r.note = info.ToString();
+  return r;
+}
+
+double Median(std::vector<double> v) { return v.empty() ? 0 : Percentile(std::move(v), 0.5); }
+
+// Pairs of (distributed, in-process) runs back to back; per-pair rows, medians and ratios.
+int RunE2e(const DistBenchOptions& o) {
+  const fs::path dir = BenchDir("e2e");
+  Result<proto::RunConfig> c = idl::LoadConfig(o.config);
+  const int actors = c.ok() ? c->distributed().num_actors() : -1;
+  std::printf("\n### End to end: distributed faithful (launcher, %d actors) vs train --inproc, "
+              "same config (%s), %d episodes each, %d pairs\n\n"
+              "| pair | mode | wall s | episodes/s | env steps/s | note |\n|---|---|---|---|---|---|\n",
+              actors, o.config.c_str(), o.episodes, o.pairs);
+  std::fflush(stdout);
+  std::vector<double> d_eps, d_sps, i_eps, i_sps, r_eps, r_sps;
+  bool ok = true;
+  for (int p = 0; p < o.pairs; ++p) {
+    const E2eRun d = RunDistributedOnce(o, dir, p);
+    const E2eRun i = RunInprocOnce(o, dir, p);
+    ok = ok && d.ok && i.ok;
+    std::printf("| %d | distributed | %.1f | %.2f | %.0f | %s |\n| %d | inproc | %.1f | %.2f | %.0f | %s |\n",
+                p, d.wall_s, d.eps(), d.sps(), d.note.c_str(), p, i.wall_s, i.eps(), i.sps(),
+                i.note.c_str());
+    if (o.threads) {
+      std::printf("\nCPU by thread, distributed pair %d:\n\n%s\nCPU by thread, inproc pair %d:\n\n%s\n",
+                  p, d.threads.c_str(), p, i.threads.c_str());
+    }
+    std::fflush(stdout);
+    d_eps.push_back(d.eps());
+    d_sps.push_back(d.sps());
+    i_eps.push_back(i.eps());
+    i_sps.push_back(i.sps());
+    r_eps.push_back(i.eps() > 0 ? d.eps() / i.eps() : 0);
+    r_sps.push_back(i.sps() > 0 ? d.sps() / i.sps() : 0);
+  }
+  std::printf("\n| median of %d pairs | distributed | inproc | ratio (median of pair ratios) |\n"
+              "|---|---|---|---|\n| episodes/s | %.2f | %.2f | %.2fx |\n"
+              "| env steps/s (= intrinsic updates/s) | %.0f | %.0f | %.2fx |\n",
+              o.pairs, Median(d_eps), Median(i_eps), Median(r_eps), Median(d_sps), Median(i_sps),
+              Median(r_sps));
+  if (o.keep) {
+    std::printf("\nrun directories kept in %s\n", dir.c_str());
+  } else {
+    fs::remove_all(dir);
+  }
+  return ok ? 0 : 1;
 }
 
 std::function<int()> SetUp(CLI::App* sub) {
@@ -299,6 +388,9 @@ std::function<int()> SetUp(CLI::App* sub) {
       ->capture_default_str();
   sub->add_option("--seconds", o->seconds, "scaling: seconds per point")->capture_default_str();
   sub->add_option("--episodes", o->episodes, "e2e: episodes per mode")->capture_default_str();
+  sub->add_option("--pairs", o->pairs, "e2e: (distributed, inproc) pairs")->capture_default_str();
+  sub->add_flag("--threads", o->threads, "e2e: print CPU seconds by process and thread");
+  sub->add_flag("--keep", o->keep, "e2e: keep the run directories and process logs");
   sub->add_option("--domain", o->domain, "DDS domain id")->capture_default_str();
   return [o] {
     std::printf("<!-- cemrrl bench distributed --what %s --config %s; %s -->\n", o->what.c_str(),

@@ -1,3 +1,4 @@
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 
 #include "cemrrl/idl/bridge.h"
@@ -40,6 +41,7 @@ int64_t WeightsPublisher::superseded() const {
 }
 
 void WeightsPublisher::Loop() {
+  pthread_setname_np(pthread_self(), "weights-pub");  // per-thread CPU in bench / top -H
   for (;;) {
     nn::PolicyWeights w;
     {
