@@ -89,7 +89,8 @@ struct ActorProcess::Impl {
 Status ActorProcess::Impl::TakeWeights(milliseconds timeout) {
   CEMRRL_ASSIGN_OR_RETURN(bool got, tx.PollWeights(timeout, actor.staged_version(), &incoming));
   if (!got) return OkStatus();
-  CEMRRL_RETURN_IF_ERROR(actor.SetWeights(incoming));
+  // Lower than ours only from a new learner instance (PollWeights): take them anyway.
+  CEMRRL_RETURN_IF_ERROR(actor.SetWeights(incoming, incoming.version < actor.staged_version()));
   ++counters.weight_updates;
   return OkStatus();
 }

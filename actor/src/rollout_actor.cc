@@ -43,7 +43,7 @@ int RolloutActor::obs_dim() const {
 
 int RolloutActor::joint_dim() const { return sim::kJointDim; }
 
-Status RolloutActor::SetWeights(const nn::PolicyWeights& w) {
+Status RolloutActor::SetWeights(const nn::PolicyWeights& w, bool allow_older) {
   const nn::Policy& p = *slots_[0].policies[0];
   CEMRRL_RETURN_IF_ERROR(nn::CheckFingerprint(p.fingerprint(), w.fingerprint, "policy weights"));
   for (int r = 0; r < nn::kRobots; ++r) {
@@ -53,14 +53,18 @@ Status RolloutActor::SetWeights(const nn::PolicyWeights& w) {
                              std::to_string(p.values().size()));
     }
   }
-  if (staged_ && w.version < staged_->version) return OkStatus();  // stale: keep the newer
+  if (staged_ && w.version < staged_->version) {
+    if (!allow_older) return OkStatus();  // stale: keep the newer
+    for (Slot& s : slots_) s.force_swap = true;  // even where the version number matches
+  }
   staged_ = std::make_shared<const nn::PolicyWeights>(w);
   return OkStatus();
 }
 
 void RolloutActor::MaybeSwap(int env) {
   Slot& s = slots_[env];
-  if (!staged_ || staged_->version == s.version) return;
+  if (!staged_ || (staged_->version == s.version && !s.force_swap)) return;
+  s.force_swap = false;
   for (int r = 0; r < nn::kRobots; ++r) {
     const Status st = s.policies[r]->LoadValues(staged_->robots[r], staged_->fingerprint);
     CEMRRL_CHECK_MSG(st.ok(), "%s", st.ToString().c_str());  // checked in SetWeights

@@ -54,9 +54,10 @@ class RolloutActor {
   int joint_dim() const;  // sim::kJointDim
 
   // Stages new weights (copied). They take effect at each env's next episode start (or
-  // next step with swap_at_step); versions older than the staged ones are ignored.
+  // next step with swap_at_step); versions older than the staged ones are ignored unless
+  // `allow_older` (a new learner instance counting from 0 again: every env then swaps).
   // FailedPrecondition on a fingerprint mismatch, InvalidArgument on a size mismatch.
-  Status SetWeights(const nn::PolicyWeights& weights);
+  Status SetWeights(const nn::PolicyWeights& weights, bool allow_older = false);
   // Newest staged version and the one env k is acting with.
   int64_t staged_version() const { return staged_ ? staged_->version : -1; }
   int64_t env_version(int env) const { return slots_.at(env).version; }
@@ -89,6 +90,7 @@ class RolloutActor {
     bool needs_reset = false;
     bool in_episode = false;
     int64_t first_version = 0;
+    bool force_swap = false;  // older weights staged (SetWeights allow_older)
   };
   void BeginEpisode(int env);
   void MaybeSwap(int env);
