@@ -6,6 +6,7 @@
 #include <span>
 
 #include "cemrrl/base/logging.h"
+#include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
 #include "cemrrl/sim/scenario.h"
@@ -76,7 +77,10 @@ EvalMethod WeightsMethod(const learner::TrainOptions& train, const idl::PolicyWe
 Result<EvalMethod> ChooseMethod(const proto::RunConfig& config, const std::string& checkpoint_dir,
                                 const std::optional<idl::PolicyWeightsMsg>& weights,
                                 std::string* source) {
-  const std::string checkpoint = NewestFileIn(checkpoint_dir);
+  // The newest checkpoint with the actor-critic part (split learners also write an
+  // intrinsic-only one, which holds no policy).
+  const Result<std::string> with_policy = learner::FindLearnerCheckpoint(checkpoint_dir, false, true);
+  const std::string checkpoint = with_policy.ok() ? *with_policy : NewestFileIn(checkpoint_dir);
   if (!checkpoint.empty()) {
     Result<EvalMethod> m = CheckpointMethod(checkpoint);
     if (m.ok()) {

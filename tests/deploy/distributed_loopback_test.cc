@@ -64,9 +64,9 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
-// One process per learner role: the single-role learners write no checkpoint, so the final
-// table comes from the newest PolicyWeights the launcher received over DDS.
-TEST(DistributedLoopback, SplitLearnersAndEvaluationOfTheWeightsReceived) {
+// One process per learner role: each writes its own part's checkpoint on stop, and the final
+// table comes from the actor-critic learner's (the intrinsic one holds no policy).
+TEST(DistributedLoopback, SplitLearnersCheckpointTheirPartsAndTheirPolicyIsEvaluated) {
   const fs::path dir = FreshDir("split");
   const std::string run = UniqueRunId("split");
   TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
@@ -86,9 +86,12 @@ TEST(DistributedLoopback, SplitLearnersAndEvaluationOfTheWeightsReceived) {
   EXPECT_EQ(SumStatus(summary, "learner-ac", "episodes"),
             SumStatus(summary, "learner-intrinsic", "episodes"));
   EXPECT_GT(Int(summary, "weights_received"), 0);
+  EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-intrinsic-latest.ckpt"));
+  EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-ac-latest.ckpt"));
+  EXPECT_FALSE(fs::exists(run_dir / "checkpoints" / "learner-latest.ckpt"));
   const std::string eval = ReadText(run_dir / "eval.md");
-  EXPECT_NE(eval.find("received over DDS"), std::string::npos) << eval;
-  EXPECT_NE(eval.find("| CEMRRL (policy v"), std::string::npos) << eval;
+  EXPECT_NE(eval.find("learner-ac-latest.ckpt"), std::string::npos) << eval;
+  EXPECT_NE(eval.find("| CEMRRL"), std::string::npos) << eval;
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
