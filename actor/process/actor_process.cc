@@ -117,7 +117,11 @@ Status ActorProcess::Impl::WaitFor(const std::atomic<bool>& stop, int64_t versio
 int64_t LearnerIngested(const ActorTransport& tx, const ActorProcessOptions& o) {
   int64_t ingested = tx.learner_episodes;
   if (tx.learner_version > 0 && o.ac_updates_per_episode > 0) {
-    ingested = std::max(ingested, tx.learner_version / o.ac_updates_per_episode + o.warmup_episodes);
+    // Versions of a resumed learner start at its restored count (its warm-up long done);
+    // what it ingested since is what it reports on status. An under-estimate only waits.
+    const int64_t base = std::max<int64_t>(0, tx.version_base);
+    const int64_t warmup = base == 0 ? o.warmup_episodes : 0;
+    ingested = std::max(ingested, (tx.learner_version - base) / o.ac_updates_per_episode + warmup);
   }
   return ingested;
 }

@@ -43,7 +43,7 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
                         {},            {},            -1,
                         -1,            0,             {},
                         0,             {},            {},
-                        -1,            {}};
+                        -1,            -1,            {}};
 }
 
 Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int64_t have,
@@ -52,6 +52,7 @@ Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int6
   if (n == 0) return false;
   validator.DropInvalid(&weights_batch);
   const idl::PolicyWeightsMsg* best = nullptr;
+  const bool first = weights_seen < 0;
   bool restarted = false;
   for (const idl::PolicyWeightsMsg& m : weights_batch) {
     const int64_t v = static_cast<int64_t>(m.version);
@@ -65,6 +66,7 @@ Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int6
   }
   if (best == nullptr) return false;
   *out = idl::FromWeightsMsg(*best);
+  if (first || restarted) version_base = out->version;  // > 0: a resumed learner
   if (restarted) {
     spdlog::info("policy weights v{} below v{} seen before: a new learner instance; taking them",
                  out->version, have);

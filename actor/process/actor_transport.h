@@ -66,6 +66,7 @@ struct ActorTransport {
   std::map<std::string, int64_t> learner_dropped;  // role/process id -> dropped episodes
   std::chrono::steady_clock::time_point learner_seen{};  // last learner-ac status, if any
   int64_t weights_seen = -1;           // newest version received on the weights topic
+  int64_t version_base = -1;           // first version taken from this learner instance
   std::set<uint32_t> retired_pids;     // earlier learner-ac instances: late statuses ignored
 };
 
