@@ -94,9 +94,9 @@ int Run(const LearnerFlags& f) {
     if (!resume) return OkStatus();
     const Status st = learner::RestoreLearnerCheckpoint(*resume, ac, in);
     if (!st.ok()) return Status(st.code(), "--resume '" + resume_path + "': " + st.message());
-    spdlog::info("resumed {} (role {}): {} episodes, policy version {}", resume_path,
-                 resume->role(), learner::CheckpointCounter(*resume, "episodes"),
-                 ac ? ac->updates() : -1);
+    spdlog::info("resumed {} (role {}): {} episodes{}", resume_path, resume->role(),
+                 learner::CheckpointCounter(*resume, "episodes"),
+                 ac ? fmt::format(", policy version {}", ac->updates()) : std::string());
     resume.reset();  // a replay-sized message
     return OkStatus();
   };
