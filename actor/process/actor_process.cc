@@ -154,12 +154,17 @@ Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
   while (!stop.load()) {
     const int64_t ingested = LearnerIngested(tx, options);
     // Before the first learner status (the launcher starts learners first, so one is
-    // due within ~1 s) an unknown count waits, once and briefly: a fast actor must not
-    // play its whole budget with version 0. Later, a stale status never blocks.
+    // due within ~1 s) count conservatively: the learner ingested at least 0 (or what its
+    // weights version says), so start at once while that bound allows it; beyond it wait,
+    // once and briefly: a fast actor must not play its whole budget with version 0.
+    // Later, a stale status never blocks.
     const bool first = tx.learner_pid == 0 && !waited_first_status;
     if (first && Since(since) < kFirstStatusWaitS) {
+      if (tx.EpisodesInFlight(id, counters.episodes, std::max<int64_t>(0, ingested)) <= allowed) {
+        break;
+      }
       ++counters.inflight_waits;
-      std::this_thread::sleep_for(milliseconds(20));
+      CEMRRL_RETURN_IF_ERROR(TakeWeights(milliseconds(10)));
       tx.PollStatus();
       continue;
     }
@@ -172,7 +177,8 @@ Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
       break;
     }
     ++counters.inflight_waits;
-    CEMRRL_RETURN_IF_ERROR(TakeWeights(milliseconds(20)));
+    // Woken by new weights at once; a status (warm-up: the only news) within ~10 ms.
+    CEMRRL_RETURN_IF_ERROR(TakeWeights(milliseconds(10)));
     tx.PollStatus();
     Periodic(false);
   }

@@ -49,10 +49,16 @@ void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   const AcReport report = learner_.IngestEpisode(episode_);
   ++ingested_;
   // New weights leave the training thread at once (WeightsPublisher's own thread).
-  if (report.updates > 0) publisher_.Offer(learner_.Weights());
+  // Without new weights (warm-up) only our status tells the actors' in-flight gates that
+  // the episode arrived: publish it now, not at the next ~1 Hz tick.
+  if (report.updates > 0) {
+    publisher_.Offer(learner_.Weights());
+  } else {
+    ingested_unannounced_ = true;
+  }
 }
 
-void AcRole::Report(bool force) {
+void AcRole::Report(bool force, bool status_now) {
   const AcCounters& c = learner_.counters();
   idl::StatusMsg s;
   s.steps = static_cast<uint64_t>(c.transitions);
@@ -71,7 +77,7 @@ void AcRole::Report(bool force) {
         ratio, publisher_.published_version(), publisher_.superseded(),
         ingested_ > 0 ? static_cast<double>(lag_sum_) / ingested_ : 0.0, lag_max_,
         validator_.counters().total(), c.update_seconds, take_s_);
-  }, force);
+  }, force, status_now);
 }
 
 void AcRole::StartSession() {
@@ -81,6 +87,7 @@ void AcRole::StartSession() {
 
 Status AcRole::Run(const StopFn& stop) {
   publisher_.Offer(learner_.Weights());  // version 0: actors start from the learner's nets
+  Report(false, true);  // the launcher starts the next process once our first status is in
   const size_t take_max = options_.throughput ? 256 : 1;
   pthread_setname_np(pthread_self(), "actor-critic");  // per-thread CPU in bench / top -H
   while (!stop() && !(options_.episodes > 0 && ingested_ >= options_.episodes)) {
@@ -96,7 +103,8 @@ Status AcRole::Run(const StopFn& stop) {
       dropped_ += static_cast<int64_t>(first);
     }
     for (size_t i = first; i < batch_.size(); ++i) Ingest(batch_[i]);
-    Report(false);
+    Report(false, ingested_unannounced_);
+    ingested_unannounced_ = false;
     if (options_.at_safe_point) options_.at_safe_point(&learner_, nullptr);
   }
   publisher_.Stop();  // the last weights go out before we return

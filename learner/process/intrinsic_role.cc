@@ -57,7 +57,7 @@ Status IntrinsicRole::Score(AssembledEpisode* ep, const StopFn& stop) {
   return st.ok() || stop() ? OkStatus() : st;
 }
 
-void IntrinsicRole::Report(bool force) {
+void IntrinsicRole::Report(bool force, bool status_now) {
   const IntrinsicCounters& c = learner_.counters();
   const AssemblerCounters& a = assembler_.counters();
   idl::StatusMsg s;
@@ -76,12 +76,13 @@ void IntrinsicRole::Report(bool force) {
         received_, received_ / std::max(elapsed, 1e-9), c.steps, c.updates, ratio, c.episodes,
         a.dropped_episodes, backlog_dropped_, validator_.counters().total(), c.score_seconds,
         c.update_seconds, take_s_, write_s_);
-  }, force);
+  }, force, status_now);
 }
 
 Status IntrinsicRole::Run(const StopFn& stop) {
   const bool throughput = options_.throughput;
   const size_t take_max = throughput ? 4096 : kFaithfulTake;
+  Report(false, true);  // the launcher starts the next process once our first status is in
   pthread_setname_np(pthread_self(), "intrinsic");  // per-thread CPU in bench / top -H
   while (!stop() && !(options_.episodes > 0 &&
                        learner_.counters().episodes - episodes_base_ >= options_.episodes)) {

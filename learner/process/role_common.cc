@@ -30,10 +30,16 @@ void RoleReporter::Rebase(uint64_t steps, uint64_t updates) {
 }
 
 void RoleReporter::Tick(const idl::StatusMsg& c, const std::function<std::string(double)>& line,
-                        bool force) {
+                        bool force, bool status_now) {
   const Clock::time_point now = Clock::now();
   const double since_status = std::chrono::duration<double>(now - last_status_).count();
-  if (force || since_status >= options_.status_period_s) {
+  // Every 0.1 s in the first 2 s: the launcher's staggered start and the actors' first
+  // in-flight gates wait for a status, and one written before discovery matched is lost.
+  const bool starting = std::chrono::duration<double>(now - t0_).count() < 2.0;
+  const double status_period =
+      starting ? std::min(0.1, options_.status_period_s) : options_.status_period_s;
+  const bool period = force || since_status >= status_period;
+  if (period) {
     // Rates over the last status period.
     const double dt = std::max(1e-9, since_status);
     steps_rate_ = static_cast<float>((c.steps - steps_at_status_) / dt);
@@ -41,6 +47,8 @@ void RoleReporter::Tick(const idl::StatusMsg& c, const std::function<std::string
     steps_at_status_ = c.steps;
     updates_at_status_ = c.updates;
     last_status_ = now;
+  }
+  if (period || status_now) {
     idl::StatusMsg s = c;
     s.run_id = options_.run_id;
     s.process_id = role_;

@@ -31,8 +31,10 @@ class RoleReporter {
   RoleReporter(idl::Writer<idl::StatusMsg> writer, const LearnerProcessOptions& options,
                std::string role);
   // Publishes / logs when their period elapsed (or force); `line` is called for the log.
+  // status_now: publish the status now too (rates keep their period), e.g. news the
+  // actors' in-flight gates wait for.
   void Tick(const idl::StatusMsg& counters, const std::function<std::string(double)>& line,
-            bool force = false);
+            bool force = false, bool status_now = false);
   // The counters' starting point for the rates (restored totals are not this run's work).
   void Rebase(uint64_t steps, uint64_t updates);
 
@@ -85,7 +87,7 @@ class IntrinsicRole {
   IntrinsicRole(const LearnerProcessOptions& options, idl::Reader<idl::TransitionMsg> reader,
                 idl::Writer<idl::TrajectoryMsg> writer, idl::Writer<idl::StatusMsg> status);
   Status Score(AssembledEpisode* episode, const StopFn& stop);
-  void Report(bool force);
+  void Report(bool force, bool status_now = false);
 
   const LearnerProcessOptions& options_;
   IntrinsicLearner learner_;
@@ -118,7 +120,7 @@ class AcRole {
   AcRole(const LearnerProcessOptions& options, idl::Reader<idl::TrajectoryMsg> reader,
          idl::Writer<idl::PolicyWeightsMsg> weights, idl::Writer<idl::StatusMsg> status);
   void Ingest(const idl::TrajectoryMsg& msg);
-  void Report(bool force);
+  void Report(bool force, bool status_now = false);
 
   const LearnerProcessOptions& options_;
   ActorCriticLearner learner_;
@@ -132,6 +134,7 @@ class AcRole {
   // Version lag at ingestion: our updates minus the version that played the episode.
   int64_t lag_sum_ = 0, lag_max_ = 0;
   double take_s_ = 0;  // seconds blocked in reader Take
+  bool ingested_unannounced_ = false;  // an episode ingested without new weights (warm-up)
 };
 
 }  // namespace cemrrl::learner
