@@ -99,6 +99,54 @@ TEST(DistributedResume, StoppedRunContinuesVersionsAndEpisodes) {
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
+// Split learners: each role checkpoints and resumes its own part; a part is refused by
+// the other role with one line.
+TEST(DistributedResume, SplitLearnersResumeTheirOwnParts) {
+  const fs::path dir = FreshDir("resume_split");
+  const std::string run1 = UniqueRunId("split1"), run2 = UniqueRunId("split2");
+  const fs::path dir1 = dir / "runs" / run1, dir2 = dir / "runs" / run2;
+  std::vector<std::string> args = LaunchArgs(dir, run1, 16, 4);
+  args.insert(args.end(), {"--learners", "split"});
+  {
+    TestProcess launcher(args, dir / "launcher1.log");
+    ASSERT_EQ(launcher.Wait(seconds(45)), 0) << ReadText(dir / "launcher1.log");
+  }
+  const fs::path ck1 = dir1 / "checkpoints";
+  ASSERT_EQ(LatestNumber(ck1, "learner-ac"), 4);
+  ASSERT_EQ(LatestNumber(ck1, "learner-intrinsic"), 4);
+  const long long version1 = SumStatus(ReadKeyValues(dir1 / "summary.txt"), "learner-ac", "policy_version");
+  ASSERT_GT(version1, 0);
+
+  auto refused = [&](const std::string& role, const fs::path& resume, const std::string& why) {
+    TestProcess p({CEMRRL_BIN, "learner", "--config", Smoke(), "--episodes", "0", "--set",
+                   "distributed.domain_id=" + std::to_string(TestDomain(17)), "--role", role,
+                   "--resume", resume.string()},
+                  dir / "refused.log");
+    EXPECT_EQ(p.Wait(seconds(20)), 2) << role;
+    const std::vector<std::string> lines = Lines(ReadText(dir / "refused.log"));
+    ASSERT_EQ(lines.size(), 1u) << ReadText(dir / "refused.log");
+    EXPECT_NE(lines[0].find(why), std::string::npos) << lines[0];
+  };
+  refused("actor-critic", ck1 / "learner-intrinsic-latest.ckpt", "lacks the part of --role actor-critic");
+  refused("both", ck1, "no checkpoint with the intrinsic and actor-critic parts");
+
+  args = LaunchArgs(dir, run2, 18, 8);
+  args.insert(args.end(), {"--learners", "split", "--resume", dir1.string()});
+  TestProcess launcher(args, dir / "launcher2.log");
+  ASSERT_EQ(launcher.Wait(seconds(45)), 0) << ReadText(dir / "launcher2.log");
+  const auto summary2 = ReadKeyValues(dir2 / "summary.txt");
+  EXPECT_EQ(Int(summary2, "episodes"), 4);
+  EXPECT_GE(Int(summary2, "first_policy_version"), version1);
+  EXPECT_GT(Int(summary2, "newest_policy_version"), version1);
+  EXPECT_EQ(LatestNumber(dir2 / "checkpoints", "learner-ac"), 8);
+  EXPECT_EQ(LatestNumber(dir2 / "checkpoints", "learner-intrinsic"), 8);
+  EXPECT_NE(ReadText(dir2 / "logs" / "learner-intrinsic.log").find("learner-intrinsic-latest.ckpt (role intrinsic)"),
+            std::string::npos);
+  EXPECT_NE(ReadText(dir2 / "logs" / "learner-ac.log").find("learner-ac-latest.ckpt (role actor_critic)"),
+            std::string::npos);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
 TEST(DistributedResume, DamagedCheckpointIsRefusedWithOneLine) {
   const fs::path dir = FreshDir("resume_bad");
   // A real checkpoint (the in-process smoke run writes the same format), then cut in half.
