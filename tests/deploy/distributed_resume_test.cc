@@ -221,10 +221,10 @@ TEST(DistributedResume, LearnerRestartedWithoutResumeIsFollowed) {
   // The new learner counts from 0; the actor takes its weights and goes on with them.
   ASSERT_TRUE(WaitUntil([&] {
     const std::vector<long long> v = Versions(run_dir / "metrics.csv");
-    bool lower = false;
+    long long lowest = -1;  // the first version below `before` after the kill
     for (size_t i = at_kill; i < v.size(); ++i) {
-      lower |= v[i] < before;
-      if (lower && v[i] >= 1 && i + 1 < v.size() && v[i + 1] > v[i]) return true;
+      if (lowest < 0 && v[i] < before) lowest = v[i];
+      if (lowest >= 0 && v[i] > lowest) return true;  // and its newer weights after them
     }
     return false;
   }, seconds(30))) << ReadText(dir / "launcher.log") << ReadText(run_dir / "logs" / "actor-0.log");
