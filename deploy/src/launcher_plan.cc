@@ -95,6 +95,12 @@ Result<std::string> ResumeFile(const LaunchOptions& o, bool intrinsic, bool ac,
   if (!path.ok()) return Status(path.status().code(), "--resume: " + path.status().message());
   Result<proto::Checkpoint> ck = idl::ReadCheckpoint(*path);
   if (!ck.ok()) return Status(ck.status().code(), "--resume: " + ck.status().message());
+  const bool lacks_intrinsic = intrinsic && !learner::HasIntrinsicPart(*ck);
+  if (lacks_intrinsic || (ac && !learner::HasActorCriticPart(*ck))) {
+    return FailedPrecondition("--resume '" + *path + "': checkpoint of role '" + ck->role() +
+                              "' lacks the " + (lacks_intrinsic ? "intrinsic" : "actor-critic") +
+                              " learner's part");
+  }
   *out = std::move(ck).value();
   return Absolute(*path);
 }
