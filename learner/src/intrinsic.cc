@@ -188,11 +188,11 @@ double IntrinsicReward::UpdateBeta(const Batch& batch, double lr) {
   return beta_loss;
 }
 
-IntrinsicStats IntrinsicReward::Update(const Batch& batch, double lr) {
+IntrinsicStats IntrinsicReward::Update(const Batch& batch, double lr, bool episode_end) {
   IntrinsicStats s;
   s.rnd_loss = UpdateRnd(batch, lr);
   s.inverse_loss = UpdateInverse(batch, lr);
-  s.beta_loss = UpdateBeta(batch, lr);
+  if (!options_.beta_per_episode || episode_end) s.beta_loss = UpdateBeta(batch, lr);
   s.beta = beta();
   return s;
 }

@@ -64,7 +64,10 @@ bool IntrinsicLearner::Ingest(const StepInfo& info, const Step& step, ScoredEpis
     if (completed_since_start_ >= options_.warmup_episodes && replay_->size() > 0) {
       const auto t1 = std::chrono::steady_clock::now();
       const double lr = options_.fast.LearningRate(info.policy_version);
-      for (int u = 0; u < options_.intrinsic_updates_per_step; ++u) UpdateOnce(lr);
+      const bool episode_end = s.terminated || s.truncated;
+      for (int u = 0; u < options_.intrinsic_updates_per_step; ++u) {
+        UpdateOnce(lr, episode_end && u == 0);
+      }
       counters_.update_seconds += Seconds(t1);
     }
   } else {
@@ -76,12 +79,12 @@ bool IntrinsicLearner::Ingest(const StepInfo& info, const Step& step, ScoredEpis
   return true;
 }
 
-void IntrinsicLearner::UpdateOnce(double lr) {
+void IntrinsicLearner::UpdateOnce(double lr, bool episode_end) {
   const size_t n = slots_.size();
   replay_->SampleTransitions(n, rng_, slots_);
   for (size_t i = 0; i < n; ++i) views_[i] = replay_->record(slots_[i]);
   GatherBatch(layout_, views_, &batch_);
-  counters_.last = reward_->Update(batch_, lr);
+  counters_.last = reward_->Update(batch_, lr, episode_end);
   ++counters_.updates;
 }
 

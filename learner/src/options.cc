@@ -127,6 +127,7 @@ IntrinsicOptions MakeIntrinsic(const RunConfig& c, int joint_dim) {
   o.lambda = c.intrinsic().lambda();
   o.beta_init = c.intrinsic().beta_init();
   o.target_joint_entropy = c.intrinsic().joint_target_entropy();
+  o.beta_per_episode = c.intrinsic().beta_per_episode();
   o.terms.novelty = c.ablation() != RunConfig::EB_PE;
   o.terms.bonus = c.ablation() != RunConfig::NF_PE;
   o.terms.entropy = c.ablation() != RunConfig::NF_EB;

@@ -105,6 +105,19 @@ TEST(IntrinsicReward, BetaMovesTowardTheEntropyTarget) {
   }
 }
 
+TEST(IntrinsicReward, BetaPerEpisodeMovesOnlyAtEpisodeEnds) {
+  IntrinsicOptions o = PaperIntrinsicOptions(8);
+  o.beta_per_episode = true;
+  IntrinsicReward ir(o);
+  Rng rng(3);
+  Batch b = MakeBatch(8, 32, &rng, 4.0f);  // too deterministic: beta would rise
+  const double before = ir.beta();
+  for (int i = 0; i < 20; ++i) ir.Update(b, 1e-2, /*episode_end=*/false);
+  EXPECT_EQ(ir.beta(), before);
+  ir.Update(b, 1e-2, /*episode_end=*/true);
+  EXPECT_GT(ir.beta(), before);
+}
+
 TEST(IntrinsicReward, UpdatesLowerRndAndInverseLosses) {
   for (const IntrinsicOptions& o : {PaperIntrinsicOptions(10), ReferenceIntrinsicOptions(10)}) {
     IntrinsicReward ir(o);

@@ -39,6 +39,9 @@ struct IntrinsicOptions {
   double lambda = 0.1;           // episodic matrix regulariser
   double beta_init = 0.01;
   double target_joint_entropy = -6.0;
+  // SPEC §5 updates beta with every fast step; true: only at an episode's last step (one
+  // Adam step per episode, the policy's own timescale; see config.proto beta_per_episode).
+  bool beta_per_episode = false;
   IntrinsicTermsOn terms;
   uint64_t seed = 1;
 };
@@ -91,7 +94,8 @@ class IntrinsicReward {
   IntrinsicTerms Score(std::span<const float> joint, std::span<const float> next_joint,
                        double joint_log_prob);
   // One fast-timescale update of f^, h and g, and beta, on a batch, learning rate lr.
-  IntrinsicStats Update(const Batch& batch, double lr);
+  // episode_end: the step that triggers it ends an episode (beta_per_episode uses it).
+  IntrinsicStats Update(const Batch& batch, double lr, bool episode_end = false);
 
   double beta() const;
   const IntrinsicOptions& options() const { return options_; }

@@ -61,7 +61,7 @@ class IntrinsicLearner {
   void set_warmup_progress(int64_t episodes) { completed_since_start_ = episodes; }
 
  private:
-  void UpdateOnce(double lr);
+  void UpdateOnce(double lr, bool episode_end);
   void Finish(ScoredEpisode* out);
 
   TrainOptions options_;
