@@ -162,7 +162,7 @@ TEST(DistributedResume, DamagedCheckpointIsRefusedWithOneLine) {
                                     "--set", "distributed.domain_id=" + std::to_string(TestDomain(13)),
                                     "--role", role, "--resume", resume.string()};
   };
-  for (const std::string& role : {"both", "intrinsic", "actor-critic"}) {
+  for (const char* role : {"both", "intrinsic", "actor-critic"}) {
     for (const fs::path& arg : {cut, cut.parent_path()}) {  // the file, or its folder
       TestProcess p(learner(role, arg), dir / "learner.log");
       EXPECT_EQ(p.Wait(seconds(20)), 2) << role;
