@@ -59,15 +59,7 @@ TEST(InprocCheckpoint, RestoreReproducesTheWholeStateAfterLearning) {
     // The next episode is played with the restored weights, RNG streams and replays: the
     // same trajectory, r_int and updates (inproc_resume_test checks losses over episodes).
     const EpisodeReport ra = Play(*a, 1).at(0), rb = Play(*b, 1).at(0);
-    EXPECT_EQ(ra.episode, rb.episode);
-    EXPECT_EQ(ra.steps, rb.steps);
-    EXPECT_EQ(ra.outcome, rb.outcome);
-    EXPECT_EQ(ra.policy_version, rb.policy_version);
-    for (int r = 0; r < kRobots; ++r) EXPECT_EQ(ra.ext_return[r], rb.ext_return[r]);
-    EXPECT_EQ(ra.afe, rb.afe);
-    EXPECT_EQ(ra.mean_r_int, rb.mean_r_int);
-    EXPECT_EQ(ra.ac_updates, rb.ac_updates);
-    EXPECT_EQ(ra.intrinsic_updates, rb.intrinsic_updates);
+    ExpectSameEpisode(ra, rb);
   }
 }
 

@@ -30,33 +30,6 @@ std::unique_ptr<InProcessTrainer> Make(const proto::RunConfig& config) {
 }
 
 
-// Every learned or played figure of an episode (timings excluded), exactly.
-void ExpectSameEpisode(const EpisodeReport& a, const EpisodeReport& b) {
-  SCOPED_TRACE("episode " + std::to_string(a.episode));
-  EXPECT_EQ(a.episode, b.episode);
-  EXPECT_EQ(a.steps, b.steps);
-  EXPECT_EQ(a.outcome, b.outcome);
-  for (int r = 0; r < kRobots; ++r) EXPECT_EQ(a.ext_return[r], b.ext_return[r]);
-  EXPECT_EQ(a.mean_r_int, b.mean_r_int);
-  EXPECT_EQ(a.policy_version, b.policy_version);
-  EXPECT_EQ(a.ac_updates, b.ac_updates);
-  EXPECT_EQ(a.intrinsic_updates, b.intrinsic_updates);
-  EXPECT_EQ(a.ac.updates, b.ac.updates);
-  EXPECT_EQ(a.ac.lr, b.ac.lr);
-  for (int r = 0; r < kRobots; ++r) {
-    EXPECT_EQ(a.ac.last[r].critic_loss, b.ac.last[r].critic_loss);
-    EXPECT_EQ(a.ac.last[r].actor_loss, b.ac.last[r].actor_loss);
-    EXPECT_EQ(a.ac.last[r].alpha_loss, b.ac.last[r].alpha_loss);
-    EXPECT_EQ(a.ac.last[r].mean_q, b.ac.last[r].mean_q);
-    EXPECT_EQ(a.alpha[r], b.alpha[r]);
-  }
-  EXPECT_EQ(a.intrinsic.rnd_loss, b.intrinsic.rnd_loss);
-  EXPECT_EQ(a.intrinsic.inverse_loss, b.intrinsic.inverse_loss);
-  EXPECT_EQ(a.intrinsic.beta_loss, b.intrinsic.beta_loss);
-  EXPECT_EQ(a.beta, b.beta);
-  EXPECT_EQ(a.fast_lr, b.fast_lr);
-}
-
 TEST(InprocResume, CheckpointAfterUpdatesContinuesBitForBit) {
   for (const char* algorithm : {"CEMRRL", "MR_SAC"}) {
     SCOPED_TRACE(algorithm);
