@@ -133,6 +133,7 @@ bool RolloutActor::StepEnv(int env, nn::Step* step, nn::StepInfo* info, EpisodeS
   for (int r = 0; r < nn::kRobots; ++r) step->reward[r] = static_cast<float>(res.rewards[r]);
   step->r_int = 0.0f;
   step->terminated = res.terminated;
+  step->success = res.outcome == sim::Outcome::kSuccess;
   step->truncated = res.truncated;
   Observe(env, &step->next_obs, &step->next_joint);
 

@@ -44,6 +44,7 @@ Batch RandomBatch(const SacOptions& o, int b, uint64_t seed) {
   fill(&batch.reward, kRobots, b, -1, 1);
   batch.r_int = nn::RowVector<float>::Zero(b);
   batch.terminated = nn::RowVector<float>::Zero(b);
+  batch.success = nn::RowVector<float>::Zero(b);
   batch.truncated = nn::RowVector<float>::Zero(b);
   for (int j = 0; j < b; j += 50) batch.terminated(j) = 1;
   return batch;

@@ -20,6 +20,7 @@ RecordLayout::RecordLayout(const Dims& d) : dims(d) {
   reward = take(kRobots);
   r_int = take(1);
   terminated = take(1);
+  success = take(1);
   truncated = take(1);
   next_obs = take(kRobots * d.obs_dim);
   next_joint = take(d.joint_dim);
@@ -49,6 +50,7 @@ void PackStep(const RecordLayout& l, const Step& s, std::span<float> out) {
   Put(out, l.reward, s.reward);
   out[l.r_int] = s.r_int;
   out[l.terminated] = s.terminated ? 1.0f : 0.0f;
+  out[l.success] = s.success ? 1.0f : 0.0f;
   out[l.truncated] = s.truncated ? 1.0f : 0.0f;
   Put(out, l.next_obs, s.next_obs);
   Put(out, l.next_joint, s.next_joint);
@@ -64,6 +66,7 @@ void UnpackStep(const RecordLayout& l, std::span<const float> in, Step* s) {
   std::copy_n(in.begin() + l.reward, kRobots, s->reward.begin());
   s->r_int = in[l.r_int];
   s->terminated = in[l.terminated] != 0.0f;
+  s->success = in[l.success] != 0.0f;
   s->truncated = in[l.truncated] != 0.0f;
   Get(in, l.next_obs, obs_n, &s->next_obs);
   Get(in, l.next_joint, l.dims.joint_dim, &s->next_joint);
@@ -84,6 +87,7 @@ void GatherBatch(const RecordLayout& l, std::span<const std::span<const float>> 
   b->reward.resize(kRobots, n);
   b->r_int.resize(1, n);
   b->terminated.resize(1, n);
+  b->success.resize(1, n);
   b->truncated.resize(1, n);
   for (int c = 0; c < n; ++c) {
     const float* rec = records[c].data();
@@ -98,6 +102,7 @@ void GatherBatch(const RecordLayout& l, std::span<const std::span<const float>> 
     std::copy_n(rec + l.reward, kRobots, b->reward.col(c).data());
     b->r_int(0, c) = rec[l.r_int];
     b->terminated(0, c) = rec[l.terminated];
+    b->success(0, c) = rec[l.success];
     b->truncated(0, c) = rec[l.truncated];
   }
 }

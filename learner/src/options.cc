@@ -153,6 +153,7 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
   // CEMRRL puts c_s = -beta log pi into r_int; NF-EB drops c_s, so SAC's alpha returns.
   o.entropy_in_reward = IsCemrrlFamily(c.algorithm()) && c.ablation() != RunConfig::NF_EB;
   o.intrinsic_coef = c.sac().critic_intrinsic_coef();
+  o.followers_bootstrap_at_goal = c.sac().followers_bootstrap_at_goal();
   o.seed = StreamSeed(c.seed(), kSeedSac);
   return o;
 }

@@ -28,6 +28,7 @@ void FillSacInputs(const Batch& batch, SacInputs<float>* in) {
   in->reward = batch.reward;
   in->r_int = batch.r_int;
   in->terminated = batch.terminated;  // truncated is deliberately not used: timeouts bootstrap
+  in->success = batch.success;
 }
 
 std::array<SacStats, kRobots> MultiRobotSac::Update(const Batch& batch, double lr,

@@ -87,6 +87,9 @@ TEST(RolloutActor, StepRecordsAreConsistent) {
       } else {
         EXPECT_TRUE(s.terminated || s.truncated);
       }
+      const bool success_end =
+          t + 1 == e.steps.size() && e.stats.metrics.outcome == sim::Outcome::kSuccess;
+      EXPECT_EQ(s.success, success_end) << "t=" << t;
       ret0 += s.reward[0];
     }
     EXPECT_NEAR(ret0, e.stats.metrics.ext_return[0], 1e-4);

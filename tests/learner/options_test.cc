@@ -61,6 +61,7 @@ TEST(Options, PaperConfigMapsToSpecNumbers) {
   EXPECT_EQ(o.ac_batch, 256);
   EXPECT_TRUE(o.ac_trajectory_uniform);
   EXPECT_FALSE(o.timeouts_terminal);
+  EXPECT_FALSE(o.sac.followers_bootstrap_at_goal);  // SPEC: every success is terminal
   EXPECT_EQ(o.ac_replay_capacity, 200000);
   EXPECT_EQ(o.intrinsic_updates_per_step, 1);
   EXPECT_EQ(o.intrinsic_batch, 256);

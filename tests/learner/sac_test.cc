@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <functional>
+#include <tuple>
 
 #include "cemrrl/nn/policy.h"
 
@@ -55,6 +56,8 @@ SacInputs<double> MakeInputs(const SacOptions& o, int b, uint64_t seed) {
   in.r_int = Random(&rng, 1, b, 0, 1);
   in.terminated = RowD::Zero(b);
   for (int j = 0; j < b; j += 2) in.terminated(j) = 1.0;
+  in.success = RowD::Zero(b);
+  for (int j = 0; j < b; j += 4) in.success(j) = 1.0;  // every other terminal is a success
   in.next_action = Random(&rng, kJointAction, b, -0.9, 0.9);
   in.next_log_prob = Random(&rng, kRobots, b, -3, 1);
   return in;
@@ -171,6 +174,33 @@ TEST(SacCriticLoss, TruncatedIsNotTerminal) {
   }
 }
 
+// followers_bootstrap_at_goal: a follower's target bootstraps at the leader's success as if
+// the step were not terminal; at a collision it stays terminal; the leader's never changes.
+TEST(SacCriticLoss, FollowersBootstrapThroughTheLeadersSuccessOnly) {
+  const SacOptions plain = TinyOptions();
+  SacOptions goal = plain;
+  goal.followers_bootstrap_at_goal = true;
+  auto agents = MakeAgents(plain, 9);
+  const SacInputs<double> in = MakeInputs(plain, 8, 10);
+  SacInputs<double> open = in;
+  open.terminated.setZero();
+  for (int i = 0; i < kRobots; ++i) {
+    SacScratch<double> s_plain, s_goal, s_open;
+    double q = 0;
+    CriticLoss<double>(plain, i, in, &agents[i], &s_plain, &q);
+    CriticLoss<double>(goal, i, in, &agents[i], &s_goal, &q);
+    CriticLoss<double>(plain, i, open, &agents[i], &s_open, &q);
+    for (int j = 0; j < 8; ++j) {
+      const bool bootstraps = i > 0 && in.success(j) != 0.0;
+      const double want = bootstraps ? s_open.target_q(j) : s_plain.target_q(j);
+      EXPECT_NEAR(s_goal.target_q(j), want, 1e-12) << "robot " << i << " sample " << j;
+      if (in.terminated(j) != 0.0) {  // the two cases differ there, so the test can fail
+        EXPECT_GT(std::abs(s_open.target_q(j) - s_plain.target_q(j)), 1e-6);
+      }
+    }
+  }
+}
+
 void CheckCriticGradient(bool attention) {
   const SacOptions o = TinyOptions(attention);
   auto agents = MakeAgents(o, 7);
@@ -215,7 +245,9 @@ void CheckActorLoss(bool attention) {
     want += (coef * cache.dist.log_prob(j) - std::min(q[0], q[1])) / 5;
     want_lp += cache.dist.log_prob(j) / 5;
   }
-  if (!attention) EXPECT_NEAR(loss, want, 1e-12);  // ManualQ is the MLP critic only
+  if (!attention) {
+    EXPECT_NEAR(loss, want, 1e-12);  // ManualQ is the MLP critic only
+  }
   EXPECT_NEAR(mean_lp, want_lp, 1e-12);
 
   const Eigen::VectorXd analytic = a.actor_params.grads();
@@ -266,8 +298,53 @@ Batch MakeBatch(const SacOptions& o, int b, uint64_t seed) {
   batch.reward = in.reward.cast<float>();
   batch.r_int = in.r_int.cast<float>();
   batch.terminated = in.terminated.cast<float>();
+  batch.success = in.success.cast<float>();
   batch.truncated = (1.0 - in.terminated.array()).matrix().cast<float>();
   return batch;
+}
+
+// A replay record keeps every field of a step, the episode-end flags included, and a
+// gathered batch puts them in the rows the losses read.
+TEST(Batch, RecordRoundTripAndGatherKeepTheEndFlags) {
+  const RecordLayout l(Dims{.obs_dim = 3, .joint_dim = 2});
+  Step s;
+  s.obs = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  s.next_obs = {9, 8, 7, 6, 5, 4, 3, 2, 1};
+  s.joint = {0.5f, -0.5f};
+  s.next_joint = {1.5f, -1.5f};
+  s.action = {0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f};
+  s.log_prob = {-1, -2, -3};
+  s.reward = {4, 5, 6};
+  s.r_int = 0.25f;
+  for (const auto& [terminated, success, truncated] :
+       {std::tuple{true, true, false}, std::tuple{true, false, false},
+        std::tuple{false, false, true}}) {
+    s.terminated = terminated;
+    s.success = success;
+    s.truncated = truncated;
+    std::vector<float> rec(static_cast<size_t>(l.size));
+    PackStep(l, s, rec);
+    Step back;
+    UnpackStep(l, rec, &back);
+    EXPECT_EQ(back.obs, s.obs);
+    EXPECT_EQ(back.next_obs, s.next_obs);
+    EXPECT_EQ(back.joint, s.joint);
+    EXPECT_EQ(back.next_joint, s.next_joint);
+    EXPECT_EQ(back.action, s.action);
+    EXPECT_EQ(back.log_prob, s.log_prob);
+    EXPECT_EQ(back.reward, s.reward);
+    EXPECT_EQ(back.r_int, s.r_int);
+    EXPECT_EQ(back.terminated, terminated);
+    EXPECT_EQ(back.success, success);
+    EXPECT_EQ(back.truncated, truncated);
+    const std::span<const float> view(rec);
+    Batch b;
+    GatherBatch(l, std::span<const std::span<const float>>(&view, 1), &b);
+    EXPECT_EQ(b.terminated(0, 0), terminated ? 1.0f : 0.0f);
+    EXPECT_EQ(b.success(0, 0), success ? 1.0f : 0.0f);
+    EXPECT_EQ(b.truncated(0, 0), truncated ? 1.0f : 0.0f);
+    EXPECT_EQ(b.reward(2, 0), 6.0f);
+  }
 }
 
 TEST(MultiRobotSac, PolyakTargetUpdate) {

@@ -19,6 +19,13 @@ void CopyToArray(const std::vector<float>& v, std::array<float, N>* out) {
   std::copy(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n), out->begin());
 }
 
+// A last step's outcome from its flags (precedence collision > success > timeout).
+Outcome OutcomeOf(const nn::Step& s) {
+  if (s.success) return Outcome::kSuccess;
+  if (s.terminated) return Outcome::kCollision;
+  return s.truncated ? Outcome::kTimeout : Outcome::kRunning;
+}
+
 void ToStepMsg(const nn::StepInfo& info, const nn::Step& step, Outcome outcome, StepMsg* m) {
   m->t = static_cast<uint32_t>(info.t);
   m->policy_version = static_cast<uint64_t>(info.policy_version);
@@ -69,6 +76,7 @@ void FromStepMsg(const StepMsg& m, nn::Step* out) {
   CopyToArray(m.reward_ext, &out->reward);
   out->r_int = 0.0f;
   out->terminated = m.terminated;
+  out->success = m.terminated && m.outcome == Outcome::kSuccess;
   out->truncated = m.truncated;
   if (!m.next_obs.empty()) out->next_obs.assign(m.next_obs.begin(), m.next_obs.end());
 }
@@ -95,7 +103,7 @@ void ToTrajectoryMsg(const std::string& run_id, const nn::StepInfo& first,
     // Every step keeps the version that chose its action; ScoredEpisode::first only has
     // step 0's, so later steps carry it too (a swap happens only at episode starts).
     info.t = static_cast<int>(i);
-    ToStepMsg(info, steps[i], Outcome::kRunning, &out->steps[i]);
+    ToStepMsg(info, steps[i], OutcomeOf(steps[i]), &out->steps[i]);
     out->r_int[i] = steps[i].r_int;
   }
 }

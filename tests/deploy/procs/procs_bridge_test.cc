@@ -76,6 +76,32 @@ TEST(Bridge, TrajectoryRoundTripIsExact) {
     EXPECT_EQ(back[t].reward, steps[t].reward);
     EXPECT_EQ(back[t].r_int, steps[t].r_int);
     EXPECT_EQ(back[t].terminated, steps[t].terminated);
+    EXPECT_EQ(back[t].success, steps[t].success);
+  }
+}
+
+// The leader's success survives both topics (the AC learner's followers bootstrap there).
+TEST(Bridge, SuccessSurvivesTransitionAndTrajectory) {
+  for (const bool success : {false, true}) {
+    std::vector<nn::Step> steps = MakeEpisode(3);
+    steps.back().success = success;
+    TransitionMsg t;
+    ToTransitionMsg("run", nn::StepInfo{0, 0, 1, 2, 0}, steps.back(),
+                    success ? Outcome::kSuccess : Outcome::kCollision, &t);
+    nn::Step one;
+    FromStepMsg(t.step, &one);
+    EXPECT_EQ(one.success, success);
+    EXPECT_TRUE(one.terminated);
+
+    TrajectoryMsg m;
+    ToTrajectoryMsg("run", nn::StepInfo{0, 0, 1, 0, 0}, steps, 0.01, 1, &m);
+    EXPECT_EQ(m.steps.back().outcome, success ? Outcome::kSuccess : Outcome::kCollision);
+    EXPECT_EQ(m.steps.front().outcome, Outcome::kRunning);
+    nn::StepInfo first;
+    std::vector<nn::Step> back;
+    ASSERT_TRUE(FromTrajectoryMsg(m, &first, &back).ok());
+    EXPECT_EQ(back.back().success, success);
+    EXPECT_FALSE(back.front().success);
   }
 }
 

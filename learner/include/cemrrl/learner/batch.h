@@ -32,7 +32,7 @@ struct RecordLayout {
   explicit RecordLayout(const Dims& d);
   Dims dims;
   int obs = 0, joint = 0, action = 0, log_prob = 0, reward = 0, r_int = 0, terminated = 0,
-      truncated = 0, next_obs = 0, next_joint = 0;
+      success = 0, truncated = 0, next_obs = 0, next_joint = 0;
   int size = 0;  // floats per record
 };
 
@@ -49,7 +49,7 @@ struct Batch {
   nn::Matrix<float> action;                         // [6, B]
   nn::Matrix<float> log_prob;                       // [3, B] behaviour log-probs
   nn::Matrix<float> reward;                         // [3, B] extrinsic
-  nn::RowVector<float> r_int, terminated, truncated;  // [1, B]
+  nn::RowVector<float> r_int, terminated, success, truncated;  // [1, B]
   int size() const { return static_cast<int>(joint.cols()); }
 };
 

@@ -19,6 +19,8 @@ struct SacInputs {
   nn::Matrix<T> action;                // [6, B] stored joint action
   nn::Matrix<T> reward;                // [3, B] extrinsic, per robot
   nn::RowVector<T> r_int, terminated;  // [1, B]; terminated only (timeouts bootstrap)
+  nn::RowVector<T> success;            // [1, B] terminated at the leader's goal; read only
+                                       // when followers_bootstrap_at_goal
   nn::Matrix<T> next_action;           // [6, B] a' ~ pi(.|o') from ALL current actors
   nn::Matrix<T> next_log_prob;         // [3, B] log pi^k(a'^k | o'^k)
   int size() const { return static_cast<int>(action.cols()); }
@@ -42,7 +44,9 @@ void SampleNextActions(const std::array<SacAgent<T>, kRobots>& agents, Rng* rng,
 
 // Twin-Q loss of robot i against
 //   y = s (r_ext^i + c r_int) + (1 - terminated) gamma_step (min Q'^i(o', a') - alpha_i log pi^i(a'^i|o'^i))
-// with the -alpha log pi term dropped when entropy_in_reward. Leaves y in s->target_q and
+// with the -alpha log pi term dropped when entropy_in_reward; with
+// followers_bootstrap_at_goal a follower (i > 0) bootstraps through the leader's success,
+// (1 - terminated + success). Leaves y in s->target_q and
 // E[min Q(o, a)] in *mean_q.
 template <typename T>
 T CriticLoss(const SacOptions& o, int i, const SacInputs<T>& in, SacAgent<T>* agent,

@@ -27,6 +27,11 @@ struct SacOptions {
   // target has no -alpha log pi term, the actor loss uses beta, and alpha is not learned.
   // false: MR-SAC and the NF-EB ablation (SAC's own temperature).
   bool entropy_in_reward = false;
+  // Ours (SPEC: false). true: for a follower the episode's end at the leader's goal is a
+  // truncation, not a terminal state: its formation task goes on, so its critic bootstraps
+  // there (the leader's does not). Without it a follower paid per formed step loses that
+  // stream when the leader succeeds, and learns to hold the leader back (timeouts).
+  bool followers_bootstrap_at_goal = false;
   double intrinsic_coef = 1.0;             // c in r_ext + c r_int: 1 (paper) / 0.1 (reference)
   uint64_t seed = 0;                       // network init and policy noise
   nn::AdamConfig adam;                     // PyTorch defaults

@@ -24,6 +24,7 @@ struct Step {
   std::array<float, kRobots> reward{};  // extrinsic, per robot
   float r_int = 0.0f;             // filled by the intrinsic learner (0 for MR-SAC)
   bool terminated = false;        // collision or success: no bootstrap
+  bool success = false;           // terminated because the leader reached its goal
   bool truncated = false;         // time limit (or numerical trouble)
   std::vector<float> next_obs;    // kRobots * obs_dim
   std::vector<float> next_joint;  // joint_dim
