@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@
 #include "launcher.h"
 #include "launcher_flags.h"
 #include "train_metrics.h"
+#include "train_validation.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -102,8 +104,9 @@ void PruneCheckpoints(const std::string& dir, int keep) {
   for (size_t i = 0; i + keep < found.size(); ++i) std::filesystem::remove(found[i].second, ec);
 }
 
-Status SaveCheckpoint(learner::InProcessTrainer& t, const proto::RunConfig& c,
-                      const std::string& dir, int keep) {
+// Returns the numbered file written.
+Result<std::string> SaveCheckpoint(learner::InProcessTrainer& t, const proto::RunConfig& c,
+                                   const std::string& dir, int keep) {
   const proto::Checkpoint ck = learner::CaptureCheckpoint(learner::ViewsOf(t), c);
   const std::string numbered =
       dir + "/ckpt-" + std::to_string(t.counters().episodes) + ".ckpt";
@@ -118,13 +121,19 @@ Status SaveCheckpoint(learner::InProcessTrainer& t, const proto::RunConfig& c,
   if (ec) CEMRRL_RETURN_IF_ERROR(idl::WriteCheckpointAtomic(latest, ck));
   if (keep > 0) PruneCheckpoints(dir, keep);
   spdlog::info("checkpoint {} (episode {})", numbered, t.counters().episodes);
-  return OkStatus();
+  return numbered;
 }
 
 // Runs until `total` episodes are done or a stop signal, checkpointing between chunks.
 Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_t total,
-                 int64_t every, int keep, const RunPaths& paths) {
+                 int64_t every, int keep, const RunPaths& paths,
+                 std::optional<CheckpointValidator>& validator) {
   CEMRRL_ASSIGN_OR_RETURN(std::unique_ptr<MetricsCsv> csv, MetricsCsv::Open(paths.metrics));
+  auto checkpoint = [&]() -> Status {
+    CEMRRL_ASSIGN_OR_RETURN(std::string file,
+                            SaveCheckpoint(t, c, paths.checkpoint_dir, keep));
+    return validator ? validator->Validate(t, file) : OkStatus();
+  };
   TrainWindow window;
   ProgressLine progress;
   const int64_t start = t.counters().episodes;
@@ -139,12 +148,12 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
     const int64_t chunk = every > 0 ? every - done % every : total - done;
     t.Run(std::min(chunk, total - done), on_episode);
     if (every > 0 && t.counters().episodes % every == 0 && t.counters().episodes < total) {
-      CEMRRL_RETURN_IF_ERROR(SaveCheckpoint(t, c, paths.checkpoint_dir, keep));
+      CEMRRL_RETURN_IF_ERROR(checkpoint());
     }
   }
   progress.Finish();
   if (t.stop_requested()) spdlog::info("stop requested: final checkpoint");
-  return SaveCheckpoint(t, c, paths.checkpoint_dir, keep);
+  return checkpoint();
 }
 
 // Without --inproc: the launcher (learners + actor processes over DDS), same config flags.
@@ -180,13 +189,23 @@ int Run(const TrainFlags& f) {
       learner::InProcessTrainer::Create(*config);
   if (!trainer.ok()) return ReportError("train", trainer.status());
   learner::InProcessTrainer& t = **trainer;
+  const RunPaths paths = PathsFor(f, *config);
+  // Before restoring (up to ~1 GB): a damaged validation.csv is refused in one line.
+  std::optional<CheckpointValidator> validator;
+  if (config->train().validation_episodes() > 0) {
+    Result<CheckpointValidator> v = CheckpointValidator::Open(
+        (std::filesystem::path(paths.metrics).parent_path() / "validation.csv").string(),
+        paths.checkpoint_dir + "/best.ckpt", config->train().validation_episodes(),
+        config->train().validation_seed());
+    if (!v.ok()) return ReportError("train", v.status());
+    validator.emplace(std::move(v).value());
+  }
   if (resume) {
     Status s = learner::RestoreCheckpoint(*resume, learner::ViewsOf(t));
     if (s.ok()) s = t.AfterRestore();
     if (!s.ok()) return ReportError("train", InvalidArgument("--resume '" + f.resume + "': " + s.message()));
     spdlog::info("resumed {} at episode {}", f.resume, t.counters().episodes);
   }
-  const RunPaths paths = PathsFor(f, *config);
   if (Status s = EnsureWritableDir(paths.checkpoint_dir); !s.ok()) return ReportError("train", s);
   const int64_t total = f.episodes >= 0 ? f.episodes : config->train().episodes();
   const int64_t every =
@@ -194,7 +213,7 @@ int Run(const TrainFlags& f) {
   g_trainer.store(&t);
   std::signal(SIGINT, OnTrainStopSignal);
   std::signal(SIGTERM, OnTrainStopSignal);
-  const Status s = TrainLoop(t, *config, total, every, f.keep, paths);
+  const Status s = TrainLoop(t, *config, total, every, f.keep, paths, validator);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   g_trainer.store(nullptr);

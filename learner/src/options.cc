@@ -6,6 +6,7 @@
 
 #include "cemrrl/learner/sac_nets.h"
 #include "cemrrl/nn/squashed_gaussian.h"
+#include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/observation.h"
 #include "cemrrl/sim/scenario.h"
 
@@ -63,6 +64,18 @@ Status ValidateRanges(const RunConfig& c) {
   if (c.intrinsic().updates_per_step() < 0) {
     return FieldError("intrinsic.updates_per_step", "must be >= 0",
                       Str(c.intrinsic().updates_per_step()));
+  }
+  if (c.train().validation_episodes() < 0) {
+    return FieldError("train.validation_episodes", "must be >= 0",
+                      Str(c.train().validation_episodes()));
+  }
+  if (c.train().validation_episodes() > 0 &&
+      c.train().validation_seed() < sim::kEvalSeedBase + sim::kEvalSeedsPerScenario * 1000 &&
+      c.train().validation_seed() + static_cast<uint64_t>(c.train().validation_episodes()) >
+          sim::kEvalSeedBase) {
+    return FieldError("train.validation_seed",
+                      "must keep validation seeds off the test seeds [1e9, 2e9)",
+                      std::to_string(c.train().validation_seed()));
   }
   if (c.train().warmup_episodes() < 0) {
     return FieldError("train.warmup_episodes", "must be >= 0", Str(c.train().warmup_episodes()));

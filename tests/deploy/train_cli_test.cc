@@ -137,6 +137,70 @@ TEST(TrainCli, SigintWritesAFinalCheckpointAndExitsZero) {
   fs::remove_all(dir);
 }
 
+// train.validation_episodes: one row per checkpoint, the same numbers `cemrrl eval` gives
+// on the same seeds, best.ckpt is the first checkpoint with the highest validation success,
+// and a resumed run only replaces it with a better one.
+TEST(TrainCli, ValidationRowsMatchEvalAndBestCheckpointIsKept) {
+  const fs::path dir = TempDir("train_val");
+  const fs::path run = dir / "run";
+  const std::string args = "train --inproc --config " + kSmoke +
+                           " --checkpoint-every 2 --set train.validation_episodes=30 --out " +
+                           run.string();
+  RunResult t = Cemrrl(args + " --episodes 6", dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  std::vector<std::string> rows = Lines(ReadFile(run / "validation.csv"));
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[0], "episode,humans,episodes,success,collision,timeout,nav_time,afe");
+  int best_episode = -1;
+  double best = -1;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const std::vector<std::string> cells = Split(rows[i]);
+    ASSERT_EQ(cells.size(), 8u) << rows[i];
+    EXPECT_EQ(cells[0], std::to_string(2 * i));
+    EXPECT_EQ(cells[1], "1");
+    EXPECT_EQ(cells[2], "30");
+    const double success = std::stod(cells[3]);
+    EXPECT_NEAR(success + std::stod(cells[4]) + std::stod(cells[5]), 100.0, 0.02) << rows[i];
+    if (success > best) best = success, best_episode = static_cast<int>(2 * i);
+    // eval's scenario h starts at seed + h * 1e6: the validation seeds are 2e9 + k.
+    const fs::path ckpt = run / "checkpoints" / ("ckpt-" + cells[0] + ".ckpt");
+    const RunResult e = Cemrrl("eval --checkpoint " + ckpt.string() +
+                                   " --humans 1 --episodes 30 --seed 1999000000 --out " +
+                                   (dir / ("eval" + cells[0])).string(), dir);
+    ASSERT_EQ(e.exit_code, 0) << e.err;
+    const std::vector<std::string> eval_rows = Lines(ReadFile(dir / ("eval" + cells[0]) / "eval.csv"));
+    ASSERT_EQ(eval_rows.size(), 2u);
+    const std::vector<std::string> ev = Split(eval_rows[1]);
+    // method,humans,episodes,success,success_ci95,collision,collision_ci95,timeout,...
+    ASSERT_GE(ev.size(), 8u) << eval_rows[1];
+    EXPECT_NEAR(std::stod(ev[3]), success, 0.01) << "episode " << cells[0];
+    EXPECT_NEAR(std::stod(ev[5]), std::stod(cells[4]), 0.01) << "episode " << cells[0];
+  }
+  const fs::path best_ckpt = run / "checkpoints" / "best.ckpt";
+  ASSERT_TRUE(fs::exists(best_ckpt));
+  EXPECT_EQ(ReadFile(best_ckpt),
+            ReadFile(run / "checkpoints" / ("ckpt-" + std::to_string(best_episode) + ".ckpt")));
+
+  // A resumed run whose validation.csv already holds 100% never replaces best.ckpt.
+  std::ofstream(run / "validation.csv", std::ios::app) << "6,1,30,100.00,0.00,0.00,1,0.1\n";
+  const std::string before = ReadFile(best_ckpt);
+  t = Cemrrl(args + " --episodes 10 --resume " + (run / "checkpoints" / "latest.ckpt").string(),
+             dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  EXPECT_EQ(Lines(ReadFile(run / "validation.csv")).size(), 7u);  // + the 100% row + 8, 10
+  EXPECT_EQ(ReadFile(best_ckpt), before);
+
+  // A damaged validation.csv: one line naming the file and the line, exit 2.
+  std::ofstream(run / "validation.csv", std::ios::app) << "12,1,30,lots\n";
+  t = Cemrrl(args + " --episodes 12 --resume " + (run / "checkpoints" / "latest.ckpt").string(),
+             dir);
+  EXPECT_EQ(t.exit_code, 2);
+  EXPECT_NE(t.err.find((run / "validation.csv").string() + "' line 8"), std::string::npos)
+      << t.err;
+  EXPECT_EQ(Lines(t.err).size(), 1u) << t.err;
+  fs::remove_all(dir);
+}
+
 TEST(TrainCli, BadInputsExitTwoWithOneLineNamingTheProblem) {
   const fs::path dir = TempDir("train_bad");
   const fs::path bad = dir / "bad.pbtxt";
