@@ -20,10 +20,10 @@ double LeaderReward(const WorldModel& model, double d_min, bool reached, double 
                     double dist_after) {
   const RewardParams& r = model.rewards;
   if (d_min < 0.0) return r.collision;
-  if (d_min < r.discomfort_dist) return Discomfort(r, d_min);
+  if (d_min < r.discomfort_dist) return Discomfort(r, d_min) + r.leader_step;
   if (reached) return r.success;
   // Reference: progress shaping 2·(‖p_t − ḡ‖ − ‖p_{t+1} − ḡ‖); paper: progress_scale 0.
-  return r.progress_scale * (dist_before - dist_after);
+  return r.progress_scale * (dist_before - dist_after) + r.leader_step;
 }
 
 double FollowerReward(const WorldModel& model, double d_min, double e, double e_before,

@@ -180,6 +180,7 @@ const std::map<std::string, Setter>& ParamTable() {
         DoubleAt([](WorldModel& m) { return &m.rewards.formation_offset; });
     t["reward_formation_progress"] =
         DoubleAt([](WorldModel& m) { return &m.rewards.formation_progress; });
+    t["reward_leader_step"] = DoubleAt([](WorldModel& m) { return &m.rewards.leader_step; });
     t["k_nearest"] = Int(&WorldModel::k_nearest);
     return t;
   }();

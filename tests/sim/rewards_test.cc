@@ -86,6 +86,23 @@ TEST(RewardsTest, FollowerOffsetAndFormationProgressApplyWithoutCollision) {
   EXPECT_DOUBLE_EQ(FollowerReward(m, -0.1, 0.1, 1.5, 0.1), -50.0);
 }
 
+TEST(RewardsTest, LeaderStepCostOnEveryStepButCollisionAndGoal) {
+  WorldModel m = ProfilePreset(Profile::kPaper);
+  m.rewards.leader_step = -0.1;
+  m.rewards.progress_scale = 2.0;
+  m.rewards.collision = -50.0;
+  m.rewards.success = 25.0;
+  EXPECT_NEAR(LeaderReward(m, 0.5, false, 3.0, 2.75), 0.5 - 0.1, 1e-12);  // progress
+  EXPECT_NEAR(LeaderReward(m, 0.5, false, 3.0, 3.0), -0.1, 1e-12);        // waiting
+  EXPECT_NEAR(LeaderReward(m, 0.1, false, 3.0, 2.0), -0.05 - 0.1, 1e-12);  // discomfort
+  EXPECT_DOUBLE_EQ(LeaderReward(m, 0.5, true, 0.4, 0.2), 25.0);
+  EXPECT_DOUBLE_EQ(LeaderReward(m, -0.1, false, 3.0, 2.0), -50.0);
+  // A scenario parameter like the other reward terms.
+  Result<WorldModel> s = MakeScenario("circle_crossing(reward_leader_step=-0.25)");
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_DOUBLE_EQ(s->rewards.leader_step, -0.25);
+}
+
 TEST(RewardsTest, ShapingTailDiffersByProfile) {
   EXPECT_DOUBLE_EQ(FormationShaping(Profile::kPaper, 1.999), -1.0);
   EXPECT_DOUBLE_EQ(FormationShaping(Profile::kPaper, 2.0), -2.0);

@@ -37,6 +37,9 @@ struct RewardParams {
   // is not worse than crashing; and potential-based formation shaping k·(e_t − e_{t+1}).
   double formation_offset = 0.0;
   double formation_progress = 0.0;
+  // Ours, off in both profiles: a constant on every leader step that neither collides nor
+  // reaches the goal (< 0: a time cost; the progress term alone lets the leader wait for free).
+  double leader_step = 0.0;
 };
 
 struct WorldModel {
