@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -61,6 +63,18 @@ Status WriteTextFile(const std::string& path, const std::string& contents) {
   std::filesystem::rename(tmp, path, ec);
   if (ec) return Internal("rename '" + tmp + "' → '" + path + "': " + ec.message());
   return OkStatus();
+}
+
+Result<std::FILE*> OpenCsvForAppend(const std::string& path, const char* header,
+                                    std::string_view what) {
+  const std::filesystem::path p(path);
+  std::error_code ec;
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
+  const bool fresh = !std::filesystem::exists(p) || std::filesystem::file_size(p, ec) == 0;
+  std::FILE* f = std::fopen(path.c_str(), "a");
+  if (!f) return InvalidArgument(std::string(what) + " '" + path + "': " + std::strerror(errno));
+  if (fresh) std::fputs(header, f);
+  return f;
 }
 
 int ReportError(std::string_view command, const Status& status) {

@@ -24,6 +24,11 @@ Status EnsureWritableDir(const std::string& dir);
 // Writes `contents` to `path` (temp file + rename, so readers never see half a file).
 Status WriteTextFile(const std::string& path, const std::string& contents);
 
+// Opens the CSV `path` for appending (parent folders created); a new or empty file gets
+// `header` first. `what` names the file in the error ("metrics file").
+Result<std::FILE*> OpenCsvForAppend(const std::string& path, const char* header,
+                                    std::string_view what);
+
 // Prints "cemrrl <command>: <message>" as one line on stderr and returns the exit code for
 // the status (2 for bad input / configuration / data, 1 for runtime failures).
 int ReportError(std::string_view command, const Status& status);

@@ -1,7 +1,5 @@
 #include "train_metrics.h"
 
-#include <cerrno>
-#include <cstring>
 #include <filesystem>
 
 #include "cli_util.h"
@@ -21,13 +19,7 @@ constexpr const char* kHeader =
 }  // namespace
 
 Result<std::unique_ptr<MetricsCsv>> MetricsCsv::Open(const std::string& path) {
-  const std::filesystem::path p(path);
-  std::error_code ec;
-  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
-  const bool fresh = !std::filesystem::exists(p) || std::filesystem::file_size(p, ec) == 0;
-  std::FILE* f = std::fopen(path.c_str(), "a");
-  if (!f) return InvalidArgument("metrics file '" + path + "': " + std::strerror(errno));
-  if (fresh) std::fputs(kHeader, f);
+  CEMRRL_ASSIGN_OR_RETURN(std::FILE* f, OpenCsvForAppend(path, kHeader, "metrics file"));
   return std::make_unique<MetricsCsv>(f);
 }
 

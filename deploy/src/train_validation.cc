@@ -11,6 +11,7 @@
 
 #include "cemrrl/actor/evaluate.h"
 #include "cemrrl/sim/evaluation.h"
+#include "cli_util.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -65,13 +66,7 @@ Result<CheckpointValidator> CheckpointValidator::Open(const std::string& csv_pat
                                                       std::string best_path, int episodes,
                                                       uint64_t seed) {
   CEMRRL_ASSIGN_OR_RETURN(double best, BestSoFar(csv_path));
-  const std::filesystem::path p(csv_path);
-  std::error_code ec;
-  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
-  const bool fresh = !std::filesystem::exists(p) || std::filesystem::file_size(p, ec) == 0;
-  std::FILE* f = std::fopen(csv_path.c_str(), "a");
-  if (!f) return InvalidArgument("validation file '" + csv_path + "': " + std::strerror(errno));
-  if (fresh) std::fputs(kHeader, f);
+  CEMRRL_ASSIGN_OR_RETURN(std::FILE* f, OpenCsvForAppend(csv_path, kHeader, "validation file"));
   std::fclose(f);
   return CheckpointValidator(csv_path, std::move(best_path), episodes, seed, best);
 }
