@@ -238,12 +238,19 @@ void DrainLearners(RunState& s, milliseconds limit) {
   if (!any_running && !s.learners.empty()) return;
   if (s.learners.empty()) limit = std::min(limit, milliseconds(3000));
   const Clock::time_point deadline = Clock::now() + limit;
+  // Every actor finished its share without a restart: the launch produced exactly
+  // plan.episodes, even while the last EpisodeStats are still on their way to the monitor
+  // (without this the drain could end one episode early and the learners be stopped before
+  // ingesting it).
+  bool all_finished = !s.actors.empty() && s.total_restarts == 0;
+  for (const Slot& a : s.actors) all_finished &= a.finished;
+  const int64_t finished_share = all_finished ? s.plan.episodes : 0;
   std::pair<int64_t, int64_t> last = LearnerEpisodes(*s.monitor);
   Clock::time_point last_change = Clock::now();
   while (Clock::now() < deadline) {
     (void)s.monitor->Poll(milliseconds(100));
     const std::pair<int64_t, int64_t> now = LearnerEpisodes(*s.monitor);
-    const int64_t produced = s.monitor->totals().episodes;
+    const int64_t produced = std::max(s.monitor->totals().episodes, finished_share);
     if (now.first >= produced) break;
     if (now != last) last_change = Clock::now();
     last = now;
