@@ -45,14 +45,12 @@ T CriticLoss(const SacOptions& o, int i, const SacInputs<T>& in, SacAgent<T>* ag
   }
 
   // target_q = s (r_ext^i + c r_int) + (1 - terminated) gamma next_value (timeouts bootstrap)
+  s->target_q = (scale * (in.reward.row(i) + c * in.r_int)).array() +
+                gamma * (T(1) - in.terminated.array()) * s->next_value.array();
+  // A follower's episode does not end at the leader's goal: bootstrap there too.
   if (o.followers_bootstrap_at_goal && i > 0) {
     CEMRRL_CHECK(in.success.size() == in.terminated.size());
-    s->target_q = (scale * (in.reward.row(i) + c * in.r_int)).array() +
-                  gamma * (T(1) - in.terminated.array() + in.success.array()) *
-                      s->next_value.array();
-  } else {
-    s->target_q = (scale * (in.reward.row(i) + c * in.r_int)).array() +
-                  gamma * (T(1) - in.terminated.array()) * s->next_value.array();
+    s->target_q.array() += gamma * in.success.array() * s->next_value.array();
   }
 
   // Twin-Q regression on the stored joint action.
