@@ -14,7 +14,7 @@ constexpr const char* kHeader =
     "alpha_loss_0,alpha_loss_1,alpha_loss_2,alpha_0,alpha_1,alpha_2,mean_log_prob_0,"
     "mean_log_prob_1,mean_log_prob_2,mean_q_0,mean_q_1,mean_q_2,rnd_loss,inverse_loss,"
     "beta_loss,beta,fast_lr,env_seconds,score_seconds,intrinsic_update_seconds,ac_seconds,"
-    "hit_pedestrian,hit_robot\n";  // bit i = robot i collided with a pedestrian / a robot
+    "hit_pedestrian,hit_robot,novelty,bonus,entropy_term,clone_weight,clone_loss\n";  // bit i = robot i collided with a pedestrian / a robot
 
 }  // namespace
 
@@ -38,10 +38,14 @@ void MetricsCsv::Append(const learner::EpisodeReport& r) {
   for (double a : r.alpha) std::fprintf(f_, ",%.6g", a);
   for (const auto& s : r.ac.last) std::fprintf(f_, ",%.6g", s.mean_log_prob);
   for (const auto& s : r.ac.last) std::fprintf(f_, ",%.6g", s.mean_q);
-  std::fprintf(f_, ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d\n", r.intrinsic.rnd_loss,
+  std::fprintf(f_, ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d", r.intrinsic.rnd_loss,
                r.intrinsic.inverse_loss, r.intrinsic.beta_loss, r.beta, r.fast_lr, r.env_seconds,
                r.score_seconds, r.intrinsic_update_seconds, r.ac_seconds, r.hit_pedestrian,
                r.hit_robot);
+  double clone_loss = 0;
+  for (const auto& s : r.ac.last) clone_loss += s.clone_loss / 3;
+  std::fprintf(f_, ",%.6g,%.6g,%.6g,%.6g,%.6g\n", r.mean_novelty, r.mean_bonus, r.mean_entropy,
+               r.clone_weight, clone_loss);
   std::fflush(f_);
 }
 

@@ -98,6 +98,10 @@ EpisodeReport InProcessTrainer::RunEpisode() {
     r.alpha[i] = ac_.sac().agent(i).alpha();
   }
   r.mean_r_int = scored_.mean_r_int;
+  r.mean_novelty = scored_.mean_novelty;
+  r.mean_bonus = scored_.mean_bonus;
+  r.mean_entropy = scored_.mean_entropy;
+  r.clone_weight = r.ac.updates > 0 ? CloneWeight(options_, ac_.counters().episodes - 1) : 0.0;
   r.policy_version = stats.policy_version;
   r.ac_updates = ac_.updates();
   r.intrinsic_updates = after.updates;
@@ -118,6 +122,7 @@ void InProcessTrainer::VisitRngs(const std::function<void(const std::string&, Rn
   visit("sac", ac_.sac().rng());
   visit("ac_replay", &ac_.rng());
   visit("intrinsic_replay", &intrinsic_.rng());
+  if (Rng* demo = ac_.demo_rng()) visit("demo", demo);
 }
 
 void InProcessTrainer::VisitCounters(

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "cemrrl/base/check.h"
+#include "cemrrl/learner/demonstrations.h"
 
 namespace cemrrl::learner {
 
@@ -14,6 +15,64 @@ ActorCriticLearner::ActorCriticLearner(const TrainOptions& options)
       rng_(StreamSeed(options.seed, kSeedAcReplay)) {
   slots_.resize(options_.ac_batch);
   views_.resize(options_.ac_batch);
+  if (options_.demo_episodes > 0) {
+    demo_rng_.Seed(StreamSeed(options_.seed, kSeedDemoSample));
+    Pretrain();
+  }
+}
+
+void ActorCriticLearner::Pretrain() {
+  auto demos = std::make_unique<nn::Demonstrations>();
+  const uint64_t env_seed = StreamSeed(options_.seed, kSeedDemoEnv);
+  CollectDemonstrations(options_.world, options_.attention, options_.demo_episodes, env_seed,
+                        demos.get());
+  CEMRRL_CHECK_MSG(demos->size > 0, "the teacher succeeded in none of %d episodes",
+                   options_.demo_episodes);
+  teacher_episodes_ = demos->episodes;
+  demos_ = std::move(demos);
+  const double lr = options_.slow.LearningRate(0);
+  std::array<std::unique_ptr<nn::Policy>, kRobots> policies;
+  std::array<nn::Policy*, kRobots> student{};
+  for (int round = 0; round <= options_.dagger_rounds; ++round) {
+    if (round > 0) {
+      // DAgger: the current clones act, the teacher labels what they reach.
+      const nn::PolicyWeights w = Weights();
+      for (int r = 0; r < kRobots; ++r) {
+        if (!policies[r]) policies[r] = std::make_unique<nn::Policy>(options_.actor);
+        const Status st = policies[r]->LoadValues(w.robots[r], w.fingerprint);
+        CEMRRL_CHECK_MSG(st.ok(), "%s", st.ToString().c_str());
+        student[r] = policies[r].get();
+      }
+      CollectDemonstrations(options_.world, options_.attention, options_.dagger_episodes,
+                            StreamSeed(env_seed, static_cast<uint64_t>(round)), demos_.get(),
+                            &student);
+    }
+    for (int u = 0; u < options_.clone_pretrain_updates; ++u) {
+      SampleDemoBatch();
+      const std::array<double, kRobots> loss = sac_.Clone(demo_batch_, lr);
+      const double mean = (loss[0] + loss[1] + loss[2]) / kRobots;
+      if (round == 0 && u == 0) pretrain_loss_first_ = mean;
+      pretrain_loss_last_ = mean;
+    }
+  }
+}
+
+void ActorCriticLearner::SampleDemoBatch() {
+  const int b = options_.clone_batch;
+  const int od = demos_->obs_dim;
+  for (int r = 0; r < kRobots; ++r) {
+    demo_batch_.obs[r].resize(od, b);
+    demo_batch_.action[r].resize(kActionDim, b);
+  }
+  for (int j = 0; j < b; ++j) {
+    const int64_t k = static_cast<int64_t>(demo_rng_.UniformInt(static_cast<uint64_t>(demos_->size)));
+    for (int r = 0; r < kRobots; ++r) {
+      demo_batch_.obs[r].col(j) =
+          Eigen::Map<const nn::Vector<float>>(demos_->obs[r].data() + k * od, od);
+      demo_batch_.action[r].col(j) =
+          Eigen::Map<const nn::Vector<float>>(demos_->action[r].data() + k * kActionDim, kActionDim);
+    }
+  }
 }
 
 AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
@@ -46,7 +105,13 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
   for (int u = 0; u < options_.ac_updates_per_episode; ++u) {
     report.lr = options_.slow.LearningRate(sac_.updates());
     SampleBatch();
-    report.last = sac_.Update(batch_, report.lr, episode.beta);
+    CloneTerm clone;
+    clone.weight = demos_ ? CloneWeight(options_, counters_.episodes - 1) : 0.0;
+    if (clone.weight > 0.0) {
+      SampleDemoBatch();
+      clone.demo = &demo_batch_;
+    }
+    report.last = sac_.Update(batch_, report.lr, episode.beta, clone);
     ++report.updates;
   }
   counters_.update_seconds +=

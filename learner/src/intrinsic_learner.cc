@@ -38,6 +38,7 @@ bool IntrinsicLearner::Ingest(const StepInfo& info, const Step& step, ScoredEpis
     open_info_ = info;
     open_len_ = 0;
     if (reward_) reward_->BeginEpisode();
+    term_sums_ = {};
   } else if (!open_ || info.episode != open_info_.episode || info.actor != open_info_.actor ||
              info.env != open_info_.env || info.t != static_cast<int>(open_len_)) {
     ++counters_.rejected_steps;
@@ -57,6 +58,9 @@ bool IntrinsicLearner::Ingest(const StepInfo& info, const Step& step, ScoredEpis
         static_cast<double>(s.log_prob[0]) + s.log_prob[1] + s.log_prob[2];
     const IntrinsicTerms terms = reward_->Score(s.joint, s.next_joint, joint_log_prob);
     s.r_int = static_cast<float>(terms.r_int);
+    term_sums_.novelty += terms.novelty;
+    term_sums_.bonus += terms.bonus;
+    term_sums_.entropy += terms.entropy;
     counters_.score_seconds += Seconds(t0);
 
     // Fast timescale: updates per ingested step once warm-up is over, step size kappa_f(e)
@@ -110,7 +114,11 @@ void IntrinsicLearner::Finish(ScoredEpisode* out) {
   for (size_t i = 0; i < len; ++i) std::swap(out->steps[i], open_steps_[i]);
   out->beta = beta();
   out->intrinsic_updates = counters_.updates;
-  out->mean_r_int = len > 0 ? sum / static_cast<double>(len) : 0.0;
+  const double per_step = len > 0 ? 1.0 / static_cast<double>(len) : 0.0;
+  out->mean_r_int = sum * per_step;
+  out->mean_novelty = term_sums_.novelty * per_step;
+  out->mean_bonus = term_sums_.bonus * per_step;
+  out->mean_entropy = term_sums_.entropy * per_step;
 }
 
 }  // namespace cemrrl::learner

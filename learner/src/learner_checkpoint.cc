@@ -62,6 +62,7 @@ TrainerViews LearnerViews(ActorCriticLearner* ac, IntrinsicLearner* in) {
     if (ac) {
       visit("sac", ac->sac().rng());
       visit("ac_replay", &ac->rng());
+      if (Rng* demo = ac->demo_rng()) visit("demo", demo);
     }
     if (in) visit("intrinsic_replay", &in->rng());
   };

@@ -1,5 +1,6 @@
 #include "cemrrl/learner/options.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -94,6 +95,32 @@ Status ValidateRanges(const RunConfig& c) {
     return FieldError("networks.log_std_min/max", "only [-20, 2] is implemented",
                       Str(c.networks().log_std_min()) + ", " + Str(c.networks().log_std_max()));
   }
+  const proto::ImitationConfig& im = c.imitation();
+  if (im.demo_episodes() < 0) {
+    return FieldError("imitation.demo_episodes", "must be >= 0", Str(im.demo_episodes()));
+  }
+  if (im.pretrain_updates() < 0) {
+    return FieldError("imitation.pretrain_updates", "must be >= 0", Str(im.pretrain_updates()));
+  }
+  if (!(im.weight() >= 0.0 && std::isfinite(im.weight()))) {
+    return FieldError("imitation.weight", "must be finite and >= 0", Str(im.weight()));
+  }
+  if (im.anneal_episodes() < 0) {
+    return FieldError("imitation.anneal_episodes", "must be >= 0", Str(im.anneal_episodes()));
+  }
+  CEMRRL_RETURN_IF_ERROR(CheckPositive("imitation.batch_size", im.batch_size()));
+  if (im.dagger_rounds() < 0) {
+    return FieldError("imitation.dagger_rounds", "must be >= 0", Str(im.dagger_rounds()));
+  }
+  if (im.dagger_rounds() > 0 && im.dagger_episodes() <= 0) {
+    return FieldError("imitation.dagger_episodes", "must be > 0 when dagger_rounds > 0",
+                      Str(im.dagger_episodes()));
+  }
+  if (im.demo_episodes() == 0 && (im.pretrain_updates() > 0 || im.weight() > 0.0)) {
+    return FieldError("imitation.demo_episodes",
+                      "must be > 0 when imitation.pretrain_updates or imitation.weight is set",
+                      Str(im.demo_episodes()));
+  }
   if (c.ablation() != RunConfig::NONE && !IsCemrrlFamily(c.algorithm())) {
     return FieldError("ablation", "applies to CEMRRL / CEMRRL_ATT only",
                       RunConfig::Ablation_Name(c.ablation()) + " with " +
@@ -153,6 +180,8 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
   o.dims = dims;
   o.actor_hidden = Hidden(c.networks().actor_hidden());
   o.critic_hidden = Hidden(c.networks().critic_hidden());
+  o.critic_style.separate_twins = c.networks().critic_separate_twins();
+  o.critic_style.layer_norm = c.networks().critic_layer_norm();
   o.attention = IsAttention(c.algorithm());
   o.attention_shape.in_dim = sim::kRowDim;
   o.attention_shape.model_dim = c.networks().attention_dim();
@@ -233,7 +262,21 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.intrinsic_batch = c.intrinsic().batch_size();
   o.intrinsic_replay_capacity = c.intrinsic().replay_capacity();
   o.seed = c.seed();
+  o.demo_episodes = c.imitation().demo_episodes();
+  o.clone_pretrain_updates = c.imitation().pretrain_updates();
+  o.clone_weight = c.imitation().weight();
+  o.clone_anneal_episodes = c.imitation().anneal_episodes();
+  o.clone_batch = c.imitation().batch_size();
+  o.dagger_rounds = c.imitation().dagger_rounds();
+  o.dagger_episodes = c.imitation().dagger_episodes();
   return o;
+}
+
+double CloneWeight(const TrainOptions& o, int64_t episodes) {
+  if (o.demo_episodes == 0 || o.clone_weight <= 0.0) return 0.0;
+  if (o.clone_anneal_episodes == 0) return o.clone_weight;
+  const double left = 1.0 - static_cast<double>(episodes) / o.clone_anneal_episodes;
+  return o.clone_weight * std::max(0.0, left);
 }
 
 }  // namespace cemrrl::learner

@@ -32,7 +32,7 @@ void FillSacInputs(const Batch& batch, SacInputs<float>* in) {
 }
 
 std::array<SacStats, kRobots> MultiRobotSac::Update(const Batch& batch, double lr,
-                                                    double beta) {
+                                                    double beta, const CloneTerm& clone) {
   CEMRRL_CHECK_MSG(batch.size() > 0 && batch.obs[0].rows() == options_.dims.obs_dim,
                    "Update: batch of %d with obs_dim %d, expected obs_dim %d", batch.size(),
                    static_cast<int>(batch.obs[0].rows()), options_.dims.obs_dim);
@@ -40,12 +40,23 @@ std::array<SacStats, kRobots> MultiRobotSac::Update(const Batch& batch, double l
   // a' from all current actors, once per update, shared by the three critic targets.
   SampleNextActions(agents_, &rng_, &inputs_, &scratch_);
   std::array<SacStats, kRobots> stats;
-  for (int i = 0; i < kRobots; ++i) stats[i] = UpdateRobot(i, lr, beta);
+  for (int i = 0; i < kRobots; ++i) stats[i] = UpdateRobot(i, lr, beta, clone);
   ++updates_;
   return stats;
 }
 
-SacStats MultiRobotSac::UpdateRobot(int i, double lr, double beta) {
+std::array<double, kRobots> MultiRobotSac::Clone(const DemoBatch& demo, double lr) {
+  std::array<double, kRobots> loss{};
+  for (int i = 0; i < kRobots; ++i) {
+    SacAgent<float>& a = agents_[i];
+    a.actor_params.ZeroGrad();
+    loss[i] = CloneLoss<float>(demo.obs[i], demo.action[i], 1.0f, &a, &scratch_);
+    a.actor_adam.Step(&a.actor_params, lr);
+  }
+  return loss;
+}
+
+SacStats MultiRobotSac::UpdateRobot(int i, double lr, double beta, const CloneTerm& clone) {
   SacAgent<float>& a = agents_[i];
   SacStats st;
   // Critic step.
@@ -62,6 +73,12 @@ SacStats MultiRobotSac::UpdateRobot(int i, double lr, double beta) {
   float mean_log_prob = 0;
   st.actor_loss = ActorLoss<float>(i, inputs_, scratch_.eps, coef, &a, &scratch_, &mean_log_prob);
   st.mean_log_prob = mean_log_prob;
+  if (clone.demo != nullptr && clone.weight > 0.0) {
+    // scratch_.min_q holds min Q(o, a~) of the actor loss just computed.
+    const float scale = static_cast<float>(clone.weight) * scratch_.min_q.cwiseAbs().mean();
+    st.clone_loss = CloneLoss<float>(clone.demo->obs[i], clone.demo->action[i], scale, &a,
+                                     &scratch_);
+  }
   a.actor_adam.Step(&a.actor_params, lr);
 
   // Temperature step (SAC only).

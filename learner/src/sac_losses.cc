@@ -96,6 +96,19 @@ T ActorLoss(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& eps, T c
 }
 
 template <typename T>
+T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& action, T scale,
+            SacAgent<T>* agent, SacScratch<T>* s) {
+  const T bound = static_cast<T>(kCloneActionBound);
+  s->clone_u = action.array().max(-bound).min(bound).atanh().matrix();
+  const nn::Matrix<T>& trunk = agent->actor.Forward(agent->actor_params, obs, &s->clone);
+  nn::SquashedGaussianLogProb<T>(trunk, s->clone_u, &s->clone_log_prob, &s->clone_d_trunk);
+  // d(-mean log pi)/d trunk = -(d log pi / d trunk) / B, times the caller's weight.
+  s->clone_d_trunk *= -scale / static_cast<T>(action.cols());
+  agent->actor.BackwardTrunk(&agent->actor_params, &s->clone, s->clone_d_trunk);
+  return -s->clone_log_prob.mean();
+}
+
+template <typename T>
 T TemperatureLoss(double target_entropy, T mean_log_prob, SacAgent<T>* agent) {
   const T log_alpha = agent->log_alpha.values()(0);
   // alpha_loss = -log alpha (E[log pi] + H-bar); d/dlog alpha = -(E[log pi] + H-bar)
@@ -111,6 +124,8 @@ T TemperatureLoss(double target_entropy, T mean_log_prob, SacAgent<T>* agent) {
                            SacScratch<T>*, T*);                                              \
   template T ActorLoss<T>(int, const SacInputs<T>&, const nn::ConstMatrixRef<T>&, T,        \
                           SacAgent<T>*, SacScratch<T>*, T*);                                 \
+  template T CloneLoss<T>(const nn::ConstMatrixRef<T>&, const nn::ConstMatrixRef<T>&, T,      \
+                          SacAgent<T>*, SacScratch<T>*);                                     \
   template T TemperatureLoss<T>(double, T, SacAgent<T>*);
 CEMRRL_SAC_INSTANTIATE(float)
 CEMRRL_SAC_INSTANTIATE(double)

@@ -28,16 +28,26 @@ nn::ActorConfig MakeActorConfig(const SacOptions& o) {
 
 template <typename T>
 CriticNet<T>::CriticNet(nn::ParamLayout* layout, const std::string& prefix,
-                        const nn::EncoderConfig& enc, const std::vector<int>& hidden) {
+                        const nn::EncoderConfig& enc, const std::vector<int>& hidden,
+                        CriticStyle style)
+    : style_(style) {
   encoder_ = nn::ObsEncoder<T>(layout, prefix + ".enc", enc);
-  mlp_ = nn::Mlp<T>(layout, prefix + ".mlp",
-                    nn::TwinQConfig(kRobots * encoder_.out_dim() + kJointAction, hidden));
+  nn::MlpConfig config = nn::TwinQConfig(kRobots * encoder_.out_dim() + kJointAction, hidden);
+  config.layer_norm = style.layer_norm;
+  if (!style.separate_twins) {
+    mlp_ = nn::Mlp<T>(layout, prefix + ".mlp", std::move(config));
+    return;
+  }
+  config.sizes.back() = 1;
+  mlp_ = nn::Mlp<T>(layout, prefix + ".q1", config);
+  mlp2_ = nn::Mlp<T>(layout, prefix + ".q2", std::move(config));
 }
 
 template <typename T>
 void CriticNet<T>::Init(nn::ParamBuffer<T>* p, Rng* rng) const {
   encoder_.Init(p, rng);
   mlp_.InitDefault(p, rng);
+  if (style_.separate_twins) mlp2_.InitDefault(p, rng);
 }
 
 template <typename T>
@@ -62,17 +72,34 @@ const nn::Matrix<T>& CriticNet<T>::Forward(const nn::ParamBuffer<T>& p,
     }
   }
   c->input.bottomRows(kJointAction) = action;
-  return mlp_.Forward(p, c->input, &c->mlp);
+  if (!style_.separate_twins) return mlp_.Forward(p, c->input, &c->mlp);
+  c->q.resize(2, b);
+  c->q.row(0) = mlp_.Forward(p, c->input, &c->mlp);
+  c->q.row(1) = mlp2_.Forward(p, c->input, &c->mlp2);
+  return c->q;
+}
+
+template <typename T>
+void CriticNet<T>::BackwardHeads(nn::ParamBuffer<T>* p, CriticCache<T>* c,
+                                 const nn::ConstMatrixRef<T>& dq, nn::GradMode mode,
+                                 bool want_input) const {
+  if (!style_.separate_twins) {
+    mlp_.Backward(p, &c->mlp, dq, want_input ? &c->d_input : nullptr, mode);
+    return;
+  }
+  mlp_.Backward(p, &c->mlp, dq.row(0), want_input ? &c->d_input : nullptr, mode);
+  mlp2_.Backward(p, &c->mlp2, dq.row(1), want_input ? &c->d_input2 : nullptr, mode);
+  if (want_input) c->d_input += c->d_input2;
 }
 
 template <typename T>
 void CriticNet<T>::Backward(nn::ParamBuffer<T>* p, CriticCache<T>* c,
                             const nn::ConstMatrixRef<T>& dq) const {
   if (!encoder_.attention()) {
-    mlp_.Backward(p, &c->mlp, dq, nullptr, nn::GradMode::kParamsOnly);
+    BackwardHeads(p, c, dq, nn::GradMode::kParamsOnly, false);
     return;
   }
-  mlp_.Backward(p, &c->mlp, dq, &c->d_input, nn::GradMode::kParamsAndInput);
+  BackwardHeads(p, c, dq, nn::GradMode::kParamsAndInput, true);
   const int b = static_cast<int>(dq.cols());
   const int f = feature_dim();
   c->d_features.resize(f, kRobots * b);
@@ -86,7 +113,7 @@ template <typename T>
 void CriticNet<T>::ActionGrad(nn::ParamBuffer<T>* p, CriticCache<T>* c,
                               const nn::ConstMatrixRef<T>& dq, int robot,
                               nn::Matrix<T>* d_action) const {
-  mlp_.Backward(p, &c->mlp, dq, &c->d_input, nn::GradMode::kInputOnly);
+  BackwardHeads(p, c, dq, nn::GradMode::kInputOnly, true);
   *d_action = c->d_input.middleRows(action_row(robot), kActionDim);
 }
 
@@ -100,7 +127,8 @@ SacAgent<T> MakeSacAgent(const SacOptions& o, Rng* rng) {
   a.actor_adam = nn::Adam<T>(a.actor_params.size(), o.adam);
 
   nn::ParamLayout critic_layout;
-  a.critic = CriticNet<T>(&critic_layout, "critic", MakeEncoderConfig(o), o.critic_hidden);
+  a.critic = CriticNet<T>(&critic_layout, "critic", MakeEncoderConfig(o), o.critic_hidden,
+                          o.critic_style);
   a.critic_params = nn::ParamBuffer<T>(critic_layout);
   a.target_params = nn::ParamBuffer<T>(std::move(critic_layout));
   a.critic.Init(&a.critic_params, rng);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <tuple>
@@ -201,8 +202,9 @@ TEST(SacCriticLoss, FollowersBootstrapThroughTheLeadersSuccessOnly) {
   }
 }
 
-void CheckCriticGradient(bool attention) {
-  const SacOptions o = TinyOptions(attention);
+void CheckCriticGradient(bool attention, CriticStyle style = {}) {
+  SacOptions o = TinyOptions(attention);
+  o.critic_style = style;
   auto agents = MakeAgents(o, 7);
   const SacInputs<double> in = MakeInputs(o, 5, 8);
   SacScratch<double> s;
@@ -217,11 +219,38 @@ void CheckCriticGradient(bool attention) {
 
 TEST(SacCriticLoss, GradientMatchesFiniteDifferencesMlp) { CheckCriticGradient(false); }
 TEST(SacCriticLoss, GradientMatchesFiniteDifferencesAttention) { CheckCriticGradient(true); }
+TEST(SacCriticLoss, GradientMatchesFiniteDifferencesSeparateTwinsLayerNorm) {
+  CheckCriticGradient(false, {.separate_twins = true, .layer_norm = true});
+  CheckCriticGradient(true, {.separate_twins = true, .layer_norm = false});
+}
+
+// Separate twins are two networks: perturbing Q2's weights moves row 1 only, and each row
+// equals a plain MLP recomputation of its own network ("critic.q1.*" / "critic.q2.*").
+TEST(SacCritic, SeparateTwinsAreTwoIndependentNetworks) {
+  SacOptions o = TinyOptions();
+  o.critic_style.separate_twins = true;
+  auto agents = MakeAgents(o, 21);
+  const SacInputs<double> in = MakeInputs(o, 3, 22);
+  CriticCache<double> c;
+  SacAgent<double>& a = agents[0];
+  const MatD q = a.critic.Forward(a.critic_params, in.obs, in.action, &c);
+  ASSERT_EQ(q.rows(), 2);
+  const int w2 = a.critic_params.layout().Find("critic.q2.l0.weight");
+  ASSERT_GE(w2, 0);
+  ASSERT_GE(a.critic_params.layout().Find("critic.q1.l0.weight"), 0);
+  a.critic_params.value(w2).array() += 0.5;
+  const MatD q_moved = a.critic.Forward(a.critic_params, in.obs, in.action, &c);
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_EQ(q_moved(0, j), q(0, j));
+    EXPECT_GT(std::abs(q_moved(1, j) - q(1, j)), 1e-9);
+  }
+}
 
 // ------------------------------------------------------------------ actor loss
 
-void CheckActorLoss(bool attention) {
-  const SacOptions o = TinyOptions(attention);
+void CheckActorLoss(bool attention, CriticStyle style = {}) {
+  SacOptions o = TinyOptions(attention);
+  o.critic_style = style;
   auto agents = MakeAgents(o, 9);
   const SacInputs<double> in = MakeInputs(o, 5, 10);
   Rng rng(11);
@@ -245,8 +274,8 @@ void CheckActorLoss(bool attention) {
     want += (coef * cache.dist.log_prob(j) - std::min(q[0], q[1])) / 5;
     want_lp += cache.dist.log_prob(j) / 5;
   }
-  if (!attention) {
-    EXPECT_NEAR(loss, want, 1e-12);  // ManualQ is the MLP critic only
+  if (!attention && !style.separate_twins && !style.layer_norm) {
+    EXPECT_NEAR(loss, want, 1e-12);  // ManualQ is the plain MLP critic only
   }
   EXPECT_NEAR(mean_lp, want_lp, 1e-12);
 
@@ -260,6 +289,82 @@ void CheckActorLoss(bool attention) {
 
 TEST(SacActorLoss, ValueAndFiniteDifferenceGradientMlp) { CheckActorLoss(false); }
 TEST(SacActorLoss, FiniteDifferenceGradientAttention) { CheckActorLoss(true); }
+TEST(SacActorLoss, FiniteDifferenceGradientSeparateTwinsLayerNorm) {
+  CheckActorLoss(false, {.separate_twins = true, .layer_norm = true});
+}
+
+// ------------------------------------------------------------------ behaviour cloning
+
+// L_bc = -E[log pi(atanh(clip a_d) | o_d)], recomputed by hand from the trunk, and its
+// gradient (times the scale, added to what the grads held) by finite differences.
+void CheckCloneLoss(bool attention) {
+  const SacOptions o = TinyOptions(attention);
+  auto agents = MakeAgents(o, 31);
+  SacAgent<double>& a = agents[1];
+  Rng rng(32);
+  const int b = 6;
+  const MatD obs = Random(&rng, o.dims.obs_dim, b, -1, 1);
+  MatD act = Random(&rng, kActionDim, b, -0.9, 0.9);
+  act(0, 0) = 1.0;   // saturated teacher commands are pulled inside the bounds
+  act(1, 1) = -1.0;
+  SacScratch<double> s;
+  const double scale = 0.7;
+  a.actor_params.ZeroGrad();
+  a.actor_params.grads().array() += 0.25;  // the term adds to what is there
+  const double loss = CloneLoss<double>(obs, act, scale, &a, &s);
+
+  nn::ActorCache<double> cache;
+  const MatD trunk = a.actor.Forward(a.actor_params, obs, &cache);
+  double want = 0;
+  for (int j = 0; j < b; ++j) {
+    for (int i = 0; i < kActionDim; ++i) {
+      const double target = std::clamp(act(i, j), -kCloneActionBound, kCloneActionBound);
+      const double u = std::atanh(target);
+      const double mu = trunk(i, j);
+      const double log_std = std::clamp(trunk(kActionDim + i, j), -20.0, 2.0);
+      const double z = (u - mu) / std::exp(log_std);
+      const double log_p = -0.5 * z * z - log_std - 0.5 * std::log(2 * M_PI) -
+                           std::log(1 - std::tanh(u) * std::tanh(u));
+      want -= log_p / b;
+    }
+  }
+  EXPECT_NEAR(loss, want, 1e-9);
+
+  const Eigen::VectorXd analytic = (a.actor_params.grads().array() - 0.25).matrix();
+  const Eigen::VectorXd numeric = NumericGrad(
+      [&] { return scale * CloneLoss<double>(obs, act, scale, &a, &s); },
+      &a.actor_params.values());
+  EXPECT_LT(MaxRelError(analytic, numeric), 1e-6);
+  EXPECT_GT(analytic.norm(), 1e-3);
+}
+
+TEST(SacCloneLoss, ValueAndFiniteDifferenceGradientMlp) { CheckCloneLoss(false); }
+TEST(SacCloneLoss, FiniteDifferenceGradientAttention) { CheckCloneLoss(true); }
+
+// Clone() steps only the actors toward the teacher: on a fixed pair set the loss falls, and
+// critics, temperatures and the update count do not move.
+TEST(MultiRobotSac, CloneLearnsTheTeacherAndTouchesNothingElse) {
+  SacOptions o = TinyOptions();
+  o.actor_hidden = {32, 32};
+  MultiRobotSac sac(o);
+  Rng rng(41);
+  DemoBatch demo;
+  for (int r = 0; r < kRobots; ++r) {
+    demo.obs[r] = Random(&rng, o.dims.obs_dim, 64, -1, 1).cast<float>();
+    // A smooth teacher: a = 0.8 tanh(W o), different per robot.
+    const MatD w = Random(&rng, kActionDim, o.dims.obs_dim, -1, 1);
+    demo.action[r] = (0.8 * (w * demo.obs[r].cast<double>()).array().tanh()).matrix().cast<float>();
+  }
+  const nn::Vector<float> critic0 = sac.agent(1).critic_params.values();
+  const float log_alpha0 = sac.agent(1).log_alpha.values()(0);
+  const std::array<double, kRobots> first = sac.Clone(demo, 1e-2);
+  std::array<double, kRobots> last{};
+  for (int k = 0; k < 300; ++k) last = sac.Clone(demo, 1e-2);
+  for (int r = 0; r < kRobots; ++r) EXPECT_LT(last[r], first[r] - 1.0) << "robot " << r;
+  EXPECT_EQ(sac.agent(1).critic_params.values(), critic0);
+  EXPECT_EQ(sac.agent(1).log_alpha.values()(0), log_alpha0);
+  EXPECT_EQ(sac.updates(), 0);
+}
 
 // ------------------------------------------------------------------ temperature
 

@@ -104,11 +104,17 @@ void ActorNet<T>::Backward(ParamBuffer<T>* p, ActorCache<T>* c,
                            const ConstMatrixRef<T>& d_action,
                            const Eigen::Ref<const RowVector<T>>& d_log_prob) const {
   SquashedGaussianBackward<T>(c->dist, d_action, d_log_prob, &c->d_trunk);
+  BackwardTrunk(p, c, c->d_trunk);
+}
+
+template <typename T>
+void ActorNet<T>::BackwardTrunk(ParamBuffer<T>* p, ActorCache<T>* c,
+                                const ConstMatrixRef<T>& d_trunk) const {
   if (!encoder_.attention()) {
-    mlp_.Backward(p, &c->mlp, c->d_trunk, nullptr, GradMode::kParamsOnly);
+    mlp_.Backward(p, &c->mlp, d_trunk, nullptr, GradMode::kParamsOnly);
     return;
   }
-  mlp_.Backward(p, &c->mlp, c->d_trunk, &c->d_features, GradMode::kParamsAndInput);
+  mlp_.Backward(p, &c->mlp, d_trunk, &c->d_features, GradMode::kParamsAndInput);
   encoder_.Backward(p, &c->enc, c->d_features);
 }
 

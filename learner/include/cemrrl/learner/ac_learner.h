@@ -58,8 +58,21 @@ class ActorCriticLearner {
   int64_t warmup_progress() const { return ingested_since_start_; }
   void set_warmup_progress(int64_t episodes) { ingested_since_start_ = episodes; }
 
+  // Behaviour cloning (TrainOptions::demo_episodes > 0): the teacher's demonstrations (and
+  // DAgger's), recorded and pre-trained on at construction, and the RNG of the cloning mini-batches
+  // (checkpoints; null without demonstrations).
+  const nn::Demonstrations* demonstrations() const { return demos_.get(); }
+  Rng* demo_rng() { return demos_ ? &demo_rng_ : nullptr; }
+  // Successful teacher episodes among the demonstrations (the rest are DAgger's).
+  int teacher_episodes() const { return teacher_episodes_; }
+  // Pre-training's cloning loss (mean over robots) at its first and last step.
+  double pretrain_loss_first() const { return pretrain_loss_first_; }
+  double pretrain_loss_last() const { return pretrain_loss_last_; }
+
  private:
   void SampleBatch();
+  void SampleDemoBatch();
+  void Pretrain();
 
   TrainOptions options_;
   RecordLayout layout_;
@@ -72,6 +85,11 @@ class ActorCriticLearner {
   std::vector<size_t> slots_;
   std::vector<std::span<const float>> views_;
   Batch batch_;
+  std::unique_ptr<nn::Demonstrations> demos_;
+  int teacher_episodes_ = 0;
+  Rng demo_rng_;
+  DemoBatch demo_batch_;
+  double pretrain_loss_first_ = 0, pretrain_loss_last_ = 0;
 };
 
 }  // namespace cemrrl::learner

@@ -53,6 +53,13 @@ struct Batch {
   int size() const { return static_cast<int>(joint.cols()); }
 };
 
+// A mini-batch of teacher pairs (Demonstrations), one column per sampled step.
+struct DemoBatch {
+  std::array<nn::Matrix<float>, kRobots> obs;     // [obs_dim, B] per robot
+  std::array<nn::Matrix<float>, kRobots> action;  // [kActionDim, B] per robot
+  int size() const { return static_cast<int>(action[0].cols()); }
+};
+
 // Gathers the records into *batch (resized only when B or the layout changes).
 void GatherBatch(const RecordLayout& layout, std::span<const std::span<const float>> records,
                  Batch* batch);

@@ -24,6 +24,9 @@ struct ScoredEpisode {
   double beta = 0.0;           // beta after the episode's last update (actor loss uses it)
   int64_t intrinsic_updates = 0;  // the intrinsic learner's version
   double mean_r_int = 0.0;
+  // Per-step means of r_int's terms over the episode: N_d, b_s and c_s = -beta log pi
+  // (whether or not an ablation drops them from r_int).
+  double mean_novelty = 0.0, mean_bonus = 0.0, mean_entropy = 0.0;
 };
 
 // Running figures for progress lines and the benchmark.
@@ -75,6 +78,7 @@ class IntrinsicLearner {
   bool open_ = false;
   std::vector<Step> open_steps_;  // [0, open_len_) used; longer: reusable buffers
   size_t open_len_ = 0;
+  IntrinsicTerms term_sums_;  // of the open episode (novelty, bonus, entropy)
   std::vector<float> records_;
   // Batch scratch.
   std::vector<size_t> slots_;

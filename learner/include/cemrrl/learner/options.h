@@ -36,7 +36,18 @@ struct TrainOptions {
   int intrinsic_batch = 256;
   int64_t intrinsic_replay_capacity = 200000;
   uint64_t seed = 1;              // run seed (training env seeds start here)
+  // Behaviour cloning from the scripted formation controller (ImitationConfig; off at 0).
+  int demo_episodes = 0;
+  int clone_pretrain_updates = 0;
+  double clone_weight = 0.0;
+  int64_t clone_anneal_episodes = 0;
+  int clone_batch = 256;
+  int dagger_rounds = 0;     // after the teacher's episodes: rounds where the clones act
+  int dagger_episodes = 0;   // per round
 };
+
+// The cloning term's weight for the update after `episodes` ingested episodes.
+double CloneWeight(const TrainOptions& options, int64_t episodes);
 
 // Per-step discount: gamma^(dt * v_pref) (TIME_SCALED, paper: 0.99^0.25) or gamma (PER_STEP).
 double StepDiscount(const proto::RunConfig& config, const sim::WorldModel& world);
@@ -52,6 +63,8 @@ enum SeedStream : uint64_t {
   kSeedIntrinsic = 3,
   kSeedAcReplay = 4,
   kSeedIntrinsicReplay = 5,
+  kSeedDemoEnv = 6,     // the teacher's episodes
+  kSeedDemoSample = 7,  // cloning mini-batches
 };
 // splitmix64 of (seed, stream); the same function as actor::DeriveSeed.
 uint64_t StreamSeed(uint64_t seed, uint64_t stream);

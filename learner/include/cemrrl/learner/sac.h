@@ -29,7 +29,12 @@ class MultiRobotSac {
   // frozen), temperature step (unless entropy_in_reward), Polyak target update. lr is the
   // Adam step size of all three; beta the intrinsic entropy coefficient (used only when
   // entropy_in_reward). Not thread-safe.
-  std::array<SacStats, kRobots> Update(const Batch& batch, double lr, double beta);
+  // With clone.demo, the actor loss carries the behaviour-cloning term of CloneTerm.
+  std::array<SacStats, kRobots> Update(const Batch& batch, double lr, double beta,
+                                       const CloneTerm& clone = {});
+  // One behaviour-cloning Adam step of every robot's actor on teacher pairs (pre-training:
+  // critics, temperatures and the update count are untouched). Returns each robot's L_bc.
+  std::array<double, kRobots> Clone(const DemoBatch& demo, double lr);
 
   // Robot i's networks (tests, weight export: agent(i).actor_params has nn::Policy's layout
   // for actor_config()).
@@ -51,7 +56,7 @@ class MultiRobotSac {
   void set_updates(int64_t n) { updates_ = n; }
 
  private:
-  SacStats UpdateRobot(int i, double lr, double beta);
+  SacStats UpdateRobot(int i, double lr, double beta, const CloneTerm& clone);
 
   SacOptions options_;
   nn::ActorConfig actor_config_;

@@ -34,6 +34,9 @@ struct SacScratch {
   nn::Matrix<T> eps;  // [2, B]
   nn::Matrix<T> q_grad, joint_action, d_action;
   nn::RowVector<T> min_q_next, next_value, target_q, min_q, per_sample, d_mean, d_min, d_log_prob;
+  nn::ActorCache<T> clone;  // behaviour cloning
+  nn::Matrix<T> clone_u, clone_d_trunk;
+  nn::RowVector<T> clone_log_prob;
 };
 
 // a'^k = tanh(mu + sigma eps) for every robot k on o'^k with fresh eps from rng; fills
@@ -58,6 +61,17 @@ T CriticLoss(const SacOptions& o, int i, const SacInputs<T>& in, SacAgent<T>* ag
 template <typename T>
 T ActorLoss(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& eps, T coef,
             SacAgent<T>* agent, SacScratch<T>* s, T* mean_log_prob);
+
+// Behaviour cloning of robot i's actor on teacher pairs (obs [obs_dim, B], action [2, B]):
+//   L_bc = -E[log pi^i(a_d | o_d)]
+// by maximum likelihood, so sigma learns how well the teacher can be imitated as mu learns
+// its action. Teacher actions are pulled to within kCloneActionBound of the bounds: tanh
+// never reaches the +-1 a saturating controller commands. Adds scale * dL_bc/dtheta to the
+// actor's grads (not zeroed: the term joins the SAC actor loss). Returns L_bc.
+inline constexpr double kCloneActionBound = 0.98;
+template <typename T>
+T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& action, T scale,
+            SacAgent<T>* agent, SacScratch<T>* s);
 
 // CleanRL's form in the log-temperature parameter: J = -log alpha_i (E[log pi^i] + H-bar),
 // so the step raises alpha while the entropy is below H-bar and lowers it above.

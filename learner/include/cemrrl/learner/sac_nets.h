@@ -25,6 +25,9 @@ struct CriticCache {
   nn::Matrix<T> d_features;  // attention: [feature_dim, 3B]
   nn::ObsEncoderCache<T> enc;
   nn::MlpCache<T> mlp;
+  // Separate twins: the second network's cache, both heads stacked, input-grad scratch.
+  nn::MlpCache<T> mlp2;
+  nn::Matrix<T> q, d_input2;
 };
 
 // Observations enter stacked: obs [obs_dim, 3B], robot k's samples in columns [kB, (k+1)B).
@@ -35,7 +38,7 @@ class CriticNet {
   // Declares "<prefix>.enc.*" (attention: ONE encoder applied to every robot's obs) and
   // "<prefix>.mlp.*" with sizes {3 feature_dim + 6, hidden..., 2}.
   CriticNet(nn::ParamLayout* layout, const std::string& prefix, const nn::EncoderConfig& enc,
-            const std::vector<int>& hidden);
+            const std::vector<int>& hidden, CriticStyle style = {});
 
   int feature_dim() const { return encoder_.out_dim(); }
   // Row of robot k's first action component in the critic input.
@@ -50,10 +53,17 @@ class CriticNet {
   // *d_action [2, B] = dL/d a^robot from dq, parameters frozen (GradMode::kInputOnly).
   void ActionGrad(nn::ParamBuffer<T>* p, CriticCache<T>* c, const nn::ConstMatrixRef<T>& dq,
                   int robot, nn::Matrix<T>* d_action) const;
+  const CriticStyle& style() const { return style_; }
 
  private:
+  // Backward of dq [2, B] through the head network(s); dL/d input into c->d_input if asked.
+  void BackwardHeads(nn::ParamBuffer<T>* p, CriticCache<T>* c, const nn::ConstMatrixRef<T>& dq,
+                     nn::GradMode mode, bool want_input) const;
+
   nn::ObsEncoder<T> encoder_;
-  nn::Mlp<T> mlp_;
+  CriticStyle style_;
+  nn::Mlp<T> mlp_;   // both heads, or Q1 alone with separate twins
+  nn::Mlp<T> mlp2_;  // Q2 with separate twins
 };
 
 // Everything one robot learns, with its optimizer states.

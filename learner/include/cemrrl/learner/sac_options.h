@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cemrrl/learner/batch.h"
+#include "cemrrl/learner/critic_style.h"
 #include "cemrrl/nn/adam.h"
 #include "cemrrl/nn/attention.h"
 
@@ -16,6 +17,7 @@ struct SacOptions {
   Dims dims;                               // obs_dim (+ att_rows, self_dim, row_dim)
   std::vector<int> actor_hidden = {256, 256};
   std::vector<int> critic_hidden = {256, 256};
+  CriticStyle critic_style;                // SPEC: one trunk, two heads, no LayerNorm
   bool attention = false;                  // -Att: encoders in actor and critic (own weights)
   nn::AttentionShape attention_shape;      // d = 64, 4 heads, FFN 256
   double gamma_step = 0.99;                // per-step discount: 0.99^0.25 (paper) / 0.99 (ref)
@@ -45,6 +47,15 @@ struct SacStats {
   double alpha = 0;          // temperature used in this update (beta when entropy_in_reward)
   double mean_log_prob = 0;  // E[log pi^i(a~ | o^i)] on the batch
   double mean_q = 0;         // E[min(Q1, Q2)(o, a)] on the stored actions
+  double clone_loss = 0;     // -E[log pi(a_d | o_d)] on teacher pairs; 0 without them
+};
+
+// The behaviour-cloning term of an update: the actor loss becomes
+//   E[coef log pi - min Q] + weight * E|min Q| * L_bc
+// (TD3+BC's normalisation, so `weight` means the same whatever the critic's scale).
+struct CloneTerm {
+  const DemoBatch* demo = nullptr;  // null: no term
+  double weight = 0.0;
 };
 
 }  // namespace cemrrl::learner

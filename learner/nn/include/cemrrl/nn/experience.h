@@ -40,6 +40,17 @@ struct StepInfo {
   int64_t policy_version = 0;
 };
 
+// Teacher demonstrations for behaviour cloning: per robot, the observations it saw and the
+// actions the teacher (the scripted formation controller) chose, sample-major, so robot r's
+// block is an [obs_dim, size] column-major matrix and its actions a [kActionDim, size] one.
+struct Demonstrations {
+  int obs_dim = 0;
+  int64_t size = 0;  // steps
+  int episodes = 0;  // kept episodes (successful ones only)
+  std::array<std::vector<float>, kRobots> obs;
+  std::array<std::vector<float>, kRobots> action;
+};
+
 // One published set of policy weights: robot i's flat actor parameters (nn::Policy layout),
 // the architecture fingerprint shared by the three, and the version (= number of
 // actor-critic updates that produced them; 0 = the initial weights).

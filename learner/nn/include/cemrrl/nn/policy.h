@@ -100,6 +100,9 @@ class ActorNet {
   // and dL/d log_prob [1, N]; accumulates parameter grads into p->grads().
   void Backward(ParamBuffer<T>* p, ActorCache<T>* cache, const ConstMatrixRef<T>& d_action,
                 const Eigen::Ref<const RowVector<T>>& d_log_prob) const;
+  // Backward from dL/d trunk [2A, N] of the last Forward (losses on mu and log sigma
+  // directly, e.g. behaviour cloning); accumulates parameter grads. Overwrites c->d_trunk.
+  void BackwardTrunk(ParamBuffer<T>* p, ActorCache<T>* c, const ConstMatrixRef<T>& d_trunk) const;
 
  private:
   ActorConfig config_;

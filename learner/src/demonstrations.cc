@@ -1,0 +1,59 @@
+#include "cemrrl/learner/demonstrations.h"
+
+#include <span>
+#include <vector>
+
+#include "cemrrl/base/check.h"
+#include "cemrrl/sim/baseline.h"
+#include "cemrrl/sim/env.h"
+
+namespace cemrrl::learner {
+
+void CollectDemonstrations(const sim::WorldModel& model, bool attention_view, int episodes,
+                           uint64_t env_seed, nn::Demonstrations* out,
+                           std::array<nn::Policy*, nn::kRobots>* student) {
+  sim::Env env(model, env_seed);
+  sim::FormationBaseline teacher(model);
+  const int od = attention_view ? env.attention_obs_dim() : env.mlp_obs_dim();
+  CEMRRL_CHECK(out->size == 0 || out->obs_dim == od);
+  out->obs_dim = od;
+  std::array<std::vector<float>, nn::kRobots> obs, action;  // this episode's steps
+  std::array<float, nn::kActionDim> student_action{};
+  for (int e = 0; e < episodes; ++e) {
+    if (e > 0) env.Reset();
+    for (auto& v : obs) v.clear();
+    for (auto& v : action) v.clear();
+    while (!env.done()) {
+      const sim::JointAction label = teacher.Act(env);
+      sim::JointAction act = label;
+      for (int r = 0; r < nn::kRobots; ++r) {
+        const size_t at = obs[r].size();
+        obs[r].resize(at + od);
+        std::span<float> o(obs[r].data() + at, od);
+        if (attention_view) {
+          env.AttentionObs(r, o);
+        } else {
+          env.MlpObs(r, o);
+        }
+        for (int k = 0; k < nn::kActionDim; ++k) {
+          action[r].push_back(static_cast<float>(label[r * nn::kActionDim + k]));
+        }
+        if (student != nullptr) {
+          float log_prob = 0.0f;
+          (*student)[r]->Act(o, nullptr, /*deterministic=*/true, student_action, &log_prob);
+          for (int k = 0; k < nn::kActionDim; ++k) act[r * nn::kActionDim + k] = student_action[k];
+        }
+      }
+      env.Step(act);
+    }
+    if (student == nullptr && env.metrics().outcome != sim::Outcome::kSuccess) continue;
+    for (int r = 0; r < nn::kRobots; ++r) {
+      out->obs[r].insert(out->obs[r].end(), obs[r].begin(), obs[r].end());
+      out->action[r].insert(out->action[r].end(), action[r].begin(), action[r].end());
+    }
+    out->size += static_cast<int64_t>(action[0].size() / nn::kActionDim);
+    ++out->episodes;
+  }
+}
+
+}  // namespace cemrrl::learner
