@@ -41,7 +41,7 @@ endif()
 
 include(cmake/CemrrlHelpers.cmake)
 
-# Dependencies run one way (docs/ARCHITECTURE §4): base <- sim, nn <- replay <- learner,
+# Dependencies run one way (docs/architecture.md §4): base <- sim, nn <- replay <- learner,
 # idl <- actor, learner <- deploy.
 add_subdirectory(base)
 add_subdirectory(sim)

@@ -1,5 +1,5 @@
 # cemrrl_actor: the rollout loop (K envs, decentralised policies, weight swap). Depends on
-# sim and nn only (ARCHITECTURE §4: never on learner training code).
+# sim and nn only (docs/architecture.md §4: never on learner training code).
 file(GLOB CEMRRL_ACTOR_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
 add_library(cemrrl_actor ${CEMRRL_ACTOR_SRCS})
 target_include_directories(cemrrl_actor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

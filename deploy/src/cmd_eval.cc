@@ -1,5 +1,5 @@
 // `cemrrl eval`: plays the paper's test episodes (circle crossing with 5 / 7 / 9
-// pedestrians, disjoint test seeds, SPEC §6) with one or more methods and prints the
+// pedestrians, disjoint test seeds, docs/behaviour.md §6) with one or more methods and prints the
 // paper's table. Each method is a policy factory, so trained policies (--checkpoint) and
 // the scripted baseline (--baseline) go through the same loop and land in one table.
 #include <cstdio>
@@ -21,6 +21,7 @@ namespace {
 struct EvalOptions {
   bool baseline = false;
   std::string checkpoint;
+  std::string policy;
   std::string scenario = "circle_crossing";  // humans= and profile= are appended
   std::string humans = "5,7,9";
   int episodes = 1000;
@@ -33,6 +34,7 @@ std::string CommandLine(const EvalOptions& o) {
   std::string s = "cemrrl eval";
   if (o.baseline) s += " --baseline";
   if (!o.checkpoint.empty()) s += " --checkpoint " + o.checkpoint;
+  if (!o.policy.empty()) s += " --policy " + o.policy;
   s += " --scenario '" + o.scenario + "' --humans " + o.humans + " --episodes " + std::to_string(o.episodes) + " --profile " +
        o.profile + " --seed " + std::to_string(o.seed);
   return s;
@@ -44,8 +46,14 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o) {
     CEMRRL_ASSIGN_OR_RETURN(EvalMethod m, CheckpointMethod(o.checkpoint));
     methods.push_back(std::move(m));
   }
+  if (!o.policy.empty()) {
+    CEMRRL_ASSIGN_OR_RETURN(EvalMethod m, PolicyFileMethod(o.policy));
+    methods.push_back(std::move(m));
+  }
   if (o.baseline) methods.push_back(BaselineMethod());
-  if (methods.empty()) return InvalidArgument("nothing to evaluate: give --baseline and/or --checkpoint FILE");
+  if (methods.empty()) {
+    return InvalidArgument("nothing to evaluate: give --baseline, --checkpoint FILE and/or --policy FILE");
+  }
   return methods;
 }
 
@@ -112,6 +120,8 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_flag("--baseline", o->baseline, "Evaluate the scripted ORCA formation baseline");
   sub->add_option("--checkpoint", o->checkpoint,
                   "Evaluate the trained policies in this checkpoint (deterministic actions)");
+  sub->add_option("--policy", o->policy,
+                  "Evaluate an exported team policy (cemrrl export) through the deployable library");
   sub->add_option("--scenario", o->scenario,
                   "Scenario without humans/profile, e.g. sudden_stop or circle_crossing(stop_ped=0)")
       ->capture_default_str();

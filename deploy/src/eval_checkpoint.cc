@@ -12,7 +12,6 @@
 #include "eval_methods.h"
 
 namespace cemrrl::deploy {
-namespace {
 
 const char* MethodName(const proto::RunConfig& c) {
   if (c.ablation() == proto::RunConfig::EB_PE) return "EB-PE";
@@ -25,6 +24,8 @@ const char* MethodName(const proto::RunConfig& c) {
     default: return "CEMRRL";
   }
 }
+
+namespace {
 
 // Per-scenario policies: the attention view's row count follows the pedestrian count (the
 // encoder's parameters do not depend on it); the MLP view keeps the trained K nearest.

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "cemrrl/base/result.h"
+#include "cemrrl/proto/config.pb.h"
 #include "cemrrl/sim/env.h"
 
 namespace cemrrl::deploy {
@@ -17,11 +18,19 @@ struct EvalMethod {
   std::function<Result<EvalPolicy>(const sim::WorldModel&)> make;
 };
 
+// The table's name of a run's method: "MR-SAC", "CEMRRL", "CEMRRL-Att", "MR-SAC-Att", or the
+// ablation ("EB-PE", "NF-PE", "NF-EB").
+const char* MethodName(const proto::RunConfig& c);
+
 // The scripted ORCA formation baseline ("ORCA-formation", privileged: reads the true state).
 EvalMethod BaselineMethod();
 
 // The trained policies of a checkpoint, acting deterministically (tanh of the mean).
 // Errors (exit 2): missing, truncated or corrupt file; architecture mismatch.
 Result<EvalMethod> CheckpointMethod(const std::string& path);
+
+// An exported team policy (`cemrrl export`), run through the deployable library exactly as a
+// robot would run it. Errors (exit 2): missing, truncated or damaged file; a view mismatch.
+Result<EvalMethod> PolicyFileMethod(const std::string& path);
 
 }  // namespace cemrrl::deploy

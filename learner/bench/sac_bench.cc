@@ -1,4 +1,4 @@
-// MultiRobotSac update cost at the paper's sizes (SPEC §5): batch 256, 256-256 MLPs,
+// MultiRobotSac update cost at the paper's sizes (docs/behaviour.md §5.1): batch 256, 256-256 MLPs,
 // 3 robots. MLP view: obs = 9 + 7 rows x 10 = 79 (2 robots + K = 5 pedestrians); attention
 // view: 9 + 7 rows x 10 with the -Att encoders. Reports ms per full Update (3 robots) and
 // per robot (critic + actor + temperature + Polyak).

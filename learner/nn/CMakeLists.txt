@@ -1,5 +1,5 @@
 # cemrrl_nn: layers with forward/backward, Adam, schedules, flat parameter buffers.
-# Depends on Eigen and cemrrl_base only (ARCHITECTURE §4: no protobuf, no DDS).
+# Depends on Eigen and cemrrl_base only (docs/architecture.md §4: no protobuf, no DDS).
 add_library(cemrrl_nn
   src/param_buffer.cc
   src/linear.cc
@@ -19,6 +19,6 @@ target_link_libraries(cemrrl_nn PUBLIC cemrrl_base Eigen3::Eigen)
 
 cemrrl_add_bench(nn_bench bench/nn_bench.cc LIBS cemrrl_nn)
 
-# Attention encoder (SPEC §5 -Att), owned by "attn".
+# Attention encoder (docs/behaviour.md §5.7), owned by "attn".
 target_sources(cemrrl_nn PRIVATE src/attention.cc src/attention_kernels.cc)
 cemrrl_add_bench(attention_bench bench/attention_bench.cc LIBS cemrrl_nn)

@@ -1,4 +1,4 @@
-// Replay costs at the SPEC sizes: 2e5 transitions, batch 256. Run:
+// Replay costs at the paper's sizes (docs/behaviour.md §5.1): 2e5 transitions, batch 256. Run:
 //   build/bin/replay_bench  (or build-*/replay/replay_bench)
 #include <benchmark/benchmark.h>
 

@@ -1,6 +1,7 @@
 // ORCA hot path: OrcaSolver::ComputeVelocities for N agents of a circle-crossing crowd
-// (SPEC §1 pedestrians: radius 0.3, speed 1, circle 5 m, jitter ±0.5), advanced between
-// calls so the solver sees a realistic mix of free, constrained and infeasible programs.
+// (pedestrians of docs/behaviour.md §1: radius 0.3, speed 1, circle 5 m, jitter ±0.5),
+// advanced between calls so the solver sees a realistic mix of free, constrained and
+// infeasible programs.
 // Reports ns per ComputeVelocities call and per agent velocity.
 #include <benchmark/benchmark.h>
 

@@ -22,8 +22,9 @@ double WrapPi(double a) {
 
 double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
 
-// SPEC §1's preferred-velocity rule with a speed: toward `target` at `speed`, or exactly
-// the remaining displacement (per second) when closer than that.
+// The pedestrians' preferred-velocity rule (docs/behaviour.md §1) with a speed: toward
+// `target` at `speed`, or exactly the remaining displacement (per second) when closer than
+// that.
 Vec2 Toward(Vec2 from, Vec2 target, double speed) {
   const Vec2 d = target - from;
   const double n = Norm(d);

@@ -1,4 +1,4 @@
-// Episode runner and the statistics of the paper's table (SPEC §6).
+// Episode runner and the statistics of the paper's table (docs/behaviour.md §6).
 #include "cemrrl/sim/evaluation.h"
 
 #include <cmath>

@@ -1,5 +1,6 @@
-// Observation builders of SPEC §4. Everything is computed in double and written as float;
-// scratch space lives on the stack (kMaxObservedHumans bounds it), so no view allocates.
+// Observation builders (docs/behaviour.md §4). Everything is computed in double and written
+// as float; scratch space lives on the stack (kMaxObservedHumans bounds it), so no view
+// allocates.
 #include "cemrrl/sim/observation.h"
 
 #include <algorithm>

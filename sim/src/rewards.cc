@@ -20,10 +20,13 @@ double LeaderReward(const WorldModel& model, double d_min, bool reached, double 
                     double dist_after) {
   const RewardParams& r = model.rewards;
   if (d_min < 0.0) return r.collision;
-  if (d_min < r.discomfort_dist) return Discomfort(r, d_min) + r.leader_step;
-  if (reached) return r.success;
   // Reference: progress shaping 2·(‖p_t − ḡ‖ − ‖p_{t+1} − ḡ‖); paper: progress_scale 0.
-  return r.progress_scale * (dist_before - dist_after) + r.leader_step;
+  const double progress = r.progress_scale * (dist_before - dist_after);
+  const double discomfort = d_min < r.discomfort_dist ? Discomfort(r, d_min) : 0.0;
+  if (r.discomfort_additive) return discomfort + (reached ? r.success : progress + r.leader_step);
+  if (d_min < r.discomfort_dist) return discomfort + r.leader_step;
+  if (reached) return r.success;
+  return progress + r.leader_step;
 }
 
 double FollowerReward(const WorldModel& model, double d_min, double e, double e_before,
@@ -36,7 +39,9 @@ double FollowerReward(const WorldModel& model, double d_min, double e, double e_
                                                 : r.follower_collision;
   }
   const double shaping = r.formation_offset + r.formation_progress * (e_before - e_after);
-  if (d_min < r.discomfort_dist) return Discomfort(r, d_min) + shaping;
+  const double discomfort = d_min < r.discomfort_dist ? Discomfort(r, d_min) : 0.0;
+  if (r.discomfort_additive) return discomfort + f + shaping;
+  if (d_min < r.discomfort_dist) return discomfort + shaping;
   return f + shaping;
 }
 

@@ -91,6 +91,12 @@ Setter Int(int WorldModel::*field) {
     return OkStatus();
   };
 }
+Setter BoolAt(bool* (*get)(WorldModel&)) {
+  return [get](WorldModel& m, std::string_view k, std::string_view v) -> Status {
+    CEMRRL_ASSIGN_OR_RETURN(*get(m), ParseBool(k, v));
+    return OkStatus();
+  };
+}
 Setter Bool(bool WorldModel::*field) {
   return [field](WorldModel& m, std::string_view k, std::string_view v) -> Status {
     CEMRRL_ASSIGN_OR_RETURN(m.*field, ParseBool(k, v));
@@ -181,6 +187,8 @@ const std::map<std::string, Setter>& ParamTable() {
     t["reward_formation_progress"] =
         DoubleAt([](WorldModel& m) { return &m.rewards.formation_progress; });
     t["reward_leader_step"] = DoubleAt([](WorldModel& m) { return &m.rewards.leader_step; });
+    t["reward_discomfort_additive"] =
+        BoolAt([](WorldModel& m) { return &m.rewards.discomfort_additive; });
     t["k_nearest"] = Int(&WorldModel::k_nearest);
     return t;
   }();
@@ -218,7 +226,7 @@ Status Validate(const WorldModel& m) {
 }
 
 // Time limit (s) → steps. Reference: the code's timeout at limit − 1 gives 81 steps for
-// 20 s (SPEC §1), i.e. one step more than limit / Δt.
+// 20 s (docs/behaviour.md §1), i.e. one step more than limit / Δt.
 int StepsForTimeLimit(const WorldModel& m, double seconds) {
   const int steps = static_cast<int>(std::lround(seconds / m.time_step));
   return m.profile == Profile::kReference ? steps + 1 : steps;
@@ -365,7 +373,7 @@ WorldModel ProfilePreset(Profile profile) {
   WorldModel m;  // the struct defaults are the paper profile
   m.profile = profile;
   if (profile == Profile::kPaper) return m;
-  // Reference column of SPEC §1–3.
+  // Reference column of docs/behaviour.md §1–3.
   m.max_steps = 81;
   m.kinematics = Kinematics::kHolonomic;
   m.circle_radius = 3.3;

@@ -1,5 +1,6 @@
-// ResetWorld (SPEC §1): robot layout (optionally rotated by φ), then pedestrians on the
-// circle by rejection sampling against every placed agent's start and goal.
+// ResetWorld (docs/behaviour.md §1): robot layout (optionally rotated by φ), then
+// pedestrians on the circle by rejection sampling against every placed agent's start and
+// goal.
 #include <cmath>
 #include <numbers>
 
@@ -28,7 +29,7 @@ Agent MakeAgent(Vec2 start, Vec2 goal, double radius, double v_pref) {
 }
 
 // Robots: leader start/goal rotated by φ about the origin, follower starts at
-// leader start + R(φ)·offset, follower goals per the formation frame (SPEC §1 table).
+// leader start + R(φ)·offset, follower goals per the formation frame (docs/behaviour.md §1 table).
 void PlaceRobots(const WorldModel& m, double phi, WorldState* s) {
   const Vec2 leader_start = Rotate(m.leader_start, phi);
   const Vec2 leader_goal = Rotate(m.leader_goal, phi);

@@ -1,5 +1,6 @@
-// StepWorld in the order of SPEC §2: pedestrian ORCA velocities, robot commands (with
-// noise), swept separations, simultaneous Euler move, goal test, termination, rewards.
+// StepWorld in the order of docs/behaviour.md §2: pedestrian ORCA velocities, robot
+// commands (with noise), swept separations, simultaneous Euler move, goal test, termination,
+// rewards.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -30,7 +31,8 @@ double WrapAngle(double a) {
   return std::remainder(a, 2.0 * std::numbers::pi);  // into [−π, π]
 }
 
-// SPEC §1: preferred velocity = (g − p) if ‖g − p‖ ≤ 1 else the unit vector toward g.
+// docs/behaviour.md §1: preferred velocity = (g − p) if ‖g − p‖ ≤ 1 else the unit vector
+// toward g.
 Vec2 PreferredVelocity(const Agent& h) {
   const Vec2 d = h.goal - h.position;
   const double n = Norm(d);
@@ -89,7 +91,7 @@ void RobotCommand(const WorldModel& m, const Agent& r, double a0, double a1, Rng
 }
 
 struct Separation {
-  std::array<double, kNumRobots> spec{};    // d_min of SPEC §2.3 (profile's pair set)
+  std::array<double, kNumRobots> spec{};    // d_min of docs/behaviour.md §2 (profile's pair set)
   std::array<double, kNumRobots> reward{};  // as spec, plus robot–robot collisions
   bool collision = false;
   uint8_t hit_pedestrian = 0, hit_robot = 0;  // bit i = robot i

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -29,7 +30,13 @@ bool Contains(const std::string& haystack, const std::string& needle) {
 }
 
 TEST(ProtoConfig, EveryShippedConfigLoadsAndValidates) {
-  for (const char* name : {"paper.pbtxt", "reference.pbtxt", "smoke.pbtxt", "default.pbtxt"}) {
+  // Every file in the folder, so a config added later is covered without editing this test.
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(ConfigPath(""))) {
+    if (e.path().extension() == ".pbtxt") names.push_back(e.path().filename().string());
+  }
+  ASSERT_GE(names.size(), 5u);  // paper, reference, shaped, default, smoke, ...
+  for (const std::string& name : names) {
     const Result<RunConfig> cfg = LoadConfig(ConfigPath(name));
     ASSERT_TRUE(cfg.ok()) << name << ": " << cfg.status().ToString();
     EXPECT_FALSE(cfg->run_id().empty()) << name;

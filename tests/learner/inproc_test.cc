@@ -1,6 +1,7 @@
 // InProcessTrainer: determinism, weight versions per episode, warm-up, and a learning smoke
 // test on a tiny task (open field, short time limit, small nets).
 #include "cemrrl/learner/inproc.h"
+#include "cemrrl/sim/env.h"
 
 #include <gtest/gtest.h>
 
@@ -152,9 +153,37 @@ TEST(InProcessTrainer, LearnsTinyTask) {
     first += r[e].ext_return_sum / window;
     last += r[episodes - window + e].ext_return_sum / window;
   }
+  // The task itself, against uniformly random actions measured here on the same scenario:
+  // the trained leader earns far more of its progress reward toward the goal.
+  const proto::RunConfig config = LearningConfig(seed);
+  Result<TrainOptions> options = MakeTrainOptions(config);
+  ASSERT_TRUE(options.ok());
+  sim::Env env(options->world, 777);
+  Rng rng(778);
+  double random_afe = 0, random_leader = 0;
+  for (int e = 0; e < window; ++e) {
+    if (e > 0) env.Reset();
+    sim::JointAction a{};
+    while (!env.done()) {
+      for (double& x : a) x = rng.Uniform(-1.0, 1.0);
+      env.Step(a);
+    }
+    random_afe += env.metrics().afe / window;
+    random_leader += env.metrics().ext_return[0] / window;
+  }
+  double trained_afe = 0, trained_leader = 0;
+  for (int e = episodes - window; e < episodes; ++e) {
+    trained_afe += r[e].afe / window;
+    trained_leader += r[e].ext_return[0] / window;
+  }
   std::cout << "seed " << seed << ": mean return first " << window << " = " << first
-            << ", last " << window << " = " << last << "\n";
+            << ", last " << window << " = " << last << "; AFE random " << random_afe
+            << " trained " << trained_afe << "; leader return random " << random_leader
+            << " trained " << trained_leader << "\n";
   EXPECT_GT(last, first + 10.0);
+  // 240 episodes teach the leader to head for its goal; formation keeping takes longer
+  // (the AFE is printed, not asserted: at this budget it is no better than random).
+  EXPECT_GT(trained_leader, random_leader + 4.0);
 }
 
 }  // namespace
@@ -169,6 +198,9 @@ struct Saved {
   std::map<std::string, int64_t> adam_steps, counters;
   std::map<std::string, Rng::Snapshot> rngs;
   std::vector<float> log_beta;
+  std::unique_ptr<nn::Adam<float>> beta_adam;
+  std::unique_ptr<replay::TransitionBuffer> ac_replay, intrinsic_replay;
+  int64_t ac_warmup = 0, intrinsic_warmup = 0;
 };
 
 void VisitNets(InProcessTrainer* t,
@@ -192,6 +224,11 @@ Saved Save(InProcessTrainer* t) {
   s.log_beta.assign(lb.data(), lb.data() + lb.size());
   t->VisitRngs([&](const std::string& n, Rng* r) { s.rngs[n] = r->snapshot(); });
   t->VisitCounters([&](const std::string& n, int64_t* c) { s.counters[n] = *c; });
+  s.beta_adam = std::make_unique<nn::Adam<float>>(t->intrinsic().reward()->beta_adam());
+  s.ac_replay = std::make_unique<replay::TransitionBuffer>(t->ac().replay());
+  s.intrinsic_replay = std::make_unique<replay::TransitionBuffer>(*t->intrinsic().replay());
+  s.ac_warmup = t->ac().warmup_progress();
+  s.intrinsic_warmup = t->intrinsic().warmup_progress();
   return s;
 }
 
@@ -207,6 +244,11 @@ void Restore(const Saved& s, InProcessTrainer* t) {
   std::copy(s.log_beta.begin(), s.log_beta.end(), t->intrinsic().reward()->log_beta().data());
   t->VisitRngs([&](const std::string& n, Rng* r) { r->restore(s.rngs.at(n)); });
   t->VisitCounters([&](const std::string& n, int64_t* c) { *c = s.counters.at(n); });
+  t->intrinsic().reward()->beta_adam() = *s.beta_adam;
+  t->ac().mutable_replay() = *s.ac_replay;
+  *t->intrinsic().mutable_replay() = *s.intrinsic_replay;
+  t->ac().set_warmup_progress(s.ac_warmup);
+  t->intrinsic().set_warmup_progress(s.intrinsic_warmup);
   ASSERT_TRUE(t->AfterRestore().ok());
 }
 
@@ -219,7 +261,8 @@ TEST(InProcessTrainer, RestoredStateReplaysTheNextEpisode) {
   a->Run(1, [&](const EpisodeReport& r) { next.push_back(r); });
 
   // A fresh trainer with a different seed, restored: its next episode (played with the
-  // restored weights, env and noise RNGs) is the uninterrupted run's, bit for bit.
+  // restored weights, env and noise RNGs, and its updates drawn from the restored replays)
+  // is the uninterrupted run's, bit for bit.
   std::unique_ptr<InProcessTrainer> b = MakeTrainer(SmallConfig(99));
   b->Run(2);
   Restore(saved, b.get());
@@ -231,7 +274,13 @@ TEST(InProcessTrainer, RestoredStateReplaysTheNextEpisode) {
   EXPECT_EQ(again[0].policy_version, next[0].policy_version);
   EXPECT_EQ(again[0].steps, next[0].steps);
   EXPECT_EQ(again[0].ext_return, next[0].ext_return);
-  EXPECT_EQ(b->ac().Weights().fingerprint, a->ac().Weights().fingerprint);
+  // After the same episode and its updates both learners hold the same actors, value for
+  // value (a fingerprint would only compare the layouts).
+  const nn::PolicyWeights wa = a->ac().Weights(), wb = b->ac().Weights();
+  EXPECT_EQ(wb.version, wa.version);
+  for (int r = 0; r < kRobots; ++r) EXPECT_EQ(wb.robots[r], wa.robots[r]) << "robot " << r;
+  EXPECT_EQ(b->ac().sac().agent(1).critic_params.values(),
+            a->ac().sac().agent(1).critic_params.values());
 }
 
 }  // namespace

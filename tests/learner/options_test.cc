@@ -1,10 +1,11 @@
-// RunConfig -> TrainOptions: the shipped paper / reference configs map to SPEC §5's numbers,
+// RunConfig -> TrainOptions: the shipped paper / reference configs map to the numbers of docs/behaviour.md §5,
 // ablations switch the right terms, bad values name their field.
 #include "cemrrl/learner/options.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "cemrrl/idl/config.h"
@@ -61,7 +62,7 @@ TEST(Options, PaperConfigMapsToSpecNumbers) {
   EXPECT_EQ(o.ac_batch, 256);
   EXPECT_TRUE(o.ac_trajectory_uniform);
   EXPECT_FALSE(o.timeouts_terminal);
-  EXPECT_FALSE(o.sac.followers_bootstrap_at_goal);  // SPEC: every success is terminal
+  EXPECT_FALSE(o.sac.followers_bootstrap_at_goal);  // paper: every success is terminal
   EXPECT_EQ(o.ac_replay_capacity, 200000);
   EXPECT_EQ(o.intrinsic_updates_per_step, 1);
   EXPECT_EQ(o.intrinsic_batch, 256);
@@ -148,6 +149,53 @@ TEST(Options, ErrorsNameTheField) {
   c = base;
   c.mutable_networks()->set_log_std_max(3);
   ExpectError(c, "log_std");
+  c = base;
+  c.mutable_imitation()->set_weight(1.0);  // a cloning term without demonstrations
+  ExpectError(c, "imitation.demo_episodes");
+  c = base;
+  c.mutable_imitation()->set_demo_episodes(10);
+  c.mutable_imitation()->set_dagger_rounds(2);  // rounds of zero episodes
+  ExpectError(c, "imitation.dagger_episodes");
+  c = base;
+  c.mutable_imitation()->set_demo_episodes(-1);
+  ExpectError(c, "imitation.demo_episodes");
+}
+
+// Every shipped config maps to options under every algorithm it can be run with (an
+// ablation only with the CEMRRL family), read from the folder so new configs are covered.
+TEST(Options, EveryShippedConfigMapsUnderEveryAlgorithm) {
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(CEMRRL_SOURCE_DIR) +
+                                                           "/deploy/configs")) {
+    if (e.path().extension() != ".pbtxt") continue;
+    ++files;
+    proto::RunConfig c = Load(e.path().filename().string());
+    const bool ablated = c.ablation() != proto::RunConfig::NONE;
+    for (const auto a : {proto::RunConfig::CEMRRL, proto::RunConfig::MR_SAC,
+                         proto::RunConfig::CEMRRL_ATT, proto::RunConfig::MR_SAC_ATT}) {
+      if (ablated && (a == proto::RunConfig::MR_SAC || a == proto::RunConfig::MR_SAC_ATT)) continue;
+      c.set_algorithm(a);
+      const Result<TrainOptions> o = MakeTrainOptions(c);
+      EXPECT_TRUE(o.ok()) << e.path() << " " << proto::RunConfig::Algorithm_Name(a) << ": "
+                          << o.status().ToString();
+    }
+  }
+  EXPECT_GE(files, 5);
+}
+
+TEST(Options, CloneWeightFadesLinearlyToZero) {
+  TrainOptions o;
+  o.demo_episodes = 10;
+  o.clone_weight = 2.0;
+  o.clone_anneal_episodes = 100;
+  EXPECT_DOUBLE_EQ(CloneWeight(o, 0), 2.0);
+  EXPECT_DOUBLE_EQ(CloneWeight(o, 25), 1.5);
+  EXPECT_DOUBLE_EQ(CloneWeight(o, 100), 0.0);
+  EXPECT_DOUBLE_EQ(CloneWeight(o, 500), 0.0);
+  o.clone_anneal_episodes = 0;  // never fades
+  EXPECT_DOUBLE_EQ(CloneWeight(o, 500), 2.0);
+  o.demo_episodes = 0;  // no demonstrations, no term
+  EXPECT_DOUBLE_EQ(CloneWeight(o, 0), 0.0);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// MultiRobotSac and its losses (SPEC §5): hand-recomputed critic targets, finite-difference
+// MultiRobotSac and its losses (docs/behaviour.md §5.2): hand-recomputed critic targets, finite-difference
 // gradients (double), temperature direction, Polyak, the CEMRRL entropy-in-reward switch,
 // determinism and a one-step bandit that must be learned.
 #include "cemrrl/learner/sac.h"

@@ -1,5 +1,6 @@
-// Attention encoder (SPEC §5 -Att): gradient checks against central finite differences,
-// permutation invariance, changing row counts with one cache, seeding.
+// Attention encoder of the -Att variants (docs/behaviour.md §5.7): gradient checks against
+// central finite differences, permutation invariance, changing row counts with one cache,
+// seeding.
 #include "cemrrl/nn/attention.h"
 
 #include <gtest/gtest.h>
@@ -100,7 +101,7 @@ void CheckEveryEntry(int rows) {
 TEST(AttentionEncoder, GradientEveryEntrySmallR3) { CheckEveryEntry(3); }
 TEST(AttentionEncoder, GradientEveryEntrySmallR7) { CheckEveryEntry(7); }
 
-// SPEC size (d 64, 4 heads, FFN 256): per parameter block a random-direction derivative
+// Default size (d 64, 4 heads, FFN 256): per parameter block a random-direction derivative
 // plus a few single entries, and every input entry.
 void CheckSpecSize(int rows) {
   const int batch = 2;

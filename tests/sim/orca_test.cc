@@ -32,7 +32,7 @@ namespace {
 constexpr double kDt = 0.25;
 constexpr double kOverlapTol = 1e-3;  // m: tolerated overlap of two agents' discs
 
-// SPEC §1 preferred velocity: (g − p) if ‖g − p‖ ≤ 1 else the unit vector toward g.
+// docs/behaviour.md §1 preferred velocity: (g − p) if ‖g − p‖ ≤ 1 else the unit vector toward g.
 Vec2 PrefVelocity(Vec2 p, Vec2 g) {
   const Vec2 d = g - p;
   return AbsSq(d) <= 1.0 ? d : Normalized(d);
@@ -95,9 +95,9 @@ TEST(Orca, HeadOnSwapWithoutOverlap) {
 }
 
 // n agents on a circle of radius R swap to the antipodal points. Start positions are
-// jittered by ±jitter per coordinate (as SPEC's pedestrian starts are): a perfectly
-// symmetric ring is a known ORCA dead-lock (the ring jams when it has shrunk to contact),
-// which RVO2's own circle demo also breaks with a perturbation.
+// jittered by ±jitter per coordinate (as the pedestrian starts of docs/behaviour.md §1
+// are): a perfectly symmetric ring is a known ORCA dead-lock (the ring jams when it has
+// shrunk to contact), which RVO2's own circle demo also breaks with a perturbation.
 struct CircleCase {
   int n;
   double circle_radius;
@@ -137,7 +137,7 @@ OrcaParams Rvo2DemoParams() {
 // Overlap tolerances below are in units of r_a + r_b. ORCA is collision-free only while
 // every linear program is feasible; where a crowd makes one infeasible, LP3's least
 // maximum violation lets discs overlap a little, the more the coarser Δt is relative to
-// the radius (at Δt = 0.05 s the 60-agent SPEC-scale circle stays within 1%).
+// the radius (at Δt = 0.05 s the 60-agent circle stays within 1%).
 TEST(Orca, CircleSwap20) {
   const RunResult r = CircleSwap({20, 20.0, 1.0, 1.5, 2.0, Rvo2DemoParams()}, 800);
   EXPECT_TRUE(r.all_reached) << r.steps << " steps";
@@ -152,7 +152,8 @@ TEST(Orca, CircleSwap60) {
 }
 
 TEST(Orca, PedestrianCircleAtSpecScale) {
-  // SPEC §1 pedestrians: radius 0.3, speed 1, circle of 5 m, jitter ±0.5, default params.
+  // The pedestrians of docs/behaviour.md §1: radius 0.3, speed 1, circle of 5 m, jitter ±0.5,
+  // default params.
   for (const int n : {5, 7, 9}) {
     const RunResult r = CircleSwap({n, 5.0, 0.5, 0.3, 1.0, OrcaParams{}}, 200);
     EXPECT_TRUE(r.all_reached) << n << " agents, " << r.steps << " steps";

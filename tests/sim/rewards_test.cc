@@ -1,4 +1,4 @@
-// Every branch of SPEC §3 for both profiles, with numbers checkable by hand.
+// Every branch of docs/behaviour.md §3 for both profiles, with numbers checkable by hand.
 #include "cemrrl/sim/rewards.h"
 
 #include <cmath>
@@ -101,6 +101,32 @@ TEST(RewardsTest, LeaderStepCostOnEveryStepButCollisionAndGoal) {
   Result<WorldModel> s = MakeScenario("circle_crossing(reward_leader_step=-0.25)");
   ASSERT_TRUE(s.ok()) << s.status().ToString();
   EXPECT_DOUBLE_EQ(s->rewards.leader_step, -0.25);
+}
+
+// reward_discomfort_additive: the discomfort penalty joins the other terms instead of
+// replacing them, so skimming a pedestrian is never better than keeping clear of it.
+TEST(RewardsTest, AdditiveDiscomfortKeepsFormationAndProgress) {
+  WorldModel m = ProfilePreset(Profile::kPaper);
+  m.rewards.formation_offset = 1.0;
+  m.rewards.progress_scale = 2.0;
+  m.rewards.leader_step = -0.1;
+  // As written: out of formation (F = −2) a follower near a pedestrian gets −0.05 + 1, more
+  // than the −2 + 1 of keeping clear.
+  EXPECT_NEAR(FollowerReward(m, 0.1, 3.0, 3.0, 3.0), -0.05 + 1.0, 1e-12);
+  EXPECT_NEAR(FollowerReward(m, 0.5, 3.0, 3.0, 3.0), -2.0 + 1.0, 1e-12);
+  EXPECT_NEAR(LeaderReward(m, 0.1, false, 3.0, 2.5), -0.05 - 0.1, 1e-12);  // progress lost
+  m.rewards.discomfort_additive = true;
+  EXPECT_NEAR(FollowerReward(m, 0.1, 3.0, 3.0, 3.0), -0.05 - 2.0 + 1.0, 1e-12);
+  EXPECT_LT(FollowerReward(m, 0.1, 3.0, 3.0, 3.0), FollowerReward(m, 0.5, 3.0, 3.0, 3.0));
+  EXPECT_NEAR(FollowerReward(m, 0.1, 0.1, 0.1, 0.1), -0.05 + 1.0 + 1.0, 1e-12);  // in slot
+  EXPECT_NEAR(LeaderReward(m, 0.1, false, 3.0, 2.5), -0.05 + 1.0 - 0.1, 1e-12);
+  EXPECT_NEAR(LeaderReward(m, 0.1, true, 0.4, 0.2), -0.05 + 100.0, 1e-12);  // goal kept
+  EXPECT_DOUBLE_EQ(LeaderReward(m, -0.1, true, 0.4, 0.2), m.rewards.collision);
+  EXPECT_DOUBLE_EQ(FollowerReward(m, -0.1, 3.0, 3.0, 3.0), m.rewards.follower_collision);
+  Result<WorldModel> s = MakeScenario("circle_crossing(reward_discomfort_additive=true)");
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_TRUE(s->rewards.discomfort_additive);
+  EXPECT_FALSE(MakeScenario("circle_crossing(reward_discomfort_additive=maybe)").ok());
 }
 
 TEST(RewardsTest, ShapingTailDiffersByProfile) {

@@ -273,6 +273,43 @@ TEST(WorldTest, ReferenceFollowerRewardUsesPreMoveFormationError) {
   EXPECT_DOUBLE_EQ(r.rewards[1], 1.0);                  // F(pre) = F(0)
 }
 
+// The shaping terms wired through one real step (not just the reward functions): a follower
+// driven toward its slot earns offset + k (e_before - e_after) on top of F(e_after), one
+// driven away pays it; the leader's progress uses its goal distance before and after.
+TEST(WorldTest, ShapingTermsUseTheStepsBeforeAndAfterValues) {
+  WorldModel m = QuietModel(0);
+  m.rewards.formation_offset = 1.0;
+  m.rewards.formation_progress = 2.0;
+  m.rewards.progress_scale = 2.0;
+  m.rewards.leader_step = -0.1;
+  World w(m);
+  const Vec2 slot = w.s.robots[0].position + w.s.formation_world[0];
+  // Follower 1 one metre behind its slot along x, facing it; follower 2 on its slot.
+  w.s.robots[1].position = slot - Vec2{1.0, 0.0};
+  w.s.robots[1].heading = 0.0;
+  w.s.robots[2].position = w.s.robots[0].position + w.s.formation_world[1];
+  const Vec2 goal = w.s.robots[0].goal;
+  const double leader_before = Norm(w.s.robots[0].position - goal);
+  w.s.robots[0].heading = std::atan2(goal.y - w.s.robots[0].position.y,
+                                     goal.x - w.s.robots[0].position.x);
+  // Leader drives toward its goal at half speed, follower 1 at full speed toward its slot.
+  const StepResult r = w.Step({0.5, 0.0, 1.0, 0.0, 0.0, 0.0});
+  const double leader_after = Norm(w.s.robots[0].position - goal);
+  EXPECT_LT(leader_after, leader_before);
+  EXPECT_NEAR(r.rewards[0], 2.0 * (leader_before - leader_after) - 0.1, 1e-9);
+  const double e_after = r.formation_error[0];
+  EXPECT_LT(e_after, 1.0);  // closer to the slot (the leader moved 0.125 m, it 0.25 m)
+  EXPECT_NEAR(r.rewards[1], FormationShaping(Profile::kPaper, e_after) + 1.0 + 2.0 * (1.0 - e_after),
+              1e-9);
+
+  World back(m);
+  back.s.robots[1].position = back.s.robots[0].position + back.s.formation_world[0];
+  back.s.robots[1].heading = kPi;  // drives away from its slot
+  const StepResult away = back.Step({0.0, 0.0, 1.0, 0.0, 0.0, 0.0});
+  EXPECT_NEAR(away.formation_error[0], 0.25, 1e-9);
+  EXPECT_NEAR(away.rewards[1], FormationShaping(Profile::kPaper, 0.25) + 1.0 - 2.0 * 0.25, 1e-9);
+}
+
 TEST(WorldTest, SuddenStopFreezesThePedestrian) {
   Result<WorldModel> m = MakeScenario("sudden_stop(stop_ped=1,stop_at=1.0,noise=0)");
   ASSERT_TRUE(m.ok()) << m.status().ToString();

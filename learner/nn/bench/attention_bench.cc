@@ -1,4 +1,4 @@
-// Attention encoder (SPEC §5 -Att) in float: batch-1 forward latency (the rollout hot path,
+// Attention encoder (docs/behaviour.md §5.7) in float: batch-1 forward latency (the rollout hot path,
 // 2 robots + 5/7/9 pedestrians) and batch-256 forward+backward (one learner update).
 // GFLOP/s counts 2 flops per multiply-add of the GEMMs and attention products; backward is
 // counted as 2× forward (dW and dx per projection, four R×R products per head).

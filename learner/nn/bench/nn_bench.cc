@@ -21,7 +21,7 @@ namespace {
 
 using MatF = Matrix<float>;
 constexpr int kBatch = 256;
-constexpr int kJoint = 57;  // joint intrinsic input (SPEC §4, our layout)
+constexpr int kJoint = 57;  // joint intrinsic input (docs/behaviour.md §4, our layout)
 constexpr int kObs = 79;    // per-robot MLP observation
 
 MatF Random(Rng* rng, int rows, int cols) {

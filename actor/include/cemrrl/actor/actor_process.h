@@ -1,7 +1,7 @@
 // The actor process loop over DDS (`cemrrl actor`): a RolloutActor whose weights come from
 // cemrrl/policy_weights and whose steps go to cemrrl/transition (one sample per env step)
 // and cemrrl/episode_stats (one per episode). The RolloutActor itself is the same object
-// the in-process trainer drives; only the transport lives here (ARCHITECTURE §2).
+// the in-process trainer drives; only the transport lives here (docs/architecture.md §2).
 #pragma once
 
 #include <atomic>

@@ -1,6 +1,6 @@
-// Evaluation of published weights (SPEC §6): deterministic actions a = tanh(mu) of the three
-// decentralised policies, episode k seeded seed + k (sim::RunEpisodes' scheme), so the same
-// weights on the same scenario give the same table.
+// Evaluation of published weights (docs/behaviour.md §6): deterministic actions a = tanh(mu)
+// of the three decentralised policies, episode k seeded seed + k (sim::RunEpisodes' scheme),
+// so the same weights on the same scenario give the same table.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// The rollout actor (ARCHITECTURE §1–2): "a thing that turns weights and seeds into
+// The rollout actor (docs/architecture.md §1–2): "a thing that turns weights and seeds into
 // transitions". It owns K environments and, per env, the three decentralised policies
 // (robot i's policy sees only o^i), steps them with stochastic (training) or deterministic
 // (evaluation) actions and emits one plain nn::Step per env step. It knows nothing about

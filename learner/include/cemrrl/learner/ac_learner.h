@@ -1,4 +1,4 @@
-// The slow-timescale learner (ARCHITECTURE §1): "turns scored trajectories into weights".
+// The slow-timescale learner (docs/architecture.md §1): "turns scored trajectories into weights".
 // Owns MultiRobotSac and its trajectory replay; per ingested episode (past warm-up) runs
 // ac_updates_per_episode CTDE updates on batches sampled trajectory-uniform (paper) or
 // transition-uniform (reference) at lr = SlowSchedule(e), e = updates so far.

@@ -23,7 +23,7 @@ struct Dims {
   int obs_dim = 0;    // per-robot policy observation (MLP view, or attention view)
   int joint_dim = 0;  // joint observation of the intrinsic networks
   int att_rows = 0;   // attention: rows per observation (2 robots + N pedestrians); 0 = MLP
-  int self_dim = 9;   // attention: leading self part of obs (SPEC §4)
+  int self_dim = 9;   // attention: leading self part of obs (docs/behaviour.md §4)
   int row_dim = 10;   // attention: width of one row
 };
 

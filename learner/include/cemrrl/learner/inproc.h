@@ -1,4 +1,4 @@
-// Algorithm 1 in one process, one thread, by direct calls (ARCHITECTURE §2): the rollout
+// Algorithm 1 in one process, one thread, by direct calls (docs/architecture.md §2): the rollout
 // actor steps its env, the intrinsic learner ingests every step (scoring r_int, fast
 // updates), the scored episode goes to the actor-critic learner (slow updates), and its new
 // weights reach the actor for the next episode. Seeded from config.seed: the same config

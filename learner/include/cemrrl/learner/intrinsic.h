@@ -1,4 +1,4 @@
-// CEMRRL's self-learning intrinsic reward (paper eqs. Novelty, bonus, entropy, inr; SPEC §5):
+// CEMRRL's self-learning intrinsic reward (paper eqs. Novelty, bonus, entropy, inr; docs/behaviour.md §5.3):
 //   N_s(o)  = ||f^(o) - f(o)||_2                 (RND: f frozen, f^ trained)
 //   N_d(t)  = max(N_s(o_{t+1}) - alpha N_s(o_t), 0)
 //   b_s(t)  = h(o_t)^T C_t h(o_t),  C_t = (sum_{k<t} h(o_k) h(o_k)^T + lambda I)^-1, per episode
@@ -20,7 +20,7 @@
 
 namespace cemrrl::learner {
 
-// Which terms of r_int are on (the ablations of SPEC §5).
+// Which terms of r_int are on (the ablations of docs/behaviour.md §5.6).
 struct IntrinsicTermsOn {
   bool novelty = true;  // N_d   (EB-PE drops it)
   bool bonus = true;    // b_s   (NF-PE drops it)
@@ -39,7 +39,7 @@ struct IntrinsicOptions {
   double lambda = 0.1;           // episodic matrix regulariser
   double beta_init = 0.01;
   double target_joint_entropy = -6.0;
-  // SPEC §5 updates beta with every fast step; true: only at an episode's last step (one
+  // The paper (docs/behaviour.md §5.3) updates beta with every fast step; true: only at an episode's last step (one
   // Adam step per episode, the policy's own timescale; see config.proto beta_per_episode).
   bool beta_per_episode = false;
   IntrinsicTermsOn terms;

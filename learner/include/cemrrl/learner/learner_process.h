@@ -2,7 +2,7 @@
 // cemrrl/transition samples into scored cemrrl/trajectory episodes with the same
 // IntrinsicLearner the in-process trainer calls; the actor-critic role turns trajectories
 // into cemrrl/policy_weights with the same ActorCriticLearner. Only the transport differs
-// (ARCHITECTURE §2); the DDS glue lives in learner/process/, outside cemrrl_learner.
+// (docs/architecture.md §2); the DDS glue lives in learner/process/, outside cemrrl_learner.
 #pragma once
 
 #include <atomic>

@@ -1,6 +1,6 @@
 // Maps a RunConfig (idl/proto/config.proto) to the options of every in-process component:
 // the world, the problem sizes, MR-SAC / CEMRRL, the intrinsic reward, the two step-size
-// schedules and the loop's ratios (SPEC §5). The one place where config fields get meaning.
+// schedules and the loop's ratios (docs/behaviour.md §5). The one place where config fields get meaning.
 #pragma once
 
 #include <cstdint>

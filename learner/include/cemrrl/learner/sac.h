@@ -1,4 +1,4 @@
-// MultiRobotSac: per-robot SAC in CTDE (SPEC §5) — MR-SAC, CEMRRL and the NF-EB ablation,
+// MultiRobotSac: per-robot SAC in CTDE (docs/behaviour.md §5.2) — MR-SAC, CEMRRL and the NF-EB ablation,
 // which differ only in SacOptions::entropy_in_reward and the batch's r_int.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The three SAC losses of SPEC §5, one function each, shared by MR-SAC and CEMRRL. Each
+// The three SAC losses of docs/behaviour.md §5.2, one function each, shared by MR-SAC and CEMRRL. Each
 // returns the scalar loss and leaves dLoss/dtheta in the corresponding ParamBuffer's grads
 // (zeroed first); the optimizer steps are the caller's (MultiRobotSac::Update).
 #pragma once

@@ -1,4 +1,4 @@
-// The networks of one robot in CTDE SAC (SPEC §5): actor pi^i on o^i, centralised twin-Q
+// The networks of one robot in CTDE SAC (docs/behaviour.md §5.1): actor pi^i on o^i, centralised twin-Q
 // critic Q^i on [features(o^0) ‖ features(o^1) ‖ features(o^2) ‖ a^0 a^1 a^2] with a target
 // copy, and the learned log temperature. Templated so tests can run them in double.
 #pragma once

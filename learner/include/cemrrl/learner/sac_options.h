@@ -1,4 +1,4 @@
-// Configuration and per-update statistics of the multi-robot SAC learner (SPEC §5), shared
+// Configuration and per-update statistics of the multi-robot SAC learner (docs/behaviour.md §5.2), shared
 // by MR-SAC, CEMRRL and the ablations: they differ only in `entropy_in_reward` and in what
 // the caller puts into Batch::r_int.
 #pragma once
@@ -17,7 +17,7 @@ struct SacOptions {
   Dims dims;                               // obs_dim (+ att_rows, self_dim, row_dim)
   std::vector<int> actor_hidden = {256, 256};
   std::vector<int> critic_hidden = {256, 256};
-  CriticStyle critic_style;                // SPEC: one trunk, two heads, no LayerNorm
+  CriticStyle critic_style;                // paper: one trunk, two heads, no LayerNorm
   bool attention = false;                  // -Att: encoders in actor and critic (own weights)
   nn::AttentionShape attention_shape;      // d = 64, 4 heads, FFN 256
   double gamma_step = 0.99;                // per-step discount: 0.99^0.25 (paper) / 0.99 (ref)
@@ -29,7 +29,7 @@ struct SacOptions {
   // target has no -alpha log pi term, the actor loss uses beta, and alpha is not learned.
   // false: MR-SAC and the NF-EB ablation (SAC's own temperature).
   bool entropy_in_reward = false;
-  // Ours (SPEC: false). true: for a follower the episode's end at the leader's goal is a
+  // Ours (docs/behaviour.md §8.1; the paper: false). true: for a follower the episode's end at the leader's goal is a
   // truncation, not a terminal state: its formation task goes on, so its critic bootstraps
   // there (the leader's does not). Without it a follower paid per formed step loses that
   // stream when the leader succeeds, and learns to hold the leader back (timeouts).

@@ -1,6 +1,7 @@
 // Samples-per-insert rate limiter with Reverb's SampleToInsertRatio semantics. A "sample" is
-// whatever the learner counts against an insert (ARCHITECTURE §5: one update per ingested step
-// for the intrinsic learner, one per ingested episode for the actor-critic learner).
+// whatever the learner counts against an insert (docs/architecture.md §5: one update per
+// ingested step for the intrinsic learner, one per ingested episode for the actor-critic
+// learner).
 // With diff = inserts * samples_per_insert - samples and
 // offset = samples_per_insert * min_size_to_sample:
 //   sampling n is allowed when size >= min_size_to_sample and diff - n >= offset - error_buffer;

@@ -1,7 +1,8 @@
 // Fixed-capacity ring of fixed-width float records (one per transition; the learner owns the
 // layout) in one preallocated array, with an index of the complete episodes it holds, so the
-// actor-critic learner can sample "trajectory-uniform" (SPEC §5) and the intrinsic learner
-// "transition-uniform" from the same storage. Not thread-safe: one learner thread owns it.
+// actor-critic learner can sample "trajectory-uniform" (docs/behaviour.md §5.5) and the
+// intrinsic learner "transition-uniform" from the same storage. Not thread-safe: one learner
+// thread owns it.
 #pragma once
 
 #include <cstddef>

@@ -13,7 +13,7 @@
 
 namespace cemrrl::sim {
 
-// Per-episode metrics (SPEC §6 uses them over successful episodes).
+// Per-episode metrics (docs/behaviour.md §6 uses them over successful episodes).
 struct EpisodeMetrics {
   Outcome outcome = Outcome::kRunning;
   int steps = 0;

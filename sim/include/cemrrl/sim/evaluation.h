@@ -1,4 +1,4 @@
-// Evaluation of a joint policy over test episodes and the paper's table (SPEC §6).
+// Evaluation of a joint policy over test episodes and the paper's table (docs/behaviour.md §6).
 //
 // Seed scheme: episode k of a run seeded `seed` is played by an Env whose Rng is reseeded
 // with seed + k before Reset(), so every episode depends on its own seed only. Test seeds

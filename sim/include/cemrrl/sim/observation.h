@@ -1,6 +1,6 @@
-// Observation builders (SPEC §4). Everything is expressed in robot i's goal frame: x axis
-// from its perceived position p^i toward its goal g^i (ρ = atan2(g − p)). Rows hold
-// relative position p_j − p_i and relative velocity v_j − v_i rotated into that frame.
+// Observation builders (docs/behaviour.md §4). Everything is expressed in robot i's goal
+// frame: x axis from its perceived position p^i toward its goal g^i (ρ = atan2(g − p)). Rows
+// hold relative position p_j − p_i and relative velocity v_j − v_i rotated into that frame.
 // No builder allocates (stack scratch bounded by kMaxObservedHumans).
 #pragma once
 

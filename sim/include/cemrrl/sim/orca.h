@@ -11,7 +11,7 @@
 
 namespace cemrrl::sim {
 
-// SPEC §1 values.
+// The values of docs/behaviour.md §1.
 struct OrcaParams {
   double neighbor_dist = 10.0;  // m: agents farther than this are ignored
   int max_neighbors = 10;       // nearest this many agents are considered

@@ -1,5 +1,5 @@
-// Extrinsic rewards of SPEC §3 as pure functions of the step's measurements, so every
-// branch of both profiles is table-testable. Constants come from model.rewards; the
+// Extrinsic rewards (docs/behaviour.md §3) as pure functions of the step's measurements, so
+// every branch of both profiles is table-testable. Constants come from model.rewards; the
 // profile picks the branch structure.
 #pragma once
 

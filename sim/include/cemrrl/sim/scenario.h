@@ -36,7 +36,7 @@ struct ScenarioRegistrar {
   ScenarioRegistrar(const std::string& name, ScenarioFactory factory);
 };
 
-// The profile preset (SPEC §1–3 table columns).
+// The profile preset (the profile columns of docs/behaviour.md §1–3).
 WorldModel ProfilePreset(Profile profile);
 
 }  // namespace cemrrl::sim

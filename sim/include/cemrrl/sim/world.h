@@ -1,7 +1,7 @@
-// The social formation navigation world (SPEC §1–3): an immutable WorldModel (what the
-// scenario and profile fix) and a mutable WorldState stepped by free functions (MuJoCo's
-// model/data split). Robots: leader 0, followers 1 and 2. Pedestrians: ORCA agents that do
-// not see the robots.
+// The social formation navigation world (docs/behaviour.md §1–3): an immutable WorldModel
+// (what the scenario and profile fix) and a mutable WorldState stepped by free functions
+// (MuJoCo's model/data split). Robots: leader 0, followers 1 and 2. Pedestrians: ORCA agents
+// that do not see the robots.
 #pragma once
 
 #include <array>
@@ -24,7 +24,7 @@ enum class Kinematics { kUnicycle, kHolonomic };
 enum class Outcome { kRunning, kSuccess, kCollision, kTimeout };
 const char* OutcomeName(Outcome o);
 
-// Reward constants of SPEC §3; the profile picks the branch structure.
+// Reward constants of docs/behaviour.md §3; the profile picks the branch structure.
 struct RewardParams {
   double collision = -0.25;        // paper: −0.25; reference leader −5, follower −33.5 + F(e)
   double follower_collision = -0.25;
@@ -40,6 +40,11 @@ struct RewardParams {
   // Ours, off in both profiles: a constant on every leader step that neither collides nor
   // reaches the goal (< 0: a time cost; the progress term alone lets the leader wait for free).
   double leader_step = 0.0;
+  // Ours, off in both profiles: the discomfort penalty is added to the robot's other terms
+  // instead of replacing them. As written (if/else), a follower out of formation (-2 per
+  // step) earns about 1.9 more per step by staying within 0.2 m of a pedestrian, and a leader
+  // there loses its progress term, so approaching a pedestrian is paid and shaping breaks.
+  bool discomfort_additive = false;
 };
 
 struct WorldModel {
@@ -116,7 +121,7 @@ struct WorldState {
 // Result of one step; rewards[i] is robot i's extrinsic reward.
 struct StepResult {
   std::array<double, kNumRobots> rewards{};
-  std::array<double, kNumRobots> d_min{};            // swept separation (SPEC §2.3)
+  std::array<double, kNumRobots> d_min{};            // swept separation (docs/behaviour.md §2)
   std::array<double, 2> formation_error{};           // e^i after the move, followers 1, 2
   bool terminated = false;  // collision or success: no bootstrapping past it
   bool truncated = false;   // time limit, or numerical trouble
@@ -133,12 +138,12 @@ using JointAction = std::array<double, kNumRobots * kActionDim>;
 // Every agent starts at rest, heading toward its goal (our choice).
 void ResetWorld(const WorldModel& model, Rng& rng, WorldState* state);
 
-// One simulation step in the order of SPEC §2. `rng` supplies the action noise; `orca`
-// is the env's solver (scratch reuse). Must not be called once state->outcome != kRunning.
-// Actions are clipped to [−1, 1]; noise is added to the executed command and clipped again
-// to the bounds. A robot–robot collision ends the episode in both profiles. A NaN/Inf
-// action or velocity sets numerical_error, moves nothing and ends the episode (truncated).
-// No allocation in steady state (per-thread scratch).
+// One simulation step in the order of docs/behaviour.md §2. `rng` supplies the action
+// noise; `orca` is the env's solver (scratch reuse). Must not be called once
+// state->outcome != kRunning. Actions are clipped to [−1, 1]; noise is added to the executed
+// command and clipped again to the bounds. A robot–robot collision ends the episode in both
+// profiles. A NaN/Inf action or velocity sets numerical_error, moves nothing and ends the
+// episode (truncated). No allocation in steady state (per-thread scratch).
 StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rng,
                      OrcaSolver* orca, WorldState* state);
 

@@ -1,8 +1,9 @@
 // Conversions between the components' plain records (nn::Step, nn::StepInfo,
-// nn::PolicyWeights; ARCHITECTURE §2) and the DDS messages (messages.h), in exactly one
-// place (STYLE rule 8). Every float is copied bit for bit, so a lock-step distributed run
-// sees the same numbers as the in-process trainer; EpisodeStats narrows doubles to float
-// here and only here, and the in-process path calls the same function to compare exactly.
+// nn::PolicyWeights; docs/architecture.md §2) and the DDS messages (messages.h), in exactly
+// one place (docs/architecture.md §4). Every float is copied bit for bit, so a lock-step
+// distributed run sees the same numbers as the in-process trainer; EpisodeStats narrows
+// doubles to float here and only here, and the in-process path calls the same function to
+// compare exactly.
 #pragma once
 
 #include <array>

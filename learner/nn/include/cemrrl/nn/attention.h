@@ -1,4 +1,4 @@
-// Attention encoder of the -Att policies and critics (SPEC §5): a set of R rows per sample
+// Attention encoder of the -Att policies and critics (docs/behaviour.md §5.7): a set of R rows per sample
 // (other agents) → one d-vector per sample, invariant to the order of the rows. One
 // post-norm transformer block; per sample with rows x_1..x_R (each D_in wide):
 //   E   = ReLU(We x + be)                                  per row, D_in → d (64)
@@ -30,7 +30,7 @@ struct BlockMaps;
 }  // namespace attention_internal
 
 struct AttentionShape {
-  int in_dim = 10;     // D_in: one observation row (SPEC §4: 7 + 3 values)
+  int in_dim = 10;     // D_in: one observation row (docs/behaviour.md §4: 7 + 3 values)
   int model_dim = 64;  // d
   int heads = 4;       // H; model_dim % heads == 0
   int ffn_dim = 256;   // f

@@ -1,4 +1,4 @@
-// Plain records that cross between an actor and the learners (ARCHITECTURE §1, §4): one env
+// Plain records that cross between an actor and the learners (docs/architecture.md §1, §4): one env
 // step as the learners see it, and a versioned set of policy weights. They live in nn/ because
 // it is the one library both the actor (forward only) and the learners depend on; no
 // behaviour here, so the actor never links learner code.

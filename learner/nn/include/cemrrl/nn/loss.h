@@ -10,7 +10,7 @@ namespace cemrrl::nn {
 template <typename T>
 T MseLoss(const In<T>& pred, const In<T>& target, Matrix<T>* grad);
 
-// E ||pred - target||_2^2 (sum over features, mean over batch), e.g. L_g of SPEC §5.
+// E ||pred - target||_2^2 (sum over features, mean over batch), e.g. L_g of docs/behaviour.md §5.3.
 template <typename T>
 T SquaredErrorLoss(const In<T>& pred, const In<T>& target,
                    Matrix<T>* grad);

@@ -1,4 +1,4 @@
-// Policy networks shared by the actor process and the learners (SPEC §5). ObsEncoder turns a
+// Policy networks shared by the actor process and the learners (docs/behaviour.md §5.1). ObsEncoder turns a
 // per-robot observation into features: the observation itself (MLP) or, for -Att, the self
 // part ‖ the attention encoder's mean over the rows. ActorNet = encoder → MLP trunk → 2A
 // squashed-Gaussian parameters. Policy wraps one float ActorNet for acting at batch 1.
@@ -18,7 +18,7 @@
 
 namespace cemrrl::nn {
 
-// Observation layout (SPEC §4): attention obs = [self (self_dim) ‖ rows × row_dim].
+// Observation layout (docs/behaviour.md §4): attention obs = [self (self_dim) ‖ rows × row_dim].
 struct EncoderConfig {
   int obs_dim = 0;
   bool attention = false;

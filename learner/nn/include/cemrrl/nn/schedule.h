@@ -1,4 +1,4 @@
-// Polynomially decaying step sizes (SPEC §5): kappa(e) = a / (b + e)^p, and the learning rate
+// Polynomially decaying step sizes (docs/behaviour.md §5.4): kappa(e) = a / (b + e)^p, and the learning rate
 // kappa(e) + base, e = number of actor-critic updates so far.
 #pragma once
 

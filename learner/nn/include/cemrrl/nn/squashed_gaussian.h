@@ -47,7 +47,7 @@ void SquashedGaussianBackward(const SquashedGaussianCache<T>& cache,
                               const RowIn<T>& d_log_prob,
                               Matrix<T>* d_trunk);
 
-// Deterministic action tanh(mu) [A, batch] (evaluation, SPEC §6).
+// Deterministic action tanh(mu) [A, batch] (evaluation, docs/behaviour.md §6).
 template <typename T>
 void SquashedGaussianMode(const In<T>& trunk, Matrix<T>* action);
 

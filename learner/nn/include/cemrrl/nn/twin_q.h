@@ -1,4 +1,4 @@
-// Twin-Q critic helpers. The critic of SPEC §5 is one Mlp trunk with two output units:
+// Twin-Q critic helpers. The paper's critic (docs/behaviour.md §5.1) is one Mlp trunk with two output units:
 //   sizes {3 robots' inputs + 6 actions, 256, 256, 2}, ReLU; row 0 is Q1, row 1 is Q2.
 // dQ/d(input) for the actor loss comes from Mlp::Backward(..., GradMode::kInputOnly); the
 // action gradient is the bottom rows of dx (the actions are the last inputs).

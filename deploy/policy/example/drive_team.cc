@@ -1,0 +1,62 @@
+// Example: drive a simulated team with an exported policy, the way a robot's software would
+// use the library — build each robot's observation (here from our simulator; on a robot from
+// its own perception, in the layout of docs/observation.md), call Act, map the action to a
+// command (docs/observation.md, "Actions"). Usage:
+//   cemrrl-drive-team team.policy [scenario] [episodes] [seed]
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "cemrrl/policy/team_policy.h"
+#include "cemrrl/sim/env.h"
+#include "cemrrl/sim/scenario.h"
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s team.policy [scenario] [episodes] [seed]\n", argv[0]);
+    return 2;
+  }
+  std::string error;
+  std::optional<cemrrl::policy::TeamPolicy> team = cemrrl::policy::TeamPolicy::Load(argv[1], &error);
+  if (!team) {
+    std::fprintf(stderr, "error: %s\n", error.c_str());
+    return 2;
+  }
+  const std::string spec = argc > 2 ? argv[2] : "circle_crossing(humans=5)";
+  const int episodes = argc > 3 ? std::atoi(argv[3]) : 10;
+  const uint64_t seed = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 1;
+  cemrrl::Result<cemrrl::sim::WorldModel> model = cemrrl::sim::MakeScenario(spec);
+  if (!model.ok()) {
+    std::fprintf(stderr, "error: %s\n", model.status().ToString().c_str());
+    return 2;
+  }
+  cemrrl::sim::Env env(*model, seed);
+  if (env.mlp_obs_dim() != team->obs_dim()) {
+    std::fprintf(stderr, "error: the scenario's observation has %d values, the policy reads %d\n",
+                 env.mlp_obs_dim(), team->obs_dim());
+    return 2;
+  }
+  std::vector<float> obs(team->obs_dim());
+  int success = 0;
+  for (int e = 0; e < episodes; ++e) {
+    env.rng().Seed(seed + e);
+    env.Reset();
+    while (!env.done()) {
+      cemrrl::sim::JointAction action{};
+      for (int r = 0; r < cemrrl::policy::kRobots; ++r) {
+        env.MlpObs(r, obs);
+        const std::array<float, 2> a = team->Act(r, obs);
+        action[2 * r] = a[0];
+        action[2 * r + 1] = a[1];
+      }
+      env.Step(action);
+    }
+    const cemrrl::sim::EpisodeMetrics& m = env.metrics();
+    success += m.outcome == cemrrl::sim::Outcome::kSuccess;
+    std::printf("episode %d: %s after %.2f s, formation error %.3f m\n", e,
+                cemrrl::sim::OutcomeName(m.outcome), m.nav_time, m.afe);
+  }
+  std::printf("%d of %d episodes reached the goal\n", success, episodes);
+  return 0;
+}

@@ -1,0 +1,68 @@
+// A trained team policy for deployment: the three robots' actor networks in one small,
+// versioned, self-describing file (`cemrrl export` writes it), and deterministic inference
+// a = tanh(mu(o)). Depends on nothing of the training system (no DDS, learner or protobuf):
+// feed each robot's observation (layout: docs/observation.md) and get its action in [-1, 1]^2,
+// which the robot maps to a command as the file's `action_mapping` says.
+//
+//   std::string error;
+//   std::optional<cemrrl::policy::TeamPolicy> team = cemrrl::policy::TeamPolicy::Load(path, &error);
+//   if (!team) { log(error); return; }
+//   std::array<float, 2> a = team->Act(robot, observation);
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace cemrrl::policy {
+
+inline constexpr int kFormatVersion = 1;
+// Version of the observation layout (docs/observation.md); a robot that builds another one
+// must not load the file.
+inline constexpr int kObservationSpecVersion = 1;
+inline constexpr int kRobots = 3;
+inline constexpr int kActionDim = 2;
+
+// One dense layer y = W x + b, W [out, in] (column-major, as Eigen stores it).
+struct Layer {
+  Eigen::MatrixXf weight;
+  Eigen::VectorXf bias;
+};
+
+class TeamPolicy {
+ public:
+  // Reads and checks a file: magic, format and observation-spec versions, header fields,
+  // layer shapes, sizes and the checksum. On failure returns nullopt and sets *error to one
+  // line naming the file and the problem (missing, truncated, damaged, unsupported).
+  static std::optional<TeamPolicy> Load(const std::string& path, std::string* error);
+
+  // Builds a policy from layers (robot-major) and header fields; Write stores it.
+  TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
+             std::map<std::string, std::string> header);
+  // Writes the file (temporary + rename). False with *error on failure.
+  bool Write(const std::string& path, std::string* error) const;
+
+  int obs_dim() const { return static_cast<int>(robots_[0].front().weight.cols()); }
+  // Deterministic action of `robot` (0 = leader, 1, 2 = followers) for its observation
+  // (obs_dim() values); each component in (-1, 1). Not thread-safe (scratch per object).
+  std::array<float, kActionDim> Act(int robot, std::span<const float> observation);
+
+  // Every header field: format_version, observation_spec_version, obs_dim, action_dim,
+  // activation, layers, action_mapping, v_max, w_max, time_step, kinematics, algorithm,
+  // scenario, policy_version, source.
+  const std::map<std::string, std::string>& header() const { return header_; }
+  const std::vector<Layer>& layers(int robot) const { return robots_.at(robot); }
+
+ private:
+  std::array<std::vector<Layer>, kRobots> robots_;
+  std::map<std::string, std::string> header_;
+  Eigen::MatrixXf a_, b_;  // ping-pong activations, [width, 1]
+};
+
+}  // namespace cemrrl::policy

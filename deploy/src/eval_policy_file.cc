@@ -1,0 +1,46 @@
+// Exported-policy evaluation (`eval --policy team.policy`): the deployable library's
+// inference, fed with the simulator's MLP view, so a file is judged exactly as a robot would
+// run it.
+#include <memory>
+#include <vector>
+
+#include "cemrrl/policy/team_policy.h"
+#include "cemrrl/sim/observation.h"
+#include "eval_methods.h"
+
+namespace cemrrl::deploy {
+
+Result<EvalMethod> PolicyFileMethod(const std::string& path) {
+  std::string error;
+  std::optional<policy::TeamPolicy> loaded = policy::TeamPolicy::Load(path, &error);
+  if (!loaded) return InvalidArgument("--policy: " + error);
+  auto team = std::make_shared<policy::TeamPolicy>(std::move(*loaded));
+  const int od = team->obs_dim();
+  if ((od - sim::kSelfDim) % sim::kRowDim != 0 || (od - sim::kSelfDim) / sim::kRowDim < 2) {
+    return InvalidArgument("--policy '" + path + "': obs_dim " + std::to_string(od) +
+                           " is not an MLP view (9 + 10 (2 + K))");
+  }
+  EvalMethod m;
+  const auto it = team->header().find("algorithm");
+  m.name = (it != team->header().end() ? it->second : std::string("policy")) + " (exported)";
+  m.make = [team, od, path](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    if (sim::MlpObsDim(model.k_nearest) != od) {
+      return InvalidArgument("--policy '" + path + "': reads " + std::to_string(od) +
+                             " observation values, the scenario's MLP view has " +
+                             std::to_string(sim::MlpObsDim(model.k_nearest)));
+    }
+    auto obs = std::make_shared<std::vector<float>>(od);
+    return EvalPolicy([team, obs](const sim::Env& env) {
+      sim::JointAction joint{};
+      for (int r = 0; r < sim::kNumRobots; ++r) {
+        env.MlpObs(r, *obs);
+        const std::array<float, policy::kActionDim> a = team->Act(r, *obs);
+        for (int k = 0; k < policy::kActionDim; ++k) joint[r * policy::kActionDim + k] = a[k];
+      }
+      return joint;
+    });
+  };
+  return m;
+}
+
+}  // namespace cemrrl::deploy

@@ -1,0 +1,135 @@
+// An exported team policy (cemrrl export) acts exactly as the checkpoint it came from, bit
+// for bit, on random and on real observations; eval --policy gives the checkpoint's table;
+// a missing, truncated or damaged file is refused in one line.
+#include "cemrrl/policy/team_policy.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "cemrrl/idl/checkpoint.h"
+#include "cemrrl/learner/checkpointing.h"
+#include "cemrrl/learner/options.h"
+#include "cemrrl/nn/policy.h"
+#include "cemrrl/sim/env.h"
+#include "run_cemrrl.h"
+
+namespace cemrrl {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::Cemrrl;
+using testing::RunResult;
+using testing::TempDir;
+
+const std::string kSmoke = std::string(CEMRRL_SOURCE_DIR) + "/deploy/configs/smoke.pbtxt";
+
+class ExportedPolicy : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(TempDir("export"));
+    const RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo mr-sac --episodes 6 --out " +
+                                   (*dir_ / "run").string(), *dir_);
+    ASSERT_EQ(t.exit_code, 0) << t.err;
+    const RunResult e = Cemrrl("export --checkpoint " + Ckpt() + " --out " + File(), *dir_);
+    ASSERT_EQ(e.exit_code, 0) << e.err;
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static std::string Ckpt() { return (*dir_ / "run" / "checkpoints" / "latest.ckpt").string(); }
+  static std::string File() { return (*dir_ / "team.policy").string(); }
+  static fs::path* dir_;
+};
+fs::path* ExportedPolicy::dir_ = nullptr;
+
+TEST_F(ExportedPolicy, ActsBitForBitAsTheCheckpoint) {
+  std::string error;
+  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(File(), &error);
+  ASSERT_TRUE(team) << error;
+  Result<proto::Checkpoint> ck = idl::ReadCheckpoint(Ckpt());
+  ASSERT_TRUE(ck.ok()) << ck.status().ToString();
+  Result<learner::TrainOptions> o = learner::MakeTrainOptions(ck->config());
+  ASSERT_TRUE(o.ok());
+  Result<nn::PolicyWeights> w = learner::PolicyWeightsFromCheckpoint(*ck, o->actor);
+  ASSERT_TRUE(w.ok());
+  EXPECT_EQ(team->obs_dim(), o->dims.obs_dim);
+  EXPECT_EQ(team->header().at("policy_version"), std::to_string(w->version));
+  sim::Env env(o->world, 5);
+  Rng rng(6);
+  std::vector<float> obs(team->obs_dim());
+  int compared = 0;
+  for (int r = 0; r < policy::kRobots; ++r) {
+    nn::Policy trained(o->actor);
+    ASSERT_TRUE(trained.LoadValues(w->robots[r], w->fingerprint).ok());
+    for (int k = 0; k < 200; ++k) {
+      if (k % 2 == 0) {
+        for (float& x : obs) x = static_cast<float>(rng.Uniform(-5.0, 5.0));  // random inputs
+      } else {
+        if (env.done()) env.Reset();
+        env.MlpObs(r, obs);  // what the simulator shows the robot
+        env.Step({});
+      }
+      std::array<float, 2> want{};
+      float lp = 0;
+      trained.Act(obs, nullptr, /*deterministic=*/true, want, &lp);
+      const std::array<float, 2> got = team->Act(r, obs);
+      ASSERT_EQ(std::memcmp(got.data(), want.data(), sizeof(got)), 0)
+          << "robot " << r << " input " << k << ": " << got[0] << "," << got[1] << " vs " << want[0]
+          << "," << want[1];
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 600);
+}
+
+TEST_F(ExportedPolicy, EvalOfTheFileGivesTheCheckpointsTable) {
+  const RunResult e = Cemrrl("eval --checkpoint " + Ckpt() + " --policy " + File() +
+                                 " --humans 2 --episodes 20", *dir_);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  // Rows: "| MR-SAC | 2 | 20 | ... |" and "| MR-SAC (exported) | 2 | 20 | ... |".
+  const size_t a = e.out.find("| MR-SAC | 2 | 20 |");
+  const size_t b = e.out.find("| MR-SAC (exported) | 2 | 20 |");
+  ASSERT_NE(a, std::string::npos) << e.out;
+  ASSERT_NE(b, std::string::npos) << e.out;
+  const std::string row_a = e.out.substr(a + std::strlen("| MR-SAC |"), e.out.find('\n', a) - a - 10);
+  const std::string row_b = e.out.substr(b + std::strlen("| MR-SAC (exported) |"),
+                                         e.out.find('\n', b) - b - 21);
+  EXPECT_EQ(row_a, row_b);
+}
+
+TEST_F(ExportedPolicy, BadFilesAreRefusedInOneLine) {
+  std::string error;
+  EXPECT_FALSE(policy::TeamPolicy::Load((*dir_ / "missing.policy").string(), &error));
+  EXPECT_NE(error.find("missing.policy"), std::string::npos) << error;
+  const std::string bytes = testing::ReadFile(File());
+  auto write = [&](const std::string& name, const std::string& content) {
+    const std::string p = (*dir_ / name).string();
+    std::ofstream(p, std::ios::binary) << content;
+    return p;
+  };
+  const std::string truncated = write("truncated.policy", bytes.substr(0, bytes.size() - 100));
+  EXPECT_FALSE(policy::TeamPolicy::Load(truncated, &error));
+  EXPECT_NE(error.find("truncated"), std::string::npos) << error;
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] ^= 0x10;
+  EXPECT_FALSE(policy::TeamPolicy::Load(write("flipped.policy", flipped), &error));
+  EXPECT_NE(error.find("checksum"), std::string::npos) << error;
+  std::string newer = bytes;
+  const size_t at = newer.find("format_version=1");
+  ASSERT_NE(at, std::string::npos);
+  newer[at + std::strlen("format_version=")] = '9';
+  EXPECT_FALSE(policy::TeamPolicy::Load(write("newer.policy", newer), &error));
+  EXPECT_NE(error.find("format_version"), std::string::npos) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos);
+  // The CLI: exit 2 and the file named.
+  const RunResult e = Cemrrl("eval --policy " + truncated + " --humans 1 --episodes 1", *dir_);
+  EXPECT_EQ(e.exit_code, 2);
+  EXPECT_NE(e.err.find("truncated.policy"), std::string::npos) << e.err;
+}
+
+}  // namespace
+}  // namespace cemrrl
