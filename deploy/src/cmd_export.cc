@@ -54,9 +54,13 @@ Status Export(const ExportOptions& o) {
       const std::string name = "actor.mlp.l" + std::to_string(l);
       const int wi = p.params().layout().Find(name + ".weight");
       if (wi < 0) break;
+      const auto weight = p.params().value(wi);
+      const auto bias = p.params().value(p.params().layout().Find(name + ".bias"));
       policy::Layer layer;
-      layer.weight = p.params().value(wi);
-      layer.bias = p.params().value(p.params().layout().Find(name + ".bias")).col(0);
+      layer.in = static_cast<int>(weight.cols());
+      layer.out = static_cast<int>(weight.rows());
+      layer.weight.assign(weight.data(), weight.data() + weight.size());  // column-major
+      layer.bias.assign(bias.data(), bias.data() + bias.size());
       robots[r].push_back(std::move(layer));
     }
   }

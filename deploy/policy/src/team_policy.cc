@@ -7,7 +7,14 @@
 #include <sstream>
 #include <utility>
 
+#include <Eigen/Core>
+
 namespace cemrrl::policy {
+
+struct TeamPolicy::Scratch {
+  Eigen::MatrixXf a, b;  // ping-pong activations, [width, 1]
+};
+
 namespace {
 
 constexpr char kMagic[] = "CEMRRL-TEAM-POLICY\n";
@@ -27,7 +34,7 @@ std::string LayerShapes(const std::vector<Layer>& layers) {
   std::string s;
   for (const Layer& l : layers) {
     if (!s.empty()) s += ",";
-    s += std::to_string(l.weight.cols()) + "x" + std::to_string(l.weight.rows());
+    s += std::to_string(l.in) + "x" + std::to_string(l.out);
   }
   return s;
 }
@@ -58,10 +65,12 @@ bool Fail(std::string* error, const std::string& path, const std::string& what) 
 
 TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
                        std::map<std::string, std::string> header)
-    : robots_(std::move(robots)), header_(std::move(header)) {
+    : robots_(std::move(robots)),
+      header_(std::move(header)),
+      scratch_(std::make_shared<Scratch>()) {
   header_["format_version"] = std::to_string(kFormatVersion);
   header_["observation_spec_version"] = std::to_string(kObservationSpecVersion);
-  header_["obs_dim"] = std::to_string(robots_[0].front().weight.cols());
+  header_["obs_dim"] = std::to_string(robots_[0].front().in);
   header_["action_dim"] = std::to_string(kActionDim);
   header_["activation"] = "relu";
   header_["output"] = "tanh of the first action_dim outputs (the Gaussian mean)";
@@ -83,6 +92,10 @@ bool TeamPolicy::Write(const std::string& path, std::string* error) const {
       return Fail(error, path, "the robots' networks differ in shape");
     }
     for (const Layer& l : layers) {
+      if (l.weight.size() != static_cast<size_t>(l.in) * l.out ||
+          l.bias.size() != static_cast<size_t>(l.out)) {
+        return Fail(error, path, "a layer's sizes do not match its shape");
+      }
       body.append(reinterpret_cast<const char*>(l.weight.data()), l.weight.size() * sizeof(float));
       body.append(reinterpret_cast<const char*>(l.bias.data()), l.bias.size() * sizeof(float));
     }
@@ -178,13 +191,18 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
   for (auto& layers : robots) {
     for (const auto& [in, out] : shapes) {
       Layer l;
-      l.weight.resize(out, in);
+      l.in = in;
+      l.out = out;
+      l.weight.resize(static_cast<size_t>(in) * out);
       l.bias.resize(out);
       std::memcpy(l.weight.data(), p, l.weight.size() * sizeof(float));
       p += l.weight.size() * sizeof(float);
       std::memcpy(l.bias.data(), p, l.bias.size() * sizeof(float));
       p += l.bias.size() * sizeof(float);
-      if (!l.weight.allFinite() || !l.bias.allFinite()) {
+      const auto finite = [](const std::vector<float>& v) {
+        return Eigen::Map<const Eigen::VectorXf>(v.data(), v.size()).allFinite();
+      };
+      if (!finite(l.weight) || !finite(l.bias)) {
         Fail(error, path, "non-finite weights");
         return std::nullopt;
       }
@@ -207,10 +225,10 @@ std::array<float, kActionDim> TeamPolicy::Act(int robot, std::span<const float> 
   const Eigen::Map<const Eigen::MatrixXf> x(observation.data(), obs_dim(), 1);
   const Eigen::MatrixXf* in = nullptr;
   for (size_t k = 0; k < layers.size(); ++k) {
-    Eigen::MatrixXf& y = (k % 2 == 0) ? a_ : b_;
-    const Eigen::Map<const Eigen::MatrixXf> w(layers[k].weight.data(), layers[k].weight.rows(),
-                                              layers[k].weight.cols());
-    const Eigen::Map<const Eigen::MatrixXf> b(layers[k].bias.data(), layers[k].bias.size(), 1);
+    Eigen::MatrixXf& y = (k % 2 == 0) ? scratch_->a : scratch_->b;
+    const Eigen::Map<const Eigen::MatrixXf> w(layers[k].weight.data(), layers[k].out,
+                                              layers[k].in);
+    const Eigen::Map<const Eigen::MatrixXf> b(layers[k].bias.data(), layers[k].out, 1);
     y.resize(w.rows(), 1);
     if (in == nullptr) {
       y.noalias() = w * Eigen::Ref<const Eigen::MatrixXf>(x);

@@ -13,12 +13,11 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace cemrrl::policy {
 
@@ -29,10 +28,13 @@ inline constexpr int kObservationSpecVersion = 1;
 inline constexpr int kRobots = 3;
 inline constexpr int kActionDim = 2;
 
-// One dense layer y = W x + b, W [out, in] (column-major, as Eigen stores it).
+// One dense layer y = W x + b: W is [out, in], stored column-major (W(r, c) at c * out + r).
+// Plain vectors, so the header has no Eigen: its allocation and alignment depend on compiler
+// flags, and a caller built with other flags than the library must still link it safely.
 struct Layer {
-  Eigen::MatrixXf weight;
-  Eigen::VectorXf bias;
+  int in = 0, out = 0;
+  std::vector<float> weight;  // in * out
+  std::vector<float> bias;    // out
 };
 
 class TeamPolicy {
@@ -48,7 +50,7 @@ class TeamPolicy {
   // Writes the file (temporary + rename). False with *error on failure.
   bool Write(const std::string& path, std::string* error) const;
 
-  int obs_dim() const { return static_cast<int>(robots_[0].front().weight.cols()); }
+  int obs_dim() const { return robots_[0].front().in; }
   // Deterministic action of `robot` (0 = leader, 1, 2 = followers) for its observation
   // (obs_dim() values); each component in (-1, 1). Not thread-safe (scratch per object).
   std::array<float, kActionDim> Act(int robot, std::span<const float> observation);
@@ -62,7 +64,8 @@ class TeamPolicy {
  private:
   std::array<std::vector<Layer>, kRobots> robots_;
   std::map<std::string, std::string> header_;
-  Eigen::MatrixXf a_, b_;  // ping-pong activations, [width, 1]
+  struct Scratch;  // activations, allocated and freed inside the library
+  std::shared_ptr<Scratch> scratch_;
 };
 
 }  // namespace cemrrl::policy
