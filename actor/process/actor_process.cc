@@ -126,7 +126,7 @@ int64_t LearnerIngested(const ActorTransport& tx, const ActorProcessOptions& o) 
   return ingested;
 }
 
-// Before an episode starts: lock-step order, then the staleness bound (ARCHITECTURE §5):
+// Before an episode starts: lock-step order, then the staleness bound (docs/architecture.md §5):
 // wait while our weights are more than max_policy_lag versions behind the learner's, and
 // while the episodes not yet learned from (queued anywhere) would be learned from that late.
 Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {

@@ -54,7 +54,7 @@ Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
   CEMRRL_ASSIGN_OR_RETURN(o.run_id, RunIdOf(f.proc, c));
   o.domain_id = static_cast<uint32_t>(d.domain_id());
   o.dds_config = DdsConfigOf(c);
-  o.episodes = f.proc.episodes >= 0 ? f.proc.episodes : EpisodeShare(c, f.actor_id);
+  o.episodes = f.proc.episodes.value_or(EpisodeShare(c, f.actor_id));
   o.max_policy_lag = d.max_policy_lag();
   o.throughput = d.mode() == proto::DistributedConfig::THROUGHPUT;
   o.lockstep = d.lockstep();

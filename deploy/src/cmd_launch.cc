@@ -54,6 +54,7 @@ namespace {
 
 std::function<int()> SetUp(CLI::App* sub) {
   auto o = std::make_shared<LaunchOptions>();
+  o->command = "launch";
   AddLaunchFlags(sub, o.get());
   return [o] { return RunDistributedTrain(*o); };
 }

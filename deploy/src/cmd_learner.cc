@@ -13,6 +13,7 @@
 #include "cemrrl/learner/checkpointing.h"
 #include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/learner/learner_process.h"
+#include "cemrrl/learner/learner_streams.h"
 #include "cli_util.h"
 #include "command.h"
 #include "proc_common.h"
@@ -73,7 +74,7 @@ Result<learner::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
   o.throughput = d.mode() == proto::DistributedConfig::THROUGHPUT;
   o.transition_depth = d.transition_queue_depth();
   o.trajectory_depth = d.trajectory_queue_depth();
-  o.episodes = f.proc.episodes >= 0 ? f.proc.episodes : c.train().episodes();
+  o.episodes = f.proc.episodes.value_or(c.train().episodes());
   return o;
 }
 
@@ -114,7 +115,11 @@ int Run(const LearnerFlags& f) {
     if (!stop.load()) return;  // budget reached: the launcher decides what to keep
     checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
   };
-  const Status st = learner::RunLearnerProcess(*options, stop);
+  // The whole cluster's ids (a multi-host run sets distributed.num_actors for every host).
+  const learner::StreamRange streams{
+      static_cast<uint32_t>(config->distributed().num_actors()),
+      static_cast<uint32_t>(config->distributed().envs_per_actor())};
+  const Status st = learner::RunLearnerProcess(*options, streams, stop);
   if (!st.ok()) return ReportError("learner", st);
   return checkpoint_status.ok() ? 0 : ReportError("learner", checkpoint_status);
 }

@@ -34,10 +34,10 @@ struct TrainFlags {
   std::string config;
   std::vector<std::string> sets;
   std::string algo;
-  int64_t episodes = -1;  // -1: config train.episodes
+  std::optional<int64_t> episodes;  // unset: config train.episodes
   std::string resume;
   std::string out;
-  int64_t checkpoint_every = -1;  // -1: config train.checkpoint_every_episodes
+  std::optional<int64_t> checkpoint_every;  // unset: config train.checkpoint_every_episodes
   int keep = 5;                   // numbered checkpoints kept (latest.ckpt always)
 };
 
@@ -158,7 +158,7 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
 
 // Without --inproc: the launcher (learners + actor processes over DDS), same config flags.
 int RunDistributed(const TrainFlags& f) {
-  if (!f.out.empty() || f.checkpoint_every >= 0) {
+  if (!f.out.empty() || f.checkpoint_every.has_value()) {
     return ReportError("train", InvalidArgument("--out and --checkpoint-every are --inproc "
                                                 "flags; the distributed run writes "
                                                 "runs/<run id>/ (see --runs-dir)"));
@@ -170,13 +170,27 @@ int RunDistributed(const TrainFlags& f) {
   if (!algo.ok()) return ReportError("train", algo.status());
   o.overrides = *algo;
   o.overrides.insert(o.overrides.end(), f.sets.begin(), f.sets.end());
-  if (f.episodes >= 0) o.episodes = f.episodes;
+  if (f.episodes) o.episodes = *f.episodes;  // the launcher refuses a negative one
   o.resume = f.resume;  // a run folder / checkpoints folder (launcher_plan.cc)
   return RunDistributedTrain(o);
 }
 
 int Run(const TrainFlags& f) {
   if (!f.inproc) return RunDistributed(f);
+  // A negative count is a typo, never "use the config's value".
+  if (f.episodes && *f.episodes < 0) {
+    return ReportError("train", InvalidArgument("--episodes " + std::to_string(*f.episodes) +
+                                                ": must be >= 0"));
+  }
+  if (f.checkpoint_every && *f.checkpoint_every < 0) {
+    return ReportError("train", InvalidArgument("--checkpoint-every " +
+                                                std::to_string(*f.checkpoint_every) +
+                                                ": must be >= 0 (0 = only at the end)"));
+  }
+  if (f.keep < 0) {
+    return ReportError("train", InvalidArgument("--keep-checkpoints " + std::to_string(f.keep) +
+                                                ": must be >= 0 (0 = all)"));
+  }
   std::unique_ptr<proto::Checkpoint> resume;
   if (!f.resume.empty()) {
     Result<proto::Checkpoint> ck = idl::ReadCheckpoint(f.resume);
@@ -215,9 +229,9 @@ int Run(const TrainFlags& f) {
     spdlog::info("resumed {} at episode {}", f.resume, t.counters().episodes);
   }
   if (Status s = EnsureWritableDir(paths.checkpoint_dir); !s.ok()) return ReportError("train", s);
-  const int64_t total = f.episodes >= 0 ? f.episodes : config->train().episodes();
+  const int64_t total = f.episodes.value_or(config->train().episodes());
   const int64_t every =
-      f.checkpoint_every >= 0 ? f.checkpoint_every : config->train().checkpoint_every_episodes();
+      f.checkpoint_every.value_or(config->train().checkpoint_every_episodes());
   g_trainer.store(&t);
   std::signal(SIGINT, OnTrainStopSignal);
   std::signal(SIGTERM, OnTrainStopSignal);

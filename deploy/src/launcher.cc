@@ -67,6 +67,7 @@ struct Slot {
 };
 
 struct RunState {
+  std::string command;  // launch or train: names us in error lines
   LaunchPlan plan;
   int max_restarts = 5;
   double max_seconds = 0;
@@ -273,8 +274,13 @@ void StopChildren(RunState& s) {
 idl::ExpectedLayout MonitorLayout(const LaunchPlan& p) {
   idl::ExpectedLayout layout;
   layout.run_id = p.run_id;
+  // Every host's actors publish EpisodeStats on this run id; the per-actor totals are keyed
+  // by actor_id, so ids beyond the run's range are refused.
+  layout.num_actors = static_cast<uint32_t>(p.cluster_actors);
+  layout.envs_per_actor = static_cast<uint32_t>(p.config.distributed().envs_per_actor());
   Result<learner::TrainOptions> train = learner::MakeTrainOptions(p.config);
   if (train.ok()) {
+    layout.max_steps = static_cast<uint32_t>(std::max(0, train->world.max_steps));
     const nn::Policy probe(train->actor);
     layout.architectures = {probe.fingerprint()};
     layout.param_counts.assign(nn::kRobots, probe.values().size());
@@ -361,22 +367,23 @@ int FinalEvaluation(const RunState& s) {
   std::fflush(stdout);
   Status st = WriteTextFile(s.plan.run_dir + "/eval.md", "<!-- " + source + " -->\n\n" + table);
   if (st.ok()) st = WriteTextFile(s.plan.run_dir + "/eval.csv", sim::CsvTable(*rows));
-  return st.ok() ? 0 : ReportError("train", st);
+  return st.ok() ? 0 : ReportError(s.command, st);
 }
 
 }  // namespace
 
 int RunDistributedTrain(const LaunchOptions& options) {
   Result<LaunchPlan> plan = MakeLaunchPlan(options);
-  if (!plan.ok()) return ReportError("train", plan.status());
+  if (!plan.ok()) return ReportError(options.command, plan.status());
   RunState s;
+  s.command = options.command;
   s.plan = std::move(*plan);
   s.max_restarts = options.max_restarts;
   s.max_seconds = options.max_seconds;
-  if (Status st = PrepareRunDir(s.plan); !st.ok()) return ReportError("train", st);
+  if (Status st = PrepareRunDir(s.plan); !st.ok()) return ReportError(s.command, st);
   Result<std::unique_ptr<RunMonitor>> monitor = RunMonitor::Create(
       {s.plan.run_id, s.plan.domain_id, s.plan.dds_config, s.plan.run_dir, MonitorLayout(s.plan)});
-  if (!monitor.ok()) return ReportError("train", monitor.status());
+  if (!monitor.ok()) return ReportError(s.command, monitor.status());
   s.monitor = std::move(*monitor);
   Event("run " + s.plan.run_id + ": " + std::to_string(s.plan.learners.size()) + " learner and " +
         std::to_string(s.plan.actors.size()) + " actor processes, DDS domain " +

@@ -1,10 +1,11 @@
-// The distributed `cemrrl train` (ARCHITECTURE §2): starts the learner and K actor processes
+// The distributed `cemrrl train` (docs/architecture.md §2): starts the learner and K actor processes
 // of one run on this host over DDS, supervises them (a crashed actor is restarted with the
 // same id), shows one progress line from EpisodeStats + Status, writes
 // <runs_dir>/<run>/{metrics.csv,status.csv,summary.txt,logs/}, stops at the configured
 // episode count or on SIGINT/SIGTERM, and ends with the evaluation table.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,18 +23,21 @@ struct LaunchOptions {
   std::string run_id;                  // "" = <config.run_id>-<UTC yyyymmdd-hhmmss>
   std::string runs_dir = "runs";       // the run's files go to <runs_dir>/<run_id>/
   std::string dds_config;              // "" = config.distributed.cyclone_config
-  int domain_id = -1;                  // -1 = config.distributed.domain_id
-  int num_actors = -1;                 // -1 = config.distributed.num_actors; 0 = none
+  // Counts and ids left unset take the config's value; a negative one given is refused
+  // (MakeLaunchPlan), never silently replaced by the config's.
+  std::optional<int> domain_id;        // unset = config.distributed.domain_id
+  std::optional<int> num_actors;       // unset = config.distributed.num_actors; 0 = none
   int first_actor_id = 0;              // actor ids first_actor_id .. +num_actors-1
   LearnerLayout learners = LearnerLayout::kBoth;
-  long long episodes = -1;             // -1 = config.train.episodes
+  std::optional<long long> episodes;    // unset = config.train.episodes
   double max_seconds = 0;              // > 0: stop after this wall time (safety net)
   int max_restarts = 5;                // per actor id; one more crash ends the run (exit 1)
-  int eval_episodes = -1;              // -1 = config.eval.episodes; 0 = no evaluation
+  std::optional<int> eval_episodes;    // unset = config.eval.episodes; 0 = no evaluation
   // A previous run folder or its checkpoints/ (or a checkpoint file): the learners resume
   // from its newest checkpoint(s); `episodes` stays the total, counted from the restored one.
   std::string resume;
   std::string self_exe = "/proc/self/exe";  // the `cemrrl` binary the children run
+  std::string command = "train";  // the subcommand, for "cemrrl <command>: ..." error lines
 };
 
 // Runs the whole distributed training; returns the exit code: 0 done (episodes reached or

@@ -1,4 +1,4 @@
-// The evaluation table that ends a distributed run (SPEC §6): the final checkpoint through
+// The evaluation table that ends a distributed run (docs/behaviour.md §6): the final checkpoint through
 // `cemrrl eval`'s code (CheckpointMethod) when one loads, else the newest PolicyWeights
 // received over DDS loaded into nn::Policy, acting deterministically.
 #pragma once

@@ -1,5 +1,7 @@
 #include "launcher_monitor.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cstdio>
 
@@ -141,7 +143,22 @@ void RunMonitor::OnEpisode(const idl::EpisodeStatsMsg& e) {
 }
 
 void RunMonitor::OnStatus(const idl::StatusMsg& s) {
-  statuses_[{s.process_id, s.pid}] = s;
+  const std::pair<std::string, uint32_t> key{s.process_id, s.pid};
+  auto it = statuses_.find(key);
+  if (it == statuses_.end() && statuses_.size() >= kMaxIncarnations) {
+    // A flood of made-up process ids must not grow the launcher without bound; a real run
+    // has a few hundred incarnations even with every actor restarted max_restarts times.
+    if (!warned_incarnations_) {
+      warned_incarnations_ = true;
+      spdlog::warn("monitor: status of '{}' (pid {}) not kept: already {} process incarnations "
+                   "(further ones are only written to status.csv)",
+                   s.process_id, s.pid, kMaxIncarnations);
+    }
+  } else if (it == statuses_.end()) {
+    statuses_.emplace(key, s);
+  } else {
+    it->second = s;
+  }
   if (s.role.rfind("learner", 0) == 0) {
     totals_.newest_version = std::max(totals_.newest_version, s.policy_version);
   }

@@ -74,7 +74,11 @@ class RunMonitor {
   void OnStatus(const idl::StatusMsg& msg);
   void OnWeights(idl::PolicyWeightsMsg&& msg);
 
+  // Process incarnations whose last status is kept (statuses()).
+  static constexpr size_t kMaxIncarnations = 4096;
+
   std::unique_ptr<Impl> impl_;
+  bool warned_incarnations_ = false;
   MonitorTotals totals_;
   std::map<std::pair<std::string, uint32_t>, idl::StatusMsg> statuses_;
   std::optional<idl::PolicyWeightsMsg> weights_;

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <sstream>
 
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/idl/config.h"
@@ -54,14 +55,42 @@ Result<std::string> ChooseDdsConfig(const LaunchOptions& o, const proto::RunConf
   return Absolute(run_dir + "/cyclonedds.xml");
 }
 
+// The flags' own values first: a negative count given must not turn into the config's.
+Status CheckFlagSigns(const LaunchOptions& o) {
+  if (o.episodes && *o.episodes < 1) {
+    return InvalidArgument("--episodes " + std::to_string(*o.episodes) + ": must be >= 1");
+  }
+  if (o.num_actors && *o.num_actors < 0) {
+    return InvalidArgument("--actors " + std::to_string(*o.num_actors) + ": must be >= 0 (0 = none)");
+  }
+  if (o.domain_id && *o.domain_id < 0) {
+    return InvalidArgument("--domain " + std::to_string(*o.domain_id) + ": must be in [0, 230]");
+  }
+  if (o.eval_episodes && *o.eval_episodes < 0) {
+    return InvalidArgument("--eval-episodes " + std::to_string(*o.eval_episodes) +
+                           ": must be >= 0 (0 = no evaluation)");
+  }
+  if (!(o.max_seconds >= 0)) {  // NaN too
+    std::ostringstream v;
+    v << o.max_seconds;
+    return InvalidArgument("--max-seconds " + v.str() + ": must be >= 0 (0 = no limit)");
+  }
+  if (o.first_actor_id < 0) {
+    return InvalidArgument("--first-actor-id " + std::to_string(o.first_actor_id) +
+                           ": must be >= 0");
+  }
+  if (o.max_restarts < 0) {
+    return InvalidArgument("--max-restarts " + std::to_string(o.max_restarts) + ": must be >= 0");
+  }
+  return OkStatus();
+}
+
 Status CheckOptions(const LaunchOptions& o, const proto::RunConfig& c, int actors) {
   if (o.config_path.empty()) return InvalidArgument("--config FILE is required");
   if (actors < 0 || actors > 60) {
     return InvalidArgument("number of actors " + std::to_string(actors) + ": must be in [0, 60]");
   }
-  if (o.first_actor_id < 0) return InvalidArgument("--first-actor-id must be >= 0");
-  if (o.max_restarts < 0) return InvalidArgument("--max-restarts must be >= 0");
-  const int domain = o.domain_id >= 0 ? o.domain_id : c.distributed().domain_id();
+  const int domain = o.domain_id.value_or(c.distributed().domain_id());
   if (domain < 0 || domain > 230) {
     return InvalidArgument("DDS domain id " + std::to_string(domain) + ": must be in [0, 230]");
   }
@@ -142,7 +171,11 @@ void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
     return argv;
   };
   auto learner = [&](const char* role, const std::string& resume) {
-    std::vector<std::string> extra = {"--role", role, "--episodes", "0"};
+    // After CommonArgs' num_actors (this launch's share, for the actors' episode split):
+    // the learners accept every host's actors.
+    std::vector<std::string> extra = {
+        "--set", "distributed.num_actors=" + std::to_string(p->cluster_actors),
+        "--role", role, "--episodes", "0"};
     if (!resume.empty()) extra.insert(extra.end(), {"--resume", resume});
     return make("learner", extra);
   };
@@ -173,14 +206,18 @@ std::string DefaultRunId(const std::string& base) {
 
 Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
   if (o.config_path.empty()) return InvalidArgument("--config FILE is required");
+  CEMRRL_RETURN_IF_ERROR(CheckFlagSigns(o));
   LaunchPlan p;
   CEMRRL_ASSIGN_OR_RETURN(p.config, idl::LoadConfig(o.config_path, o.overrides));
-  const int actors = o.num_actors >= 0 ? o.num_actors : p.config.distributed().num_actors();
+  const int actors = o.num_actors.value_or(p.config.distributed().num_actors());
   CEMRRL_RETURN_IF_ERROR(CheckOptions(o, p.config, actors));
-  // Actor ids must be < distributed.num_actors in every process (the learner sizes its
-  // streams by it): an id range beyond the config widens it.
+  // Actor ids must be < distributed.num_actors in every process (the learners and the
+  // monitor refuse the others): an id range beyond the config widens it. --actors sets this
+  // launch's share, but never narrows the range the learners accept below the config's, which
+  // a multi-host run sets for the whole cluster.
   const int id_end = o.first_actor_id + actors;
-  if (o.num_actors >= 0 || id_end > p.config.distributed().num_actors()) {
+  p.cluster_actors = std::max(id_end, p.config.distributed().num_actors());
+  if (o.num_actors.has_value() || id_end > p.config.distributed().num_actors()) {
     p.config.mutable_distributed()->set_num_actors(id_end);
   }
   p.run_id = o.run_id.empty() ? DefaultRunId(p.config.run_id()) : o.run_id;
@@ -188,15 +225,15 @@ Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
   p.run_dir = Absolute(o.runs_dir + "/" + p.run_id);
   p.log_dir = p.run_dir + "/logs";
   p.checkpoint_dir = p.run_dir + "/checkpoints";
-  p.domain_id = static_cast<uint32_t>(o.domain_id >= 0 ? o.domain_id : p.config.distributed().domain_id());
+  p.domain_id = static_cast<uint32_t>(o.domain_id.value_or(p.config.distributed().domain_id()));
   p.config.mutable_distributed()->set_domain_id(static_cast<int>(p.domain_id));
-  p.episodes = o.episodes >= 0 ? o.episodes : p.config.train().episodes();
+  p.episodes = o.episodes.value_or(p.config.train().episodes());
   if (p.episodes < 1) return InvalidArgument("--episodes must be >= 1, got " + std::to_string(p.episodes));
   p.config.mutable_train()->set_episodes(p.episodes);
   p.config.mutable_train()->set_checkpoint_dir(p.checkpoint_dir);
   p.config.mutable_train()->set_metrics_path(p.run_dir + "/metrics.csv");
   if (!o.resume.empty()) CEMRRL_RETURN_IF_ERROR(PlanResume(o, &p));
-  p.eval_episodes = o.eval_episodes >= 0 ? o.eval_episodes : static_cast<int>(p.config.eval().episodes());
+  p.eval_episodes = o.eval_episodes.value_or(static_cast<int>(p.config.eval().episodes()));
   CEMRRL_ASSIGN_OR_RETURN(p.dds_config,
                           ChooseDdsConfig(o, p.config, p.run_dir, &p.write_builtin_dds));
   p.config.mutable_distributed()->set_cyclone_config(p.dds_config);

@@ -27,6 +27,9 @@ struct LaunchPlan {
   std::string dds_config;  // absolute file path given to the children and the monitor
   bool write_builtin_dds = false;  // dds_config is the built-in loopback XML, to be written
   uint32_t domain_id = 0;
+  // Actor ids of the whole run, every host's (>= config.distributed.num_actors, which is
+  // this launch's share): the learners and the monitor refuse ids beyond it.
+  int cluster_actors = 0;
   int64_t episodes = 0;           // to play in this launch (the total minus the restored)
   int64_t episodes_restored = 0;  // --resume: episodes in the actor-critic's checkpoint
   std::string resume_intrinsic, resume_ac;  // --resume: the learners' checkpoint files

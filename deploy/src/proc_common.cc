@@ -24,6 +24,10 @@ const std::atomic<bool>& InstallStopSignals() {
 }
 
 Result<proto::RunConfig> LoadProcConfig(const ProcFlags& f) {
+  if (f.episodes && *f.episodes < 0) {
+    return InvalidArgument("--episodes " + std::to_string(*f.episodes) +
+                           ": must be >= 0 (0 = until stopped)");
+  }
   std::vector<std::string> sets = f.sets;
   if (f.lockstep) sets.push_back("distributed.lockstep=true");
   CEMRRL_ASSIGN_OR_RETURN(proto::RunConfig c, idl::LoadConfig(f.config, sets));

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,11 +23,12 @@ struct ProcFlags {
   std::vector<std::string> sets;
   std::string run_id;  // empty = config.run_id
   bool lockstep = false;  // same as --set distributed.lockstep=true
-  int64_t episodes = -1;  // -1 = from the config
+  std::optional<int64_t> episodes;  // unset = from the config; a negative one is refused
 };
 
-// LoadConfig(config, sets [+ lockstep]); InvalidArgument also for lockstep with more than
-// one actor or env, or in throughput mode (lock-step is the faithful reference).
+// LoadConfig(config, sets [+ lockstep]); InvalidArgument also for a negative --episodes,
+// for lockstep with more than one actor or env, or in throughput mode (lock-step is the
+// faithful reference).
 Result<proto::RunConfig> LoadProcConfig(const ProcFlags& flags);
 
 // flags.run_id, else config.run_id; InvalidArgument if both are empty.

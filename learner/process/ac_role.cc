@@ -9,7 +9,8 @@
 namespace cemrrl::learner {
 
 Result<std::unique_ptr<AcRole>> AcRole::Create(const idl::Participant& p,
-                                               const LearnerProcessOptions& o) {
+                                               const LearnerProcessOptions& o,
+                                               const StreamRange& streams) {
   CEMRRL_ASSIGN_OR_RETURN(auto jt, idl::Topic<idl::TrajectoryMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::StatusMsg>::Create(p));
@@ -19,17 +20,18 @@ Result<std::unique_ptr<AcRole>> AcRole::Create(const idl::Participant& p,
   CEMRRL_ASSIGN_OR_RETURN(auto weights, idl::Writer<idl::PolicyWeightsMsg>::Create(p, wt, o.run_id));
   CEMRRL_ASSIGN_OR_RETURN(auto status, idl::Writer<idl::StatusMsg>::Create(p, st, o.run_id));
   return std::unique_ptr<AcRole>(
-      new AcRole(o, std::move(reader), std::move(weights), std::move(status)));
+      new AcRole(o, streams, std::move(reader), std::move(weights), std::move(status)));
 }
 
-AcRole::AcRole(const LearnerProcessOptions& o, idl::Reader<idl::TrajectoryMsg> r,
-               idl::Writer<idl::PolicyWeightsMsg> w, idl::Writer<idl::StatusMsg> s)
+AcRole::AcRole(const LearnerProcessOptions& o, const StreamRange& streams,
+               idl::Reader<idl::TrajectoryMsg> r, idl::Writer<idl::PolicyWeightsMsg> w,
+               idl::Writer<idl::StatusMsg> s)
     : options_(o),
       learner_(o.train),
       reader_(std::move(r)),
       publisher_(std::move(w), o.run_id),
       reporter_(std::move(s), o, "learner-ac"),
-      validator_(MakeLayout(o)) {}
+      validator_(MakeLayout(o, streams)) {}
 
 void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   const Status st = idl::FromTrajectoryMsg(msg, &episode_.first, &episode_.steps);

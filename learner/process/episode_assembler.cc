@@ -13,7 +13,16 @@ void EpisodeAssembler::Drop(Stream* s) {
 }
 
 bool EpisodeAssembler::Add(const idl::TransitionMsg& msg, AssembledEpisode* done) {
-  Stream& s = streams_[{msg.actor_id, msg.env_id}];
+  const std::pair<uint32_t, uint32_t> key{msg.actor_id, msg.env_id};
+  auto it = streams_.find(key);
+  if (it == streams_.end()) {
+    if (streams_.size() >= max_streams_) {
+      ++counters_.refused_steps;
+      return false;
+    }
+    it = streams_.emplace(key, Stream{}).first;
+  }
+  Stream& s = it->second;
   const uint32_t t = msg.step.t;
   if (t == 0) {
     if (s.open) Drop(&s);  // the previous episode never got its last step

@@ -1,6 +1,8 @@
 #include <pthread.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "cemrrl/idl/bridge.h"
 #include "roles.h"
 
@@ -13,7 +15,8 @@ double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 }
 
 Result<std::unique_ptr<IntrinsicRole>> IntrinsicRole::Create(const idl::Participant& p,
-                                                             const LearnerProcessOptions& o) {
+                                                             const LearnerProcessOptions& o,
+                                                             const StreamRange& streams) {
   CEMRRL_ASSIGN_OR_RETURN(auto tt, idl::Topic<idl::TransitionMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto jt, idl::Topic<idl::TrajectoryMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::StatusMsg>::Create(p));
@@ -26,17 +29,26 @@ Result<std::unique_ptr<IntrinsicRole>> IntrinsicRole::Create(const idl::Particip
   CEMRRL_ASSIGN_OR_RETURN(auto writer, idl::Writer<idl::TrajectoryMsg>::Create(p, jt, o.run_id, tx));
   CEMRRL_ASSIGN_OR_RETURN(auto status, idl::Writer<idl::StatusMsg>::Create(p, st, o.run_id));
   return std::unique_ptr<IntrinsicRole>(
-      new IntrinsicRole(o, std::move(reader), std::move(writer), std::move(status)));
+      new IntrinsicRole(o, streams, std::move(reader), std::move(writer), std::move(status)));
 }
 
-IntrinsicRole::IntrinsicRole(const LearnerProcessOptions& o, idl::Reader<idl::TransitionMsg> r,
-                             idl::Writer<idl::TrajectoryMsg> w, idl::Writer<idl::StatusMsg> s)
+IntrinsicRole::IntrinsicRole(const LearnerProcessOptions& o, const StreamRange& streams,
+                             idl::Reader<idl::TransitionMsg> r, idl::Writer<idl::TrajectoryMsg> w,
+                             idl::Writer<idl::StatusMsg> s)
     : options_(o),
       learner_(o.train),
       reader_(std::move(r)),
       writer_(std::move(w)),
       reporter_(std::move(s), o, "learner-intrinsic"),
-      validator_(MakeLayout(o)) {}
+      validator_(MakeLayout(o, streams)),
+      assembler_(AssemblerStreams(streams)) {}
+
+idl::RejectCounters IntrinsicRole::Rejects() const {
+  idl::RejectCounters r = validator_.counters();
+  r.by_cause[static_cast<size_t>(idl::RejectCause::kOther)] +=
+      static_cast<uint64_t>(assembler_.counters().refused_steps);
+  return r;
+}
 
 // Feeds one whole episode, in step order, to the IntrinsicLearner and publishes the result.
 Status IntrinsicRole::Score(AssembledEpisode* ep, const StopFn& stop) {
@@ -64,7 +76,7 @@ void IntrinsicRole::Report(bool force, bool status_now) {
   s.steps = static_cast<uint64_t>(c.steps);
   s.updates = static_cast<uint64_t>(c.updates);
   s.policy_version = static_cast<uint64_t>(newest_version_);
-  s.rejects = validator_.counters();
+  s.rejects = Rejects();
   s.episodes = static_cast<uint64_t>(c.episodes - episodes_base_);  // this process's
   s.dropped_episodes = static_cast<uint64_t>(a.dropped_episodes + backlog_dropped_);
   reporter_.Tick(s, [&](double elapsed) {
@@ -74,7 +86,7 @@ void IntrinsicRole::Report(bool force, bool status_now) {
         "step), {} episodes scored, dropped {} (order) + {} (backlog), {} rejected, score {:.2f}s "
         "update {:.2f}s, waited {:.2f}s in Take, {:.2f}s in trajectory Write",
         received_, received_ / std::max(elapsed, 1e-9), c.steps, c.updates, ratio, c.episodes,
-        a.dropped_episodes, backlog_dropped_, validator_.counters().total(), c.score_seconds,
+        a.dropped_episodes, backlog_dropped_, s.rejects.total(), c.score_seconds,
         c.update_seconds, take_s_, write_s_);
   }, force, status_now);
 }
@@ -94,6 +106,12 @@ Status IntrinsicRole::Run(const StopFn& stop) {
     for (const idl::TransitionMsg& msg : batch_) {
       ++received_;
       if (assembler_.Add(msg, &scratch_)) ready_.push_back(std::move(scratch_));
+    }
+    if (!warned_stream_cap_ && assembler_.counters().refused_steps > 0) {
+      warned_stream_cap_ = true;
+      spdlog::warn("dropping received sample (other): a new (actor_id, env_id) stream beyond "
+                   "the {} the learner keeps state for (further ones are only counted)",
+                   assembler_.max_streams());
     }
     // Throughput mode keeps up by dropping the oldest whole episodes beyond the backlog.
     while (throughput && ready_.size() > options_.backlog_episodes) {

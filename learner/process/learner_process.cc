@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <string>
 #include <thread>
 
 #include "roles.h"
@@ -16,7 +17,19 @@ Result<LearnerRole> ParseLearnerRole(std::string_view text) {
                          "': expected intrinsic, actor-critic or both");
 }
 
-Status RunLearnerProcess(const LearnerProcessOptions& o, const std::atomic<bool>& stop) {
+namespace {
+
+std::string StreamsText(const StreamRange& r) {
+  if (r.num_actors == 0 || r.envs_per_actor == 0) {
+    return fmt::format("stream ids unchecked (at most {} streams)",
+                       EpisodeAssembler::kDefaultMaxStreams);
+  }
+  return fmt::format("actor ids 0..{} x env ids 0..{}", r.num_actors - 1, r.envs_per_actor - 1);
+}
+
+// streams {0, 0}: ids unchecked (the overload without a range).
+Status RunRoles(const LearnerProcessOptions& o, const StreamRange& streams,
+                const std::atomic<bool>& stop) {
   CEMRRL_ASSIGN_OR_RETURN(idl::Participant participant,
                           idl::Participant::Create({o.domain_id, o.dds_config}));
   const bool run_intrinsic = o.role != LearnerRole::kActorCritic;
@@ -24,10 +37,10 @@ Status RunLearnerProcess(const LearnerProcessOptions& o, const std::atomic<bool>
   std::unique_ptr<IntrinsicRole> intrinsic;
   std::unique_ptr<AcRole> ac;
   if (run_intrinsic) {
-    CEMRRL_ASSIGN_OR_RETURN(intrinsic, IntrinsicRole::Create(participant, o));
+    CEMRRL_ASSIGN_OR_RETURN(intrinsic, IntrinsicRole::Create(participant, o, streams));
   }
   if (run_ac) {
-    CEMRRL_ASSIGN_OR_RETURN(ac, AcRole::Create(participant, o));
+    CEMRRL_ASSIGN_OR_RETURN(ac, AcRole::Create(participant, o, streams));
   }
   if (o.on_start) {
     CEMRRL_RETURN_IF_ERROR(o.on_start(ac ? &ac->learner() : nullptr,
@@ -35,8 +48,10 @@ Status RunLearnerProcess(const LearnerProcessOptions& o, const std::atomic<bool>
   }
   if (intrinsic) intrinsic->StartSession();
   if (ac) ac->StartSession();
-  spdlog::info("learner: run '{}', domain {}, {} mode{}", o.run_id, o.domain_id,
-               o.throughput ? "throughput" : "faithful", o.train.intrinsic_enabled ? "" : ", MR-SAC");
+  spdlog::info("learner: run '{}', domain {}, {} mode{}, {}, episodes of at most {} steps",
+               o.run_id, o.domain_id, o.throughput ? "throughput" : "faithful",
+               o.train.intrinsic_enabled ? "" : ", MR-SAC", StreamsText(streams),
+               o.train.world.max_steps);
 
   // A failing role stops the other one too.
   std::atomic<bool> failed{false};
@@ -59,6 +74,23 @@ Status RunLearnerProcess(const LearnerProcessOptions& o, const std::atomic<bool>
   if (o.on_exit) o.on_exit(ac ? &ac->learner() : nullptr, intrinsic ? &intrinsic->learner() : nullptr);
   CEMRRL_RETURN_IF_ERROR(intrinsic_status);
   return ac_status;
+}
+
+}  // namespace
+
+Status RunLearnerProcess(const LearnerProcessOptions& o, const std::atomic<bool>& stop) {
+  return RunRoles(o, StreamRange{}, stop);
+}
+
+Status RunLearnerProcess(const LearnerProcessOptions& o, const StreamRange& streams,
+                         const std::atomic<bool>& stop) {
+  if (streams.num_actors == 0) {
+    return InvalidArgument("learner: distributed.num_actors must be >= 1 (the stream range)");
+  }
+  if (streams.envs_per_actor == 0) {
+    return InvalidArgument("learner: distributed.envs_per_actor must be >= 1 (the stream range)");
+  }
+  return RunRoles(o, streams, stop);
 }
 
 }  // namespace cemrrl::learner

@@ -2,13 +2,25 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "cemrrl/nn/policy.h"
 #include "roles.h"
 
 namespace cemrrl::learner {
 
-idl::ExpectedLayout MakeLayout(const LearnerProcessOptions& o) {
+size_t AssemblerStreams(const StreamRange& r) {
+  constexpr uint64_t kCeiling = 1 << 16;
+  if (r.num_actors == 0 || r.envs_per_actor == 0) return EpisodeAssembler::kDefaultMaxStreams;
+  const uint64_t n = static_cast<uint64_t>(r.num_actors) * r.envs_per_actor;
+  return static_cast<size_t>(std::min(n, kCeiling));
+}
+
+idl::ExpectedLayout MakeLayout(const LearnerProcessOptions& o, const StreamRange& streams) {
   idl::ExpectedLayout layout;
+  layout.num_actors = streams.num_actors;
+  layout.envs_per_actor = streams.envs_per_actor;
+  layout.max_steps = static_cast<uint32_t>(std::max(0, o.train.world.max_steps));
   layout.run_id = o.run_id;
   layout.num_robots = kRobots;
   layout.obs_dim = static_cast<uint32_t>(o.train.dims.obs_dim);

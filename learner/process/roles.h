@@ -16,14 +16,21 @@
 #include "cemrrl/idl/participant.h"
 #include "cemrrl/idl/validate.h"
 #include "cemrrl/learner/learner_process.h"
+#include "cemrrl/learner/learner_streams.h"
 #include "episode_assembler.h"
 
 namespace cemrrl::learner {
 
 using StopFn = std::function<bool()>;
 
-// The samples a learner expects (run id, sizes, the actors' fingerprint).
-idl::ExpectedLayout MakeLayout(const LearnerProcessOptions& options);
+// The samples a learner expects (run id, sizes, the actors' fingerprint, stream ids and
+// episode length); a StreamRange count of 0 leaves that id unchecked.
+idl::ExpectedLayout MakeLayout(const LearnerProcessOptions& options, const StreamRange& streams);
+
+// Streams the episode assembler keeps state for: num_actors x envs_per_actor (the Validator
+// refuses other ids first), EpisodeAssembler::kDefaultMaxStreams when the range is unknown,
+// never more than 65536.
+size_t AssemblerStreams(const StreamRange& streams);
 
 // Status ~1 Hz and a progress line every few seconds for one role.
 class RoleReporter {
@@ -49,7 +56,7 @@ class RoleReporter {
 };
 
 // Latest-value slot + thread: the training thread offers weights and never waits for the
-// 3-33 ms dds_write of a large sample (ARCHITECTURE §3); a newer offer replaces an
+// 3-33 ms dds_write of a large sample (docs/architecture.md §3); a newer offer replaces an
 // unpublished one (counted as superseded).
 class WeightsPublisher {
  public:
@@ -77,17 +84,21 @@ class WeightsPublisher {
 class IntrinsicRole {
  public:
   static Result<std::unique_ptr<IntrinsicRole>> Create(const idl::Participant& participant,
-                                                       const LearnerProcessOptions& options);
+                                                       const LearnerProcessOptions& options,
+                                                       const StreamRange& streams);
   Status Run(const StopFn& stop);
   IntrinsicLearner& learner() { return learner_; }
   // After a restore, before Run: status episodes and the budget count from here.
   void StartSession();
 
  private:
-  IntrinsicRole(const LearnerProcessOptions& options, idl::Reader<idl::TransitionMsg> reader,
-                idl::Writer<idl::TrajectoryMsg> writer, idl::Writer<idl::StatusMsg> status);
+  IntrinsicRole(const LearnerProcessOptions& options, const StreamRange& streams,
+                idl::Reader<idl::TransitionMsg> reader, idl::Writer<idl::TrajectoryMsg> writer,
+                idl::Writer<idl::StatusMsg> status);
   Status Score(AssembledEpisode* episode, const StopFn& stop);
   void Report(bool force, bool status_now = false);
+  // The Validator's drops plus the assembler's refused steps (kOther: a stream over its cap).
+  idl::RejectCounters Rejects() const;
 
   const LearnerProcessOptions& options_;
   IntrinsicLearner learner_;
@@ -104,21 +115,24 @@ class IntrinsicRole {
   int64_t received_ = 0, backlog_dropped_ = 0, published_ = 0, newest_version_ = 0;
   double take_s_ = 0, write_s_ = 0;  // seconds blocked in reader Take / trajectory Write
   int64_t episodes_base_ = 0;  // restored episodes (StartSession)
+  bool warned_stream_cap_ = false;
 };
 
 // Trajectories -> ActorCriticLearner -> policy weights (via WeightsPublisher).
 class AcRole {
  public:
   static Result<std::unique_ptr<AcRole>> Create(const idl::Participant& participant,
-                                                const LearnerProcessOptions& options);
+                                                const LearnerProcessOptions& options,
+                                                const StreamRange& streams);
   Status Run(const StopFn& stop);
   ActorCriticLearner& learner() { return learner_; }
   // After a restore, before Run: rates count from the restored counters.
   void StartSession();
 
  private:
-  AcRole(const LearnerProcessOptions& options, idl::Reader<idl::TrajectoryMsg> reader,
-         idl::Writer<idl::PolicyWeightsMsg> weights, idl::Writer<idl::StatusMsg> status);
+  AcRole(const LearnerProcessOptions& options, const StreamRange& streams,
+         idl::Reader<idl::TrajectoryMsg> reader, idl::Writer<idl::PolicyWeightsMsg> weights,
+         idl::Writer<idl::StatusMsg> status);
   void Ingest(const idl::TrajectoryMsg& msg);
   void Report(bool force, bool status_now = false);
 

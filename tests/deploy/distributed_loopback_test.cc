@@ -1,4 +1,4 @@
-// Multi-process training on loopback (ARCHITECTURE §2–3): the launcher starts one learner
+// Multi-process training on loopback (docs/architecture.md §2–3): the launcher starts one learner
 // process (role both) and three actor processes; policy versions must rise, every actor must
 // act with new versions, and every episode an actor produced must be ingested or dropped
 // with a counted reason by the learner.

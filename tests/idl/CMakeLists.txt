@@ -10,3 +10,7 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/dds.cmake)
 endif()
+# The config layer's replay memory estimate against learner::RecordLayout (needs the learner).
+cemrrl_add_test(config_replay_memory_test ${CMAKE_CURRENT_SOURCE_DIR}/config_replay_memory_test.cc
+  LIBS cemrrl_proto cemrrl_learner)
+target_compile_definitions(config_replay_memory_test PRIVATE CEMRRL_SOURCE_DIR="${CEMRRL_ROOT}")

@@ -1,5 +1,5 @@
 // Private: the only bridge between messages.h and the idlc-generated C types, which
-// appear in convert.cc alone (STYLE rule 8).
+// appear in convert.cc alone (docs/architecture.md §4).
 #pragma once
 
 #include <dds/dds.h>

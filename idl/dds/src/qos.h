@@ -1,4 +1,4 @@
-// Private: the QoS profiles of ARCHITECTURE §3 as Cyclone dds_qos_t.
+// Private: the QoS profiles of docs/architecture.md §3 as Cyclone dds_qos_t.
 #pragma once
 
 #include <dds/dds.h>

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 
@@ -65,6 +66,50 @@ Verdict CheckFinite(const std::vector<float>& v, const char* field) {
   return std::nullopt;
 }
 
+// %g: 1e+07 reads better in a log line than to_string's 10000000.000000.
+std::string Num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", x);
+  return buf;
+}
+
+// After CheckFinite: a finite reward beyond the bound (kOther: a value out of range).
+Verdict CheckRewardBound(const std::vector<float>& v, const char* field) {
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (std::fabs(v[i]) > kMaxAbsStepReward) {
+      return Fail(RejectCause::kOther, std::string(field) + "[" + std::to_string(i) + "] = " +
+                                           Num(v[i]) + " beyond the bound |r| <= " +
+                                           Num(kMaxAbsStepReward));
+    }
+  }
+  return std::nullopt;
+}
+
+// Before anything is keyed by the stream: ids outside the run's range are refused here.
+Verdict CheckStream(uint32_t actor_id, uint32_t env_id, const ExpectedLayout& l) {
+  if (l.num_actors > 0 && actor_id >= l.num_actors) {
+    return Fail(RejectCause::kOther,
+                "actor_id " + std::to_string(actor_id) + " out of range 0.." +
+                    std::to_string(l.num_actors - 1) +
+                    " (distributed.num_actors; a multi-host run sets it for the whole cluster)");
+  }
+  if (l.envs_per_actor > 0 && env_id >= l.envs_per_actor) {
+    return Fail(RejectCause::kOther, "env_id " + std::to_string(env_id) + " of actor " +
+                                         std::to_string(actor_id) + " out of range 0.." +
+                                         std::to_string(l.envs_per_actor - 1) +
+                                         " (distributed.envs_per_actor)");
+  }
+  return std::nullopt;
+}
+
+Verdict CheckEpisodeLength(uint64_t steps, const ExpectedLayout& l, RejectCause cause,
+                           const char* what) {
+  if (l.max_steps == 0 || steps <= l.max_steps) return std::nullopt;
+  return Fail(cause, std::string(what) + " " + std::to_string(steps) +
+                         " steps, more than the episode limit of " +
+                         std::to_string(l.max_steps) + " (scenario max_steps)");
+}
+
 Verdict CheckScalar(float x, const char* field) {
   if (std::isfinite(x)) return std::nullopt;
   return Fail(RejectCause::kNonFinite, std::string(field) + " = " + std::to_string(x));
@@ -101,6 +146,12 @@ Verdict CheckStep(const StepMsg& s, const ExpectedLayout& l) {
   for (const auto& f : fields) {
     if (Verdict v = CheckFinite(*f.v, f.name)) return v;
   }
+  if (Verdict v = CheckRewardBound(s.reward_ext, "reward_ext")) return v;
+  if (l.max_steps > 0 && s.t >= l.max_steps) {
+    return Fail(RejectCause::kOther, "t = " + std::to_string(s.t) +
+                                         " beyond the episode limit of " +
+                                         std::to_string(l.max_steps) + " steps (scenario max_steps)");
+  }
   return CheckOutcome(s.outcome);
 }
 
@@ -108,12 +159,18 @@ Verdict CheckStep(const StepMsg& s, const ExpectedLayout& l) {
 
 std::optional<Rejection> Check(const TransitionMsg& msg, const ExpectedLayout& layout) {
   if (Verdict v = CheckRun(msg.run_id, layout)) return v;
+  if (Verdict v = CheckStream(msg.actor_id, msg.env_id, layout)) return v;
   return CheckStep(msg.step, layout);
 }
 
 std::optional<Rejection> Check(const TrajectoryMsg& msg, const ExpectedLayout& layout) {
   if (Verdict v = CheckRun(msg.run_id, layout)) return v;
+  if (Verdict v = CheckStream(msg.actor_id, msg.env_id, layout)) return v;
   if (msg.steps.empty()) return Fail(RejectCause::kDims, "trajectory has no steps");
+  if (Verdict v = CheckEpisodeLength(msg.steps.size(), layout, RejectCause::kDims,
+                                     "trajectory has")) {
+    return v;
+  }
   if (Verdict v = CheckSize(msg.r_int, msg.steps.size(), "r_int")) return v;
   for (size_t i = 0; i < msg.steps.size(); ++i) {
     if (Verdict v = CheckStep(msg.steps[i], layout)) {
@@ -124,7 +181,8 @@ std::optional<Rejection> Check(const TrajectoryMsg& msg, const ExpectedLayout& l
   if (!std::isfinite(msg.beta)) {
     return Fail(RejectCause::kNonFinite, "beta = " + std::to_string(msg.beta));
   }
-  return CheckFinite(msg.r_int, "r_int");
+  if (Verdict v = CheckFinite(msg.r_int, "r_int")) return v;
+  return CheckRewardBound(msg.r_int, "r_int");
 }
 
 std::optional<Rejection> Check(const PolicyWeightsMsg& msg, const ExpectedLayout& layout) {
@@ -159,6 +217,10 @@ std::optional<Rejection> Check(const PolicyWeightsMsg& msg, const ExpectedLayout
 
 std::optional<Rejection> Check(const EpisodeStatsMsg& msg, const ExpectedLayout& layout) {
   if (Verdict v = CheckRun(msg.run_id, layout)) return v;
+  if (Verdict v = CheckStream(msg.actor_id, msg.env_id, layout)) return v;
+  if (Verdict v = CheckEpisodeLength(msg.steps, layout, RejectCause::kOther, "episode of")) {
+    return v;
+  }
   if (Verdict v = CheckScalar(msg.nav_time, "nav_time")) return v;
   if (Verdict v = CheckScalar(msg.afe, "afe")) return v;
   if (Verdict v = CheckScalar(msg.return_ext, "return_ext")) return v;

@@ -136,7 +136,7 @@ void ApplyProfileDefaults(RunConfig* config) {
     FillIfEmpty(n->mutable_inverse_hidden(), {128, 128, 128});
     return;  // the schema's singular defaults are the paper profile
   }
-  // SPEC §5 reference profile (the authors' code).
+  // The reference profile (the authors' code, docs/behaviour.md §7).
   FillIfEmpty(n->mutable_rnd_hidden(), {128, 128, 128, 128});
   FillIfEmpty(n->mutable_embedding_hidden(), {128, 128});
   FillIfEmpty(n->mutable_inverse_hidden(), {128, 128});

@@ -1,12 +1,20 @@
 // Semantic checks of a parsed RunConfig; the first violated rule is reported as
 // "<file:line:col>: field <path>: <rule>, got <value>".
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <regex>
 #include <sstream>
+#include <string>
 
 #include "config_internal.h"
 
 namespace cemrrl::idl::internal {
 
 namespace {
+
+namespace pb = google::protobuf;
 
 class Checker {
  public:
@@ -44,6 +52,129 @@ bool IsIdentifier(const std::string& s) {
     if (!ok) return false;
   }
   return true;
+}
+
+// Every float and double field, present and future, by reflection: text format and --set
+// accept inf and nan, and one of them in a step size or a coefficient trains on NaN.
+void CheckFinite(const pb::Message& m, const std::string& prefix, Checker& k) {
+  const pb::Descriptor* d = m.GetDescriptor();
+  const pb::Reflection* r = m.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const pb::FieldDescriptor* f = d->field(i);
+    const std::string path = prefix.empty() ? f->name() : prefix + "." + f->name();
+    const auto cpp = f->cpp_type();
+    if (cpp == pb::FieldDescriptor::CPPTYPE_DOUBLE || cpp == pb::FieldDescriptor::CPPTYPE_FLOAT) {
+      const bool dbl = cpp == pb::FieldDescriptor::CPPTYPE_DOUBLE;
+      if (!f->is_repeated()) {
+        const double v = dbl ? r->GetDouble(m, f) : r->GetFloat(m, f);
+        k.Require(std::isfinite(v), path, "must be finite", v);
+        continue;
+      }
+      for (int j = 0; j < r->FieldSize(m, f); ++j) {
+        const double v = dbl ? r->GetRepeatedDouble(m, f, j) : r->GetRepeatedFloat(m, f, j);
+        k.Require(std::isfinite(v), path, "entry " + std::to_string(j) + " must be finite", v);
+      }
+    } else if (cpp == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      if (!f->is_repeated()) {
+        if (r->HasField(m, f)) CheckFinite(r->GetMessage(m, f), path, k);  // unset: defaults
+        continue;
+      }
+      for (int j = 0; j < r->FieldSize(m, f); ++j) {
+        CheckFinite(r->GetRepeatedMessage(m, f, j), path + "[" + std::to_string(j) + "]", k);
+      }
+    }
+  }
+}
+
+// Floats of one replay record and bytes of one replay slot. This layer cannot include
+// learner::RecordLayout (learner/src/batch.cc) nor sim/observation.h, so it mirrors them:
+// obs and next_obs of 3 robots, joint and next_joint, 6 action + 3 log-prob + 3 reward
+// floats, r_int, terminated, success, truncated; plus the TransitionBuffer's index of 12
+// bytes a slot (episode id, step). A robot's obs is self (9) + rows of 10 for the 2 other
+// robots and the pedestrians seen: networks.nearest_pedestrians of them for MLP policies,
+// all the scenario's for attention (its humans=N; 32, the most any view holds, when the
+// string does not say). tests/idl/config_replay_memory_test.cc holds this to RecordLayout.
+struct ReplayRecord {
+  int64_t floats = 0;
+  int64_t bytes = 0;
+};
+
+constexpr int kMaxObservedHumans = 32;
+
+int ScenarioHumans(const std::string& scenario) {
+  static const std::regex kHumans(R"([(,]\s*humans\s*=\s*([0-9]{1,3})\s*[,)])");
+  std::smatch m;
+  if (!std::regex_search(scenario, m, kHumans)) return kMaxObservedHumans;
+  return std::min(std::stoi(m[1].str()), kMaxObservedHumans);
+}
+
+bool IsAttention(proto::RunConfig::Algorithm a) {
+  return a == proto::RunConfig::CEMRRL_ATT || a == proto::RunConfig::MR_SAC_ATT;
+}
+
+bool HasIntrinsic(proto::RunConfig::Algorithm a) {
+  return a == proto::RunConfig::CEMRRL || a == proto::RunConfig::CEMRRL_ATT;
+}
+
+ReplayRecord EstimateRecord(const proto::RunConfig& c) {
+  constexpr int kSelf = 9, kRow = 10, kRobots = 3;
+  const int seen = IsAttention(c.algorithm())
+                       ? ScenarioHumans(c.scenario())
+                       : std::clamp(c.networks().nearest_pedestrians(), 0, kMaxObservedHumans);
+  const int64_t obs = kSelf + (2 + seen) * kRow;
+  const int64_t joint = kRobots * (kSelf + kRow);
+  ReplayRecord r;
+  r.floats = 2 * kRobots * obs + 2 * joint + 2 * kRobots + kRobots + kRobots + 4;
+  r.bytes = r.floats * static_cast<int64_t>(sizeof(float)) + 12;
+  return r;
+}
+
+// MemAvailable of /proc/meminfo in bytes; -1 when it cannot be read (no check then).
+double MemAvailableBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key, unit;
+  double kb = 0;
+  while (in >> key >> kb) {
+    std::getline(in, unit);
+    if (key == "MemAvailable:") return kb * 1024.0;
+  }
+  return -1.0;
+}
+
+std::string Gb(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g GB", bytes / 1e9);
+  return buf;
+}
+
+// Both replays are allocated (and zero-filled) whole when a learner starts: a capacity the
+// host cannot hold is std::bad_alloc or the OOM killer, so refuse it here. Checkpoints with
+// train.checkpoint_replay copy the occupied part once more while they are written; that
+// transient is not counted: what is refused here could not even start.
+void CheckReplayMemory(const proto::RunConfig& c, Checker& k) {
+  if (!k.status().ok()) return;
+  const double avail = MemAvailableBytes();
+  if (avail < 0) return;
+  const ReplayRecord rec = EstimateRecord(c);
+  const double sac = static_cast<double>(std::max<int64_t>(0, c.sac().replay_capacity()));
+  const double intr = HasIntrinsic(c.algorithm())
+                          ? static_cast<double>(std::max<int64_t>(0, c.intrinsic().replay_capacity()))
+                          : 0.0;
+  const double need = (sac + intr) * static_cast<double>(rec.bytes);
+  if (need <= avail) return;
+  const bool sac_larger = sac >= intr;
+  const char* field = sac_larger ? "sac.replay_capacity" : "intrinsic.replay_capacity";
+  const char* other = sac_larger ? "intrinsic.replay_capacity" : "sac.replay_capacity";
+  const double other_n = sac_larger ? intr : sac;
+  std::string rule = "the replay memory estimate " + Gb(need) + " (" +
+                     std::to_string(rec.bytes) + " bytes a transition: " +
+                     std::to_string(rec.floats) + " floats + 12 bytes of index";
+  if (other_n > 0) {
+    rule += "; " + std::string(other) + " adds " + Gb(other_n * static_cast<double>(rec.bytes));
+  }
+  rule += ") exceeds the " + Gb(avail) + " MemAvailable in /proc/meminfo";
+  k.Require(false, field, rule,
+            sac_larger ? c.sac().replay_capacity() : c.intrinsic().replay_capacity());
 }
 
 void CheckTop(const proto::RunConfig& c, Checker& k) {
@@ -139,10 +270,12 @@ void CheckEvalAndDistributed(const proto::RunConfig& c, Checker& k) {
 
 Status Validate(const proto::RunConfig& config, const Locator& locate) {
   Checker k(locate);
+  CheckFinite(config, "", k);  // first: a NaN would read as a misleading range error below
   CheckTop(config, k);
   CheckLearners(config, k);
   CheckNetworks(config.networks(), k);
   CheckEvalAndDistributed(config, k);
+  CheckReplayMemory(config, k);  // last: only for a config that is otherwise sound
   return k.status();
 }
 

@@ -9,3 +9,7 @@ foreach(name procs_equivalence_test procs_malformed_test)
   add_dependencies(${name} cemrrl)
 endforeach()
 cemrrl_add_test(procs_bridge_test procs_bridge_test.cc TIMEOUT 60 LIBS cemrrl_idl_bridge)
+# The learner process's episode assembler on its own (a private header of its library).
+cemrrl_add_test(procs_assembler_test procs_assembler_test.cc TIMEOUT 60
+  LIBS cemrrl_learner_process cemrrl_idl cemrrl_idl_bridge)
+target_include_directories(procs_assembler_test PRIVATE ${CEMRRL_ROOT}/learner/process)

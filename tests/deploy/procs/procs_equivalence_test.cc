@@ -1,4 +1,4 @@
-// ARCHITECTURE §2: a lock-step distributed run (1 actor process, 1 learner process with
+// docs/architecture.md §2: a lock-step distributed run (1 actor process, 1 learner process with
 // --role both, over DDS) and the in-process trainer with the same seed and config produce
 // IDENTICAL episode returns. Both sides go through idl::ToEpisodeStatsMsg (the one place
 // doubles become the transported floats), so the comparison is bit for bit; the

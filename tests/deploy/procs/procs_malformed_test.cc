@@ -1,13 +1,16 @@
 // A learner process (--role intrinsic) fed malformed samples on cemrrl/transition — NaN,
-// wrong dimensions, a foreign run id — and an episode with a missing step: it rejects and
-// counts each in cemrrl/status, keeps running, still scores a good episode, and exits 0 on
-// SIGTERM.
+// wrong dimensions, a foreign run id, stream ids outside the run's range — and an episode
+// with a missing step: it rejects and counts each in cemrrl/status, keeps running, still
+// scores a good episode, and exits 0 on SIGTERM.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
 
 #include "cemrrl/idl/endpoints.h"
 #include "cemrrl/learner/options.h"
@@ -113,6 +116,120 @@ TEST(ProcsMalformed, BadTransitionsAreCountedAndTheLearnerLives) {
   EXPECT_TRUE(learner.running()) << "logs in " << logs;
   learner.Signal(SIGTERM);
   EXPECT_EQ(learner.Wait(milliseconds(5000)), std::optional<int>(0)) << "logs in " << logs;
+}
+
+std::string ReadLog(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Writes m, retrying while the learner's keep-all queue is full (back-pressure, not loss).
+bool WriteBlocking(idl::Writer<idl::TransitionMsg>& w, const idl::TransitionMsg& m,
+                   Clock::time_point deadline) {
+  Status st = w.Write(m);
+  while (!st.ok() && st.code() == ErrorCode::kUnavailable && Clock::now() < deadline) {
+    st = w.Write(m);
+  }
+  return st.ok();
+}
+
+// A flood with a new (actor_id, env_id) per sample, a step index past the episode limit and
+// a reward beyond the bound: the learner (smoke: 1 actor x 1 env) refuses every one as out
+// of range (status rejects, cause other) before its episode assembler keeps state for it,
+// and still scores the good episode behind them.
+TEST(ProcsMalformed, AFloodOfStreamIdsIsRefusedAndCountedAsRejected) {
+  const std::string run_id = UniqueRunId("flood");
+  const int domain = UniqueDomain(3);
+  const std::vector<std::string> sets = {"distributed.domain_id=" + std::to_string(domain),
+                                         "distributed.cyclone_config=" + LoopbackXml()};
+  Result<proto::RunConfig> config = idl::LoadConfig(SmokeConfig(), sets);
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  ASSERT_EQ(config->distributed().num_actors(), 1);
+  ASSERT_EQ(config->distributed().envs_per_actor(), 1);
+  Result<learner::TrainOptions> options = learner::MakeTrainOptions(*config);
+  ASSERT_TRUE(options.ok());
+  const learner::Dims dims = options->dims;
+  const uint32_t max_steps = static_cast<uint32_t>(options->world.max_steps);
+
+  Result<idl::Participant> p =
+      idl::Participant::Create({static_cast<uint32_t>(domain), LoopbackXml()});
+  ASSERT_TRUE(p.ok()) << p.status().ToString();
+  auto tt = idl::Topic<idl::TransitionMsg>::Create(*p);
+  auto jt = idl::Topic<idl::TrajectoryMsg>::Create(*p);
+  auto st = idl::Topic<idl::StatusMsg>::Create(*p);
+  ASSERT_TRUE(tt.ok() && jt.ok() && st.ok());
+  auto writer = idl::Writer<idl::TransitionMsg>::Create(*p, *tt, run_id);
+  auto trajectories = idl::Reader<idl::TrajectoryMsg>::Create(*p, *jt, run_id);
+  auto status = idl::Reader<idl::StatusMsg>::Create(*p, *st, run_id);
+  ASSERT_TRUE(writer.ok() && trajectories.ok() && status.ok());
+
+  const auto logs = LogDir("flood");
+  ChildProcess learner(CemrrlArgs("learner", sets, {"--role", "intrinsic", "--run-id", run_id,
+                                                    "--episodes", "0"}),
+                       (logs / "learner.log").string());
+  ASSERT_TRUE(writer->WaitForReaders(1, milliseconds(20000)).ok()) << "logs in " << logs;
+
+  // Bounded in count and time: 3000 small samples, 30 s at most for the whole test.
+  constexpr uint32_t kActorFlood = 2000, kEnvFlood = 1000;
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  idl::TransitionMsg m = MakeStep(run_id, dims, 7, 0, false);
+  for (uint32_t i = 0; i < kActorFlood; ++i) {
+    m.actor_id = 1 + i;  // a new stream every sample, all beyond num_actors = 1
+    m.episode_id = i;
+    ASSERT_TRUE(WriteBlocking(*writer, m, deadline)) << "logs in " << logs;
+  }
+  m.actor_id = 0;
+  for (uint32_t i = 0; i < kEnvFlood; ++i) {
+    m.env_id = 1 + i * 7919;  // beyond envs_per_actor = 1
+    ASSERT_TRUE(WriteBlocking(*writer, m, deadline)) << "logs in " << logs;
+  }
+  idl::TransitionMsg late = MakeStep(run_id, dims, 8, max_steps, false);  // t past the limit
+  ASSERT_TRUE(WriteBlocking(*writer, late, deadline));
+  idl::TransitionMsg loud = MakeStep(run_id, dims, 8, 0, false);
+  loud.step.reward_ext[1] = 1e7f;
+  ASSERT_TRUE(WriteBlocking(*writer, loud, deadline));
+  for (uint32_t t = 0; t < 3; ++t) {
+    ASSERT_TRUE(WriteBlocking(*writer, MakeStep(run_id, dims, 9, t, t == 2), deadline));
+  }
+  const uint64_t want_rejects = kActorFlood + kEnvFlood + 2;
+
+  std::vector<idl::TrajectoryMsg> scored, tb;
+  std::optional<idl::StatusMsg> last;
+  std::vector<idl::StatusMsg> sb;
+  auto done = [&] {
+    return !scored.empty() && last && last->rejects.total() == want_rejects && last->episodes == 1;
+  };
+  while (!done() && Clock::now() < deadline) {
+    ASSERT_TRUE(trajectories->Take(&tb, 8, milliseconds(50)).ok());
+    scored.insert(scored.end(), tb.begin(), tb.end());
+    ASSERT_TRUE(status->Take(&sb, 8, milliseconds(50)).ok());
+    for (const idl::StatusMsg& s : sb) {
+      if (s.role == "learner-intrinsic") last = s;
+    }
+  }
+  ASSERT_TRUE(last.has_value()) << "no status from the learner; logs in " << logs;
+  using idl::RejectCause;
+  EXPECT_EQ(last->rejects.by_cause[static_cast<int>(RejectCause::kOther)], want_rejects)
+      << "logs in " << logs;
+  EXPECT_EQ(last->rejects.total(), want_rejects);
+  // Refused before the assembler: not a single episode opened (nor dropped) by the flood.
+  EXPECT_EQ(last->dropped_episodes, 0u);
+  EXPECT_EQ(last->episodes, 1u);
+  EXPECT_EQ(last->steps, 3u);
+  ASSERT_EQ(scored.size(), 1u);
+  EXPECT_EQ(scored[0].episode_id, 9u);
+
+  EXPECT_TRUE(learner.running()) << "logs in " << logs;
+  learner.Signal(SIGTERM);
+  EXPECT_EQ(learner.Wait(milliseconds(5000)), std::optional<int>(0)) << "logs in " << logs;
+  // One warning line for the cause, naming the first refused id and the config field; the
+  // progress line counts every refusal.
+  const std::string log = ReadLog(logs / "learner.log");
+  EXPECT_NE(log.find("actor_id 1 out of range 0..0 (distributed.num_actors"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find(std::to_string(want_rejects) + " rejected"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -31,7 +31,7 @@ class Writer {
   ~Writer();
 
   // Publishes msg. On a reliable keep-all topic whose reader is full this blocks up to
-  // options.max_blocking (back-pressure, ARCHITECTURE §5), then returns kUnavailable;
+  // options.max_blocking (back-pressure, docs/architecture.md §5), then returns kUnavailable;
   // nothing is dropped silently. A 1-3 MB PolicyWeights write may block milliseconds:
   // call it off the training thread.
   Status Write(const T& msg);

@@ -1,4 +1,4 @@
-// Plain C++ messages that cross a process boundary (ARCHITECTURE §3, STYLE rule 8). They
+// Plain C++ messages that cross a process boundary (docs/architecture.md §3–4). They
 // mirror idl/dds/cemrrl_topics.idl; the generated DDS types never leave idl/dds/src.
 // Arrays are flat and row-major: obs is [robot][obs_dim], action is [robot][action_dim].
 #pragma once
@@ -10,7 +10,7 @@
 
 namespace cemrrl::idl {
 
-// Episode outcome; precedence collision > success > timeout (SPEC §2).
+// Episode outcome; precedence collision > success > timeout (docs/behaviour.md §2).
 enum class Outcome : uint8_t { kRunning = 0, kSuccess = 1, kCollision = 2, kTimeout = 3 };
 
 // One environment step of all robots. next_joint_obs is always filled (the intrinsic
@@ -90,7 +90,7 @@ enum class RejectCause : uint8_t {
   kNonFinite = 2,   // NaN or Inf in a float
   kFingerprint = 3, // unknown architecture fingerprint
   kChecksum = 4,    // weights checksum mismatch
-  kOther = 5,       // e.g. outcome value out of range
+  kOther = 5,       // a value out of range: outcome, stream ids, step index, reward bound
 };
 inline constexpr int kNumRejectCauses = 6;
 const char* RejectCauseName(RejectCause cause);

@@ -1,4 +1,4 @@
-// The five CEMRRL topics (ARCHITECTURE §3): names, QoS profiles and Topic<T>.
+// The five CEMRRL topics (docs/architecture.md §3): names, QoS profiles and Topic<T>.
 #pragma once
 
 #include <chrono>

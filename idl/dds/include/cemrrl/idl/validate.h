@@ -1,6 +1,7 @@
-// Validation of every received sample, in one place (ARCHITECTURE §3): a sample with a
-// foreign run id, wrong dimensions, NaN/Inf, an unknown architecture fingerprint or a bad
-// weights checksum is dropped, counted per cause and logged once per cause.
+// Validation of every received sample, in one place (docs/architecture.md §3): a sample with a
+// foreign run id, wrong dimensions, NaN/Inf, an unknown architecture fingerprint, a bad
+// weights checksum, or a value outside the run's range (stream ids, step index, reward
+// magnitude) is dropped, counted per cause and logged once per cause. Whoever sent it.
 #pragma once
 
 #include <cstdint>
@@ -21,7 +22,21 @@ struct ExpectedLayout {
   uint32_t action_dim = 2;
   std::vector<uint64_t> architectures;  // accepted PolicyWeights fingerprints
   std::vector<uint64_t> param_counts;   // [robot] parameters of pi^i; empty = any size
+  // Stream ids of the whole run (every host's actors): actor_id < num_actors, env_id <
+  // envs_per_actor. A receiver that keys state by stream must set both, so a flood of new
+  // ids is refused before it costs memory; 0 = not checked.
+  uint32_t num_actors = 0;
+  uint32_t envs_per_actor = 0;
+  // Steps per episode (the scenario's max_steps): step t < max_steps, a trajectory or an
+  // EpisodeStats has at most max_steps steps, so one stream's open episode is bounded too;
+  // 0 = not checked.
+  uint32_t max_steps = 0;
 };
+
+// Bound on |reward| of one step (reward_ext per robot, r_int): the shaped rewards are O(10)
+// and r_int O(100) at most, so anything beyond is a sender's bug, and one such sample would
+// dominate a critic's targets for thousands of updates.
+inline constexpr float kMaxAbsStepReward = 1e6f;
 
 struct Rejection {
   RejectCause cause;

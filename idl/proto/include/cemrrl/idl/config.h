@@ -33,7 +33,8 @@ Status ApplyOverride(RunConfig* config, std::string_view assignment);
 
 // The profile is a preset: every profile-dependent field left unset (proto2 has_x() false)
 // takes the value of config->profile() (the schema defaults are the paper's; REFERENCE
-// substitutes SPEC's reference values), and empty repeated fields get the profile's sizes.
+// substitutes the reference values of docs/behaviour.md §7), and empty repeated fields get
+// the profile's sizes.
 // Fields written in the file or by --set always win.
 void ApplyProfileDefaults(RunConfig* config);
 
