@@ -9,6 +9,9 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
+#include <optional>
 #include <limits>
 #include <sstream>
 
@@ -43,35 +46,90 @@ idl::TransitionMsg MakeStep(const std::string& run_id, const learner::Dims& dims
   return m;
 }
 
+// One learner process (--role intrinsic) on its own domain and run id, with a transition
+// writer and trajectory / status readers on loopback, as both tests need it.
+struct LearnerRig {
+  std::string run_id;
+  std::vector<std::string> sets;
+  learner::TrainOptions options;
+  std::optional<idl::Participant> participant;
+  std::optional<idl::Topic<idl::TransitionMsg>> transition_topic;
+  std::optional<idl::Topic<idl::TrajectoryMsg>> trajectory_topic;
+  std::optional<idl::Topic<idl::StatusMsg>> status_topic;
+  std::optional<idl::Writer<idl::TransitionMsg>> writer;
+  std::optional<idl::Reader<idl::TrajectoryMsg>> trajectories;
+  std::optional<idl::Reader<idl::StatusMsg>> status;
+  std::filesystem::path logs;
+  std::unique_ptr<ChildProcess> learner;
+  std::vector<idl::TrajectoryMsg> scored;
+  std::optional<idl::StatusMsg> last;
+
+  // ASSERTs inside: callers check HasFatalFailure().
+  void Start(const std::string& name, int domain_slot) {
+    run_id = UniqueRunId(name);
+    const int domain = UniqueDomain(domain_slot);
+    sets = {"distributed.domain_id=" + std::to_string(domain),
+            "distributed.cyclone_config=" + LoopbackXml()};
+    Result<proto::RunConfig> config = idl::LoadConfig(SmokeConfig(), sets);
+    ASSERT_TRUE(config.ok()) << config.status().ToString();
+    Result<learner::TrainOptions> o = learner::MakeTrainOptions(*config);
+    ASSERT_TRUE(o.ok());
+    options = *o;
+    Result<idl::Participant> p =
+        idl::Participant::Create({static_cast<uint32_t>(domain), LoopbackXml()});
+    ASSERT_TRUE(p.ok()) << p.status().ToString();
+    participant.emplace(std::move(p).value());
+    auto tt = idl::Topic<idl::TransitionMsg>::Create(*participant);
+    auto jt = idl::Topic<idl::TrajectoryMsg>::Create(*participant);
+    auto st = idl::Topic<idl::StatusMsg>::Create(*participant);
+    ASSERT_TRUE(tt.ok() && jt.ok() && st.ok());
+    transition_topic.emplace(std::move(tt).value());
+    trajectory_topic.emplace(std::move(jt).value());
+    status_topic.emplace(std::move(st).value());
+    auto w = idl::Writer<idl::TransitionMsg>::Create(*participant, *transition_topic, run_id);
+    auto tr = idl::Reader<idl::TrajectoryMsg>::Create(*participant, *trajectory_topic, run_id);
+    auto sr = idl::Reader<idl::StatusMsg>::Create(*participant, *status_topic, run_id);
+    ASSERT_TRUE(w.ok() && tr.ok() && sr.ok());
+    writer.emplace(std::move(w).value());
+    trajectories.emplace(std::move(tr).value());
+    status.emplace(std::move(sr).value());
+    logs = LogDir(name);
+    learner = std::make_unique<ChildProcess>(
+        CemrrlArgs("learner", sets, {"--role", "intrinsic", "--run-id", run_id, "--episodes", "0"}),
+        (logs / "learner.log").string());
+    ASSERT_TRUE(writer->WaitForReaders(1, milliseconds(20000)).ok()) << "logs in " << logs;
+  }
+
+  // Gathers scored trajectories and the learner's newest status until done() or deadline.
+  void Collect(const std::function<bool()>& done, Clock::time_point deadline) {
+    std::vector<idl::TrajectoryMsg> tb;
+    std::vector<idl::StatusMsg> sb;
+    while (!done() && Clock::now() < deadline) {
+      ASSERT_TRUE(trajectories->Take(&tb, 8, milliseconds(50)).ok());
+      scored.insert(scored.end(), tb.begin(), tb.end());
+      ASSERT_TRUE(status->Take(&sb, 8, milliseconds(50)).ok());
+      for (const idl::StatusMsg& s : sb) {
+        if (s.role == "learner-intrinsic") last = s;
+      }
+    }
+    ASSERT_TRUE(last.has_value()) << "no status from the learner; logs in " << logs;
+  }
+
+  // The learner is still alive and exits 0 on SIGTERM.
+  void Stop() {
+    EXPECT_TRUE(learner->running()) << "logs in " << logs;
+    learner->Signal(SIGTERM);
+    EXPECT_EQ(learner->Wait(milliseconds(5000)), std::optional<int>(0)) << "logs in " << logs;
+  }
+};
+
 TEST(ProcsMalformed, BadTransitionsAreCountedAndTheLearnerLives) {
-  const std::string run_id = UniqueRunId("malformed");
-  const int domain = UniqueDomain(2);
-  const std::vector<std::string> sets = {"distributed.domain_id=" + std::to_string(domain),
-                                         "distributed.cyclone_config=" + LoopbackXml()};
-  Result<proto::RunConfig> config = idl::LoadConfig(SmokeConfig(), sets);
-  ASSERT_TRUE(config.ok()) << config.status().ToString();
-  Result<learner::TrainOptions> options = learner::MakeTrainOptions(*config);
-  ASSERT_TRUE(options.ok());
-  const learner::Dims dims = options->dims;
-
-  Result<idl::Participant> p =
-      idl::Participant::Create({static_cast<uint32_t>(domain), LoopbackXml()});
-  ASSERT_TRUE(p.ok()) << p.status().ToString();
-  auto tt = idl::Topic<idl::TransitionMsg>::Create(*p);
-  auto jt = idl::Topic<idl::TrajectoryMsg>::Create(*p);
-  auto st = idl::Topic<idl::StatusMsg>::Create(*p);
-  ASSERT_TRUE(tt.ok() && jt.ok() && st.ok());
-  auto writer = idl::Writer<idl::TransitionMsg>::Create(*p, *tt, run_id);
-  auto trajectories = idl::Reader<idl::TrajectoryMsg>::Create(*p, *jt, run_id);
-  auto status = idl::Reader<idl::StatusMsg>::Create(*p, *st, run_id);
-  ASSERT_TRUE(writer.ok() && trajectories.ok() && status.ok());
-
-  const auto logs = LogDir("malformed");
-  ChildProcess learner(CemrrlArgs("learner", sets, {"--role", "intrinsic", "--run-id", run_id,
-                                                    "--episodes", "0"}),
-                       (logs / "learner.log").string());
-  ASSERT_TRUE(writer->WaitForReaders(1, milliseconds(20000)).ok()) << "logs in " << logs;
-
+  LearnerRig rig;
+  rig.Start("malformed", 2);
+  if (HasFatalFailure()) return;
+  const std::string& run_id = rig.run_id;
+  const learner::Dims dims = rig.options.dims;
+  auto& writer = rig.writer;
   idl::TransitionMsg nan = MakeStep(run_id, dims, 0, 0, false);
   nan.step.obs[3] = std::numeric_limits<float>::quiet_NaN();
   idl::TransitionMsg dims_bad = MakeStep(run_id, dims, 0, 0, false);
@@ -84,23 +142,13 @@ TEST(ProcsMalformed, BadTransitionsAreCountedAndTheLearnerLives) {
   ASSERT_TRUE(writer->Write(MakeStep(run_id, dims, 1, 2, true)).ok());
   for (uint32_t t = 0; t < 3; ++t) ASSERT_TRUE(writer->Write(MakeStep(run_id, dims, 2, t, t == 2)).ok());
 
-  std::vector<idl::TrajectoryMsg> scored, tb;
-  std::optional<idl::StatusMsg> last;
-  std::vector<idl::StatusMsg> sb;
-  const auto deadline = Clock::now() + std::chrono::seconds(20);
-  auto done = [&] {
+  const auto& scored = rig.scored;
+  const auto& last = rig.last;
+  rig.Collect([&] {
     return !scored.empty() && last && last->rejects.total() == 3 && last->episodes == 1 &&
            last->dropped_episodes == 1;
-  };
-  while (!done() && Clock::now() < deadline) {
-    ASSERT_TRUE(trajectories->Take(&tb, 8, milliseconds(50)).ok());
-    scored.insert(scored.end(), tb.begin(), tb.end());
-    ASSERT_TRUE(status->Take(&sb, 8, milliseconds(50)).ok());
-    for (const idl::StatusMsg& s : sb) {
-      if (s.role == "learner-intrinsic") last = s;
-    }
-  }
-  ASSERT_TRUE(last.has_value()) << "no status from the learner; logs in " << logs;
+  }, Clock::now() + std::chrono::seconds(20));
+  if (HasFatalFailure()) return;
   using idl::RejectCause;
   EXPECT_EQ(last->rejects.by_cause[static_cast<int>(RejectCause::kNonFinite)], 1u);
   EXPECT_EQ(last->rejects.by_cause[static_cast<int>(RejectCause::kDims)], 1u);
@@ -112,10 +160,7 @@ TEST(ProcsMalformed, BadTransitionsAreCountedAndTheLearnerLives) {
   EXPECT_EQ(scored[0].episode_id, 2u);
   ASSERT_EQ(scored[0].r_int.size(), 3u);
   for (float r : scored[0].r_int) EXPECT_TRUE(std::isfinite(r));
-
-  EXPECT_TRUE(learner.running()) << "logs in " << logs;
-  learner.Signal(SIGTERM);
-  EXPECT_EQ(learner.Wait(milliseconds(5000)), std::optional<int>(0)) << "logs in " << logs;
+  rig.Stop();
 }
 
 std::string ReadLog(const std::filesystem::path& path) {
@@ -140,36 +185,14 @@ bool WriteBlocking(idl::Writer<idl::TransitionMsg>& w, const idl::TransitionMsg&
 // of range (status rejects, cause other) before its episode assembler keeps state for it,
 // and still scores the good episode behind them.
 TEST(ProcsMalformed, AFloodOfStreamIdsIsRefusedAndCountedAsRejected) {
-  const std::string run_id = UniqueRunId("flood");
-  const int domain = UniqueDomain(3);
-  const std::vector<std::string> sets = {"distributed.domain_id=" + std::to_string(domain),
-                                         "distributed.cyclone_config=" + LoopbackXml()};
-  Result<proto::RunConfig> config = idl::LoadConfig(SmokeConfig(), sets);
-  ASSERT_TRUE(config.ok()) << config.status().ToString();
-  ASSERT_EQ(config->distributed().num_actors(), 1);
-  ASSERT_EQ(config->distributed().envs_per_actor(), 1);
-  Result<learner::TrainOptions> options = learner::MakeTrainOptions(*config);
-  ASSERT_TRUE(options.ok());
-  const learner::Dims dims = options->dims;
-  const uint32_t max_steps = static_cast<uint32_t>(options->world.max_steps);
-
-  Result<idl::Participant> p =
-      idl::Participant::Create({static_cast<uint32_t>(domain), LoopbackXml()});
-  ASSERT_TRUE(p.ok()) << p.status().ToString();
-  auto tt = idl::Topic<idl::TransitionMsg>::Create(*p);
-  auto jt = idl::Topic<idl::TrajectoryMsg>::Create(*p);
-  auto st = idl::Topic<idl::StatusMsg>::Create(*p);
-  ASSERT_TRUE(tt.ok() && jt.ok() && st.ok());
-  auto writer = idl::Writer<idl::TransitionMsg>::Create(*p, *tt, run_id);
-  auto trajectories = idl::Reader<idl::TrajectoryMsg>::Create(*p, *jt, run_id);
-  auto status = idl::Reader<idl::StatusMsg>::Create(*p, *st, run_id);
-  ASSERT_TRUE(writer.ok() && trajectories.ok() && status.ok());
-
-  const auto logs = LogDir("flood");
-  ChildProcess learner(CemrrlArgs("learner", sets, {"--role", "intrinsic", "--run-id", run_id,
-                                                    "--episodes", "0"}),
-                       (logs / "learner.log").string());
-  ASSERT_TRUE(writer->WaitForReaders(1, milliseconds(20000)).ok()) << "logs in " << logs;
+  LearnerRig rig;
+  rig.Start("flood", 3);
+  if (HasFatalFailure()) return;
+  const std::string& run_id = rig.run_id;
+  const learner::Dims dims = rig.options.dims;
+  const uint32_t max_steps = static_cast<uint32_t>(rig.options.world.max_steps);
+  auto& writer = rig.writer;
+  const auto& logs = rig.logs;
 
   // Bounded in count and time: 3000 small samples, 30 s at most for the whole test.
   constexpr uint32_t kActorFlood = 2000, kEnvFlood = 1000;
@@ -195,21 +218,12 @@ TEST(ProcsMalformed, AFloodOfStreamIdsIsRefusedAndCountedAsRejected) {
   }
   const uint64_t want_rejects = kActorFlood + kEnvFlood + 2;
 
-  std::vector<idl::TrajectoryMsg> scored, tb;
-  std::optional<idl::StatusMsg> last;
-  std::vector<idl::StatusMsg> sb;
-  auto done = [&] {
+  const auto& scored = rig.scored;
+  const auto& last = rig.last;
+  rig.Collect([&] {
     return !scored.empty() && last && last->rejects.total() == want_rejects && last->episodes == 1;
-  };
-  while (!done() && Clock::now() < deadline) {
-    ASSERT_TRUE(trajectories->Take(&tb, 8, milliseconds(50)).ok());
-    scored.insert(scored.end(), tb.begin(), tb.end());
-    ASSERT_TRUE(status->Take(&sb, 8, milliseconds(50)).ok());
-    for (const idl::StatusMsg& s : sb) {
-      if (s.role == "learner-intrinsic") last = s;
-    }
-  }
-  ASSERT_TRUE(last.has_value()) << "no status from the learner; logs in " << logs;
+  }, deadline);
+  if (HasFatalFailure()) return;
   using idl::RejectCause;
   EXPECT_EQ(last->rejects.by_cause[static_cast<int>(RejectCause::kOther)], want_rejects)
       << "logs in " << logs;
@@ -220,10 +234,7 @@ TEST(ProcsMalformed, AFloodOfStreamIdsIsRefusedAndCountedAsRejected) {
   EXPECT_EQ(last->steps, 3u);
   ASSERT_EQ(scored.size(), 1u);
   EXPECT_EQ(scored[0].episode_id, 9u);
-
-  EXPECT_TRUE(learner.running()) << "logs in " << logs;
-  learner.Signal(SIGTERM);
-  EXPECT_EQ(learner.Wait(milliseconds(5000)), std::optional<int>(0)) << "logs in " << logs;
+  rig.Stop();
   // One warning line for the cause, naming the first refused id and the config field; the
   // progress line counts every refusal.
   const std::string log = ReadLog(logs / "learner.log");
