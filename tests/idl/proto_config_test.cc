@@ -35,7 +35,7 @@ TEST(ProtoConfig, EveryShippedConfigLoadsAndValidates) {
   for (const auto& e : std::filesystem::directory_iterator(ConfigPath(""))) {
     if (e.path().extension() == ".pbtxt") names.push_back(e.path().filename().string());
   }
-  ASSERT_GE(names.size(), 5u);  // paper, reference, shaped, default, smoke, ...
+  ASSERT_GE(names.size(), 6u);  // paper, reference, shaped, tuned, default, smoke
   for (const std::string& name : names) {
     const Result<RunConfig> cfg = LoadConfig(ConfigPath(name));
     ASSERT_TRUE(cfg.ok()) << name << ": " << cfg.status().ToString();

@@ -180,7 +180,7 @@ TEST(Options, EveryShippedConfigMapsUnderEveryAlgorithm) {
                           << o.status().ToString();
     }
   }
-  EXPECT_GE(files, 5);
+  EXPECT_GE(files, 6);
 }
 
 TEST(Options, CloneWeightFadesLinearlyToZero) {
