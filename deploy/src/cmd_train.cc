@@ -203,14 +203,6 @@ int Run(const TrainFlags& f) {
       learner::InProcessTrainer::Create(*config);
   if (!trainer.ok()) return ReportError("train", trainer.status());
   learner::InProcessTrainer& t = **trainer;
-  if (const nn::Demonstrations* d = t.ac().demonstrations()) {
-    const proto::ImitationConfig& im = config->imitation();
-    spdlog::info("imitation: the teacher succeeded in {} of {} episodes; {} DAgger rounds of "
-                 "{} episodes; {} steps; {} cloning updates per round, L_bc {:.3f} -> {:.3f}",
-                 t.ac().teacher_episodes(), im.demo_episodes(), im.dagger_rounds(),
-                 im.dagger_episodes(), d->size, im.pretrain_updates(),
-                 t.ac().pretrain_loss_first(), t.ac().pretrain_loss_last());
-  }
   const RunPaths paths = PathsFor(f, *config);
   // Before restoring (up to ~1 GB): a damaged validation.csv is refused in one line.
   std::optional<CheckpointValidator> validator;

@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include <spdlog/spdlog.h>
+
 #include "cemrrl/base/check.h"
 #include "cemrrl/learner/demonstrations.h"
 
@@ -55,6 +57,12 @@ void ActorCriticLearner::Pretrain() {
       pretrain_loss_last_ = mean;
     }
   }
+  // One line in every process that clones (in-process trainer and distributed learner alike).
+  spdlog::info("imitation: the teacher succeeded in {} of {} episodes; {} DAgger rounds of {} "
+               "episodes; {} pairs; {} cloning updates per round, L_bc {:.3f} -> {:.3f}",
+               teacher_episodes_, options_.demo_episodes, options_.dagger_rounds,
+               options_.dagger_episodes, demos_->size, options_.clone_pretrain_updates,
+               pretrain_loss_first_, pretrain_loss_last_);
 }
 
 void ActorCriticLearner::SampleDemoBatch() {
