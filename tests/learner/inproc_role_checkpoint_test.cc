@@ -71,6 +71,57 @@ TEST(RoleCheckpoint, EachRolePartRoundTripsIntoFreshLearners) {
   EXPECT_EQ(b->ac().replay().size(), a->ac().replay().size());
 }
 
+// What a restored learner does, not only what it holds: the original and a restored copy
+// (a fresh trainer that had learned on other episodes first) ingest the same new episodes
+// step by step and must score them, update and publish bit for bit alike. State that
+// Capture and Restore both skip would pass the round trip above but fail here.
+TEST(RoleCheckpoint, RestoredLearnersContinueBitForBitOnTheSameEpisodes) {
+  const proto::RunConfig c = Config();
+  std::unique_ptr<InProcessTrainer> a = Trained(c);
+  const proto::Checkpoint in_part = CaptureLearnerCheckpoint(nullptr, &a->intrinsic(), c);
+  const proto::Checkpoint ac_part = CaptureLearnerCheckpoint(&a->ac(), nullptr, c);
+  proto::RunConfig other = c;
+  other.set_seed(77);
+  std::unique_ptr<InProcessTrainer> b = MakeTrainer(other);
+  Play(*b, 2);
+  ASSERT_TRUE(RestoreLearnerCheckpoint(in_part, nullptr, &b->intrinsic()).ok());
+  ASSERT_TRUE(RestoreLearnerCheckpoint(ac_part, &b->ac(), nullptr).ok());
+
+  actor::ActorOptions ao = MakeActorOptions(a->options());
+  ao.env_seed = 4242;  // episodes neither trainer has seen
+  actor::RolloutActor source(ao);
+  ASSERT_TRUE(source.SetWeights(a->ac().Weights()).ok());
+  for (int episode = 0; episode < 3; ++episode) {
+    ScoredEpisode sa, sb;
+    bool ended = false;
+    while (!ended) {
+      nn::Step step;
+      nn::StepInfo info;
+      actor::EpisodeStats stats;
+      ended = source.StepEnv(0, &step, &info, &stats);
+      info.episode += 1000;  // a new stream id for both learners
+      EXPECT_EQ(a->intrinsic().Ingest(info, step, &sa), ended);
+      EXPECT_EQ(b->intrinsic().Ingest(info, step, &sb), ended);
+    }
+    ASSERT_EQ(sa.steps.size(), sb.steps.size());
+    for (size_t t = 0; t < sa.steps.size(); ++t) {
+      ASSERT_EQ(sa.steps[t].r_int, sb.steps[t].r_int) << "episode " << episode << " step " << t;
+    }
+    EXPECT_EQ(sa.beta, sb.beta);
+    const AcReport ra = a->ac().IngestEpisode(sa);
+    const AcReport rb = b->ac().IngestEpisode(sb);
+    EXPECT_EQ(ra.updates, rb.updates);
+    EXPECT_GT(ra.updates, 0);
+    ASSERT_TRUE(source.SetWeights(a->ac().Weights()).ok());
+  }
+  const nn::PolicyWeights wa = a->ac().Weights(), wb = b->ac().Weights();
+  EXPECT_EQ(wb.version, wa.version);
+  for (int r = 0; r < kRobots; ++r) EXPECT_EQ(wb.robots[r], wa.robots[r]) << "robot " << r;
+  EXPECT_EQ(b->ac().sac().agent(2).critic_params.values(),
+            a->ac().sac().agent(2).critic_params.values());
+  EXPECT_EQ(b->intrinsic().beta(), a->intrinsic().beta());
+}
+
 TEST(RoleCheckpoint, ARoleRefusesACheckpointWithoutItsPart) {
   const proto::RunConfig c = Config();
   std::unique_ptr<InProcessTrainer> a = Trained(c);
