@@ -268,7 +268,20 @@ void StopChildren(RunState& s) {
   StopGroup(s.actors, milliseconds(5000));
   DrainLearners(s, milliseconds(10000));
   StopGroup(s.learners, milliseconds(30000));
-  for (int i = 0; i < 3; ++i) (void)s.monitor->Poll(milliseconds(100));
+  // The learners' last Status (sent as they stop) can arrive late on a loaded machine: keep
+  // polling until their counters have been still for 0.5 s (3 s at most), so the summary's
+  // accounting holds their final figures rather than the ones of a second before.
+  std::pair<int64_t, int64_t> last = LearnerEpisodes(*s.monitor);
+  Clock::time_point changed = Clock::now();
+  const Clock::time_point until = changed + milliseconds(3000);
+  while (Clock::now() < until && Clock::now() - changed < milliseconds(500)) {
+    (void)s.monitor->Poll(milliseconds(100));
+    const std::pair<int64_t, int64_t> now = LearnerEpisodes(*s.monitor);
+    if (now != last) {
+      last = now;
+      changed = Clock::now();
+    }
+  }
 }
 
 idl::ExpectedLayout MonitorLayout(const LaunchPlan& p) {
