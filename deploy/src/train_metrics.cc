@@ -45,7 +45,7 @@ void MetricsCsv::Append(const learner::EpisodeReport& r) {
   double clone_loss = 0;
   for (const auto& s : r.ac.last) clone_loss += s.clone_loss / 3;
   std::fprintf(f_, ",%.6g,%.6g,%.6g,%.6g,%.6g\n", r.mean_novelty, r.mean_bonus, r.mean_entropy,
-               r.clone_weight, clone_loss);
+               r.ac.clone_weight, clone_loss);
   std::fflush(f_);
 }
 

@@ -101,7 +101,6 @@ EpisodeReport InProcessTrainer::RunEpisode() {
   r.mean_novelty = scored_.mean_novelty;
   r.mean_bonus = scored_.mean_bonus;
   r.mean_entropy = scored_.mean_entropy;
-  r.clone_weight = r.ac.updates > 0 ? CloneWeight(options_, ac_.counters().episodes - 1) : 0.0;
   r.policy_version = stats.policy_version;
   r.ac_updates = ac_.updates();
   r.intrinsic_updates = after.updates;

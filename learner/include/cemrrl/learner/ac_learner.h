@@ -23,6 +23,7 @@ namespace cemrrl::learner {
 struct AcReport {
   int updates = 0;                     // updates run for this episode (0 in warm-up)
   double lr = 0.0;                     // step size of the last update
+  double clone_weight = 0.0;           // behaviour-cloning weight of these updates
   std::array<SacStats, kRobots> last{};  // per-robot stats of the last update
 };
 

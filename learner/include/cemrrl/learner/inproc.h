@@ -32,7 +32,6 @@ struct EpisodeReport {
   double ext_return_sum = 0;       // over robots
   double mean_r_int = 0;           // per step
   double mean_novelty = 0, mean_bonus = 0, mean_entropy = 0;  // r_int's terms, per step
-  double clone_weight = 0;         // behaviour-cloning weight of this episode's updates
   int64_t policy_version = 0;      // weights the episode was played with
   int64_t ac_updates = 0, intrinsic_updates = 0;  // totals so far
   AcReport ac;                     // this episode's actor-critic updates (losses, lr)
