@@ -196,6 +196,9 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
   o.entropy_in_reward = IsCemrrlFamily(c.algorithm()) && c.ablation() != RunConfig::NF_EB;
   o.intrinsic_coef = c.sac().critic_intrinsic_coef();
   o.followers_bootstrap_at_goal = c.sac().followers_bootstrap_at_goal();
+  o.clone_objective = c.imitation().objective() == proto::ImitationConfig::SQUARED_ERROR
+                          ? CloneObjective::kSquaredError
+                          : CloneObjective::kLikelihood;
   o.seed = StreamSeed(c.seed(), kSeedSac);
   return o;
 }

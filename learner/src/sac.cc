@@ -50,7 +50,8 @@ std::array<double, kRobots> MultiRobotSac::Clone(const DemoBatch& demo, double l
   for (int i = 0; i < kRobots; ++i) {
     SacAgent<float>& a = agents_[i];
     a.actor_params.ZeroGrad();
-    loss[i] = CloneLoss<float>(demo.obs[i], demo.action[i], 1.0f, &a, &scratch_);
+    loss[i] = CloneLoss<float>(demo.obs[i], demo.action[i], 1.0f, options_.clone_objective, &a,
+                              &scratch_);
     a.actor_adam.Step(&a.actor_params, lr);
   }
   return loss;
@@ -76,8 +77,8 @@ SacStats MultiRobotSac::UpdateRobot(int i, double lr, double beta, const CloneTe
   if (clone.demo != nullptr && clone.weight > 0.0) {
     // scratch_.min_q holds min Q(o, a~) of the actor loss just computed.
     const float scale = static_cast<float>(clone.weight) * scratch_.min_q.cwiseAbs().mean();
-    st.clone_loss = CloneLoss<float>(clone.demo->obs[i], clone.demo->action[i], scale, &a,
-                                     &scratch_);
+    st.clone_loss = CloneLoss<float>(clone.demo->obs[i], clone.demo->action[i], scale,
+                                     options_.clone_objective, &a, &scratch_);
   }
   a.actor_adam.Step(&a.actor_params, lr);
 

@@ -97,15 +97,28 @@ T ActorLoss(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& eps, T c
 
 template <typename T>
 T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& action, T scale,
-            SacAgent<T>* agent, SacScratch<T>* s) {
-  const T bound = static_cast<T>(kCloneActionBound);
-  s->clone_u = action.array().max(-bound).min(bound).atanh().matrix();
+            CloneObjective objective, SacAgent<T>* agent, SacScratch<T>* s) {
   const nn::Matrix<T>& trunk = agent->actor.Forward(agent->actor_params, obs, &s->clone);
-  nn::SquashedGaussianLogProb<T>(trunk, s->clone_u, &s->clone_log_prob, &s->clone_d_trunk);
-  // d(-mean log pi)/d trunk = -(d log pi / d trunk) / B, times the caller's weight.
-  s->clone_d_trunk *= -scale / static_cast<T>(action.cols());
+  const T batch = static_cast<T>(action.cols());
+  T loss = 0;
+  if (objective == CloneObjective::kSquaredError) {
+    // Only mu learns: sigma is left to the SAC loss, and every sample weighs the same.
+    s->clone_u = trunk.topRows(kActionDim).array().tanh().matrix();  // the mode tanh(mu)
+    const auto diff = (s->clone_u - action).array();
+    loss = diff.square().colwise().sum().mean();
+    s->clone_d_trunk.setZero(trunk.rows(), trunk.cols());
+    s->clone_d_trunk.topRows(kActionDim) =
+        (T(2) * scale / batch * diff * (T(1) - s->clone_u.array().square())).matrix();
+  } else {
+    const T bound = static_cast<T>(kCloneActionBound);
+    s->clone_u = action.array().max(-bound).min(bound).atanh().matrix();
+    nn::SquashedGaussianLogProb<T>(trunk, s->clone_u, &s->clone_log_prob, &s->clone_d_trunk);
+    // d(-mean log pi)/d trunk = -(d log pi / d trunk) / B, times the caller's weight.
+    s->clone_d_trunk *= -scale / batch;
+    loss = -s->clone_log_prob.mean();
+  }
   agent->actor.BackwardTrunk(&agent->actor_params, &s->clone, s->clone_d_trunk);
-  return -s->clone_log_prob.mean();
+  return loss;
 }
 
 template <typename T>
@@ -125,7 +138,7 @@ T TemperatureLoss(double target_entropy, T mean_log_prob, SacAgent<T>* agent) {
   template T ActorLoss<T>(int, const SacInputs<T>&, const nn::ConstMatrixRef<T>&, T,        \
                           SacAgent<T>*, SacScratch<T>*, T*);                                 \
   template T CloneLoss<T>(const nn::ConstMatrixRef<T>&, const nn::ConstMatrixRef<T>&, T,      \
-                          SacAgent<T>*, SacScratch<T>*);                                     \
+                          CloneObjective, SacAgent<T>*, SacScratch<T>*);                     \
   template T TemperatureLoss<T>(double, T, SacAgent<T>*);
 CEMRRL_SAC_INSTANTIATE(float)
 CEMRRL_SAC_INSTANTIATE(double)

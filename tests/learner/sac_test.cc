@@ -295,9 +295,10 @@ TEST(SacActorLoss, FiniteDifferenceGradientSeparateTwinsLayerNorm) {
 
 // ------------------------------------------------------------------ behaviour cloning
 
-// L_bc = -E[log pi(atanh(clip a_d) | o_d)], recomputed by hand from the trunk, and its
-// gradient (times the scale, added to what the grads held) by finite differences.
-void CheckCloneLoss(bool attention) {
+// L_bc recomputed by hand from the trunk, for both objectives: -E[log pi(atanh(clip a_d) |
+// o_d)] and E||tanh(mu) - a_d||^2; its gradient (times the scale, added to what the grads
+// held) by finite differences.
+void CheckCloneLoss(bool attention, CloneObjective objective) {
   const SacOptions o = TinyOptions(attention);
   auto agents = MakeAgents(o, 31);
   SacAgent<double>& a = agents[1];
@@ -311,16 +312,20 @@ void CheckCloneLoss(bool attention) {
   const double scale = 0.7;
   a.actor_params.ZeroGrad();
   a.actor_params.grads().array() += 0.25;  // the term adds to what is there
-  const double loss = CloneLoss<double>(obs, act, scale, &a, &s);
+  const double loss = CloneLoss<double>(obs, act, scale, objective, &a, &s);
 
   nn::ActorCache<double> cache;
   const MatD trunk = a.actor.Forward(a.actor_params, obs, &cache);
   double want = 0;
   for (int j = 0; j < b; ++j) {
     for (int i = 0; i < kActionDim; ++i) {
+      const double mu = trunk(i, j);
+      if (objective == CloneObjective::kSquaredError) {
+        want += (std::tanh(mu) - act(i, j)) * (std::tanh(mu) - act(i, j)) / b;
+        continue;
+      }
       const double target = std::clamp(act(i, j), -kCloneActionBound, kCloneActionBound);
       const double u = std::atanh(target);
-      const double mu = trunk(i, j);
       const double log_std = std::clamp(trunk(kActionDim + i, j), -20.0, 2.0);
       const double z = (u - mu) / std::exp(log_std);
       const double log_p = -0.5 * z * z - log_std - 0.5 * std::log(2 * M_PI) -
@@ -332,14 +337,24 @@ void CheckCloneLoss(bool attention) {
 
   const Eigen::VectorXd analytic = (a.actor_params.grads().array() - 0.25).matrix();
   const Eigen::VectorXd numeric = NumericGrad(
-      [&] { return scale * CloneLoss<double>(obs, act, scale, &a, &s); },
+      [&] { return scale * CloneLoss<double>(obs, act, scale, objective, &a, &s); },
       &a.actor_params.values());
   EXPECT_LT(MaxRelError(analytic, numeric), 1e-6);
   EXPECT_GT(analytic.norm(), 1e-3);
 }
 
-TEST(SacCloneLoss, ValueAndFiniteDifferenceGradientMlp) { CheckCloneLoss(false); }
-TEST(SacCloneLoss, FiniteDifferenceGradientAttention) { CheckCloneLoss(true); }
+TEST(SacCloneLoss, ValueAndFiniteDifferenceGradientMlp) {
+  CheckCloneLoss(false, CloneObjective::kLikelihood);
+}
+TEST(SacCloneLoss, FiniteDifferenceGradientAttention) {
+  CheckCloneLoss(true, CloneObjective::kLikelihood);
+}
+TEST(SacCloneLoss, SquaredErrorValueAndFiniteDifferenceGradientMlp) {
+  CheckCloneLoss(false, CloneObjective::kSquaredError);
+}
+TEST(SacCloneLoss, SquaredErrorFiniteDifferenceGradientAttention) {
+  CheckCloneLoss(true, CloneObjective::kSquaredError);
+}
 
 // Clone() steps only the actors toward the teacher: on a fixed pair set the loss falls, and
 // critics, temperatures and the update count do not move.

@@ -62,16 +62,20 @@ template <typename T>
 T ActorLoss(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& eps, T coef,
             SacAgent<T>* agent, SacScratch<T>* s, T* mean_log_prob);
 
-// Behaviour cloning of robot i's actor on teacher pairs (obs [obs_dim, B], action [2, B]):
-//   L_bc = -E[log pi^i(a_d | o_d)]
-// by maximum likelihood, so sigma learns how well the teacher can be imitated as mu learns
-// its action. Teacher actions are pulled to within kCloneActionBound of the bounds: tanh
-// never reaches the +-1 a saturating controller commands. Adds scale * dL_bc/dtheta to the
-// actor's grads (not zeroed: the term joins the SAC actor loss). Returns L_bc.
+// Behaviour cloning of robot i's actor on teacher pairs (obs [obs_dim, B], action [2, B]).
+//   kLikelihood:   L_bc = -E[log pi^i(a_d | o_d)], so sigma learns how well the teacher can
+//                  be imitated as mu learns its action. Teacher actions are pulled to within
+//                  kCloneActionBound of the bounds: tanh never reaches the +-1 a saturating
+//                  controller commands.
+//   kSquaredError: L_bc = E||tanh(mu^i(o_d)) - a_d||^2 (TD3+BC's term), mu only. The
+//                  likelihood lets sigma grow where the teacher is hard to imitate, which
+//                  down-weights exactly the near-collision states that decide an episode.
+// Adds scale * dL_bc/dtheta to the actor's grads (not zeroed: the term joins the SAC actor
+// loss). Returns L_bc.
 inline constexpr double kCloneActionBound = 0.98;
 template <typename T>
 T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& action, T scale,
-            SacAgent<T>* agent, SacScratch<T>* s);
+            CloneObjective objective, SacAgent<T>* agent, SacScratch<T>* s);
 
 // CleanRL's form in the log-temperature parameter: J = -log alpha_i (E[log pi^i] + H-bar),
 // so the step raises alpha while the entropy is below H-bar and lowers it above.

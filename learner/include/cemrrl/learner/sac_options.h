@@ -13,6 +13,9 @@
 
 namespace cemrrl::learner {
 
+// How an actor imitates teacher actions (CloneLoss).
+enum class CloneObjective { kLikelihood, kSquaredError };
+
 struct SacOptions {
   Dims dims;                               // obs_dim (+ att_rows, self_dim, row_dim)
   std::vector<int> actor_hidden = {256, 256};
@@ -34,6 +37,7 @@ struct SacOptions {
   // there (the leader's does not). Without it a follower paid per formed step loses that
   // stream when the leader succeeds, and learns to hold the leader back (timeouts).
   bool followers_bootstrap_at_goal = false;
+  CloneObjective clone_objective = CloneObjective::kLikelihood;  // imitation.objective
   double intrinsic_coef = 1.0;             // c in r_ext + c r_int: 1 (paper) / 0.1 (reference)
   uint64_t seed = 0;                       // network init and policy noise
   nn::AdamConfig adam;                     // PyTorch defaults
@@ -47,7 +51,7 @@ struct SacStats {
   double alpha = 0;          // temperature used in this update (beta when entropy_in_reward)
   double mean_log_prob = 0;  // E[log pi^i(a~ | o^i)] on the batch
   double mean_q = 0;         // E[min(Q1, Q2)(o, a)] on the stored actions
-  double clone_loss = 0;     // -E[log pi(a_d | o_d)] on teacher pairs; 0 without them
+  double clone_loss = 0;     // L_bc on teacher pairs (CloneLoss); 0 without them
 };
 
 // The behaviour-cloning term of an update: the actor loss becomes
