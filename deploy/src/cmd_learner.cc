@@ -113,6 +113,7 @@ int Run(const LearnerFlags& f) {
   Status checkpoint_status;
   options->on_exit = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
     if (!stop.load()) return;  // budget reached: the launcher decides what to keep
+    if (ac != nullptr && !ac->health().ok()) return;  // keep the last good checkpoint
     checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
   };
   // The whole cluster's ids (a multi-host run sets distributed.num_actors for every host).

@@ -147,6 +147,11 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
     const int64_t done = t.counters().episodes;
     const int64_t chunk = every > 0 ? every - done % every : total - done;
     t.Run(std::min(chunk, total - done), on_episode);
+    if (!t.health().ok()) {
+      progress.Finish();
+      return FailedPrecondition(t.health().message() + "; nothing checkpointed after it (" +
+                                paths.checkpoint_dir + " keeps the last good checkpoint)");
+    }
     if (every > 0 && t.counters().episodes % every == 0 && t.counters().episodes < total) {
       CEMRRL_RETURN_IF_ERROR(checkpoint());
     }

@@ -1,8 +1,12 @@
 // Trained-policy evaluation: the checkpoint's three actors, acting deterministically
 // (a = tanh(mu)) on the observation view they were trained with.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <memory>
 #include <vector>
+
+#include <spdlog/spdlog.h>
 
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/learner/checkpointing.h"
@@ -62,8 +66,14 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
   Result<learner::TrainOptions> trained = learner::MakeTrainOptions(ck->config());
   if (!trained.ok()) return in_file(trained.status());
   // Fail now (not at the first scenario) on a checkpoint whose actors do not fit its config.
-  if (auto w = learner::PolicyWeightsFromCheckpoint(*ck, trained->actor); !w.ok()) {
-    return in_file(w.status());
+  Result<nn::PolicyWeights> weights = learner::PolicyWeightsFromCheckpoint(*ck, trained->actor);
+  if (!weights.ok()) return in_file(weights.status());
+  for (int r = 0; r < sim::kNumRobots; ++r) {
+    const std::vector<float>& v = weights->robots[r];
+    if (!std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); })) {
+      spdlog::warn("--checkpoint '{}': robot {}'s policy has non-finite weights (a diverged "
+                   "run); its actions are NaN, so every episode will fail", path, r);
+    }
   }
   const learner::TrainOptions opts = *trained;
   EvalMethod m;

@@ -51,7 +51,7 @@ InProcessTrainer::InProcessTrainer(const TrainOptions& options)
 
 int64_t InProcessTrainer::Run(int64_t episodes, const EpisodeCallback& on_episode) {
   int64_t done = 0;
-  while (done < episodes && !stop_.load()) {
+  while (done < episodes && !stop_.load() && ac_.health().ok()) {
     const EpisodeReport report = RunEpisode();
     ++done;
     if (on_episode) on_episode(report);
@@ -78,7 +78,7 @@ EpisodeReport InProcessTrainer::RunEpisode() {
   // End of episode: store the scored trajectory in D, slow updates, push the weights.
   const Clock::time_point t1 = Clock::now();
   r.ac = ac_.IngestEpisode(scored_);
-  if (r.ac.updates > 0) {
+  if (r.ac.updates > 0 && ac_.health().ok()) {
     const Status st = actor_.SetWeights(ac_.Weights());
     CEMRRL_CHECK_MSG(st.ok(), "%s", st.ToString().c_str());
   }

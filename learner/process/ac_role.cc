@@ -53,7 +53,7 @@ void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   // New weights leave the training thread at once (WeightsPublisher's own thread).
   // Without new weights (warm-up) only our status tells the actors' in-flight gates that
   // the episode arrived: publish it now, not at the next ~1 Hz tick.
-  if (report.updates > 0) {
+  if (report.updates > 0 && learner_.health().ok()) {
     publisher_.Offer(learner_.Weights());
   } else {
     ingested_unannounced_ = true;
@@ -104,7 +104,13 @@ Status AcRole::Run(const StopFn& stop) {
       first = batch_.size() - options_.backlog_episodes;
       dropped_ += static_cast<int64_t>(first);
     }
-    for (size_t i = first; i < batch_.size(); ++i) Ingest(batch_[i]);
+    for (size_t i = first; i < batch_.size() && learner_.health().ok(); ++i) Ingest(batch_[i]);
+    if (!learner_.health().ok()) {
+      // Diverged: the actors keep the last finite weights, no checkpoint is written.
+      publisher_.Stop();
+      Report(true);
+      return learner_.health();
+    }
     Report(false, ingested_unannounced_);
     ingested_unannounced_ = false;
     if (options_.at_safe_point) options_.at_safe_point(&learner_, nullptr);

@@ -123,6 +123,14 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
     report.last = sac_.Update(batch_, report.lr, episode.beta, clone);
     ++report.updates;
   }
+  if (health_.ok()) {
+    const Status finite = sac_.CheckFinite();
+    if (!finite.ok()) {
+      health_ = FailedPrecondition("actor-critic learner diverged at episode " +
+                                   std::to_string(counters_.episodes - 1) + ": " +
+                                   finite.message());
+    }
+  }
   counters_.update_seconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;

@@ -225,6 +225,7 @@ void PeriodicCheckpointer::OnActorCritic(ActorCriticLearner* ac) {
   // Never waits for the intrinsic thread (it may be writing the merged file).
   std::unique_lock<std::mutex> lock(mu_, std::try_to_lock);
   if (!lock.owns_lock() || pending_ || !Due(ac->counters().episodes)) return;
+  if (!ac->health().ok()) return;  // never replace a good checkpoint with a diverged one
   proto::Checkpoint ck = CaptureLearnerCheckpoint(ac, nullptr, config_);
   if (!intrinsic_) return Write(ck, ac->counters().episodes);
   pending_ck_ = std::move(ck);

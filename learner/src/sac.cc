@@ -93,6 +93,22 @@ SacStats MultiRobotSac::UpdateRobot(int i, double lr, double beta, const CloneTe
   return st;
 }
 
+Status MultiRobotSac::CheckFinite() const {
+  for (int i = 0; i < kRobots; ++i) {
+    const SacAgent<float>& a = agents_[i];
+    const std::pair<const char*, const nn::ParamBuffer<float>*> nets[] = {
+        {"actor", &a.actor_params}, {"critic", &a.critic_params}, {"log_alpha", &a.log_alpha}};
+    for (const auto& [name, params] : nets) {
+      if (!params->values().allFinite()) {
+        return FailedPrecondition("robot " + std::to_string(i) + "'s " + name +
+                                  " has non-finite parameters after update " +
+                                  std::to_string(updates_));
+      }
+    }
+  }
+  return OkStatus();
+}
+
 void MultiRobotSac::VisitState(const StateVisitor& visit) {
   for (int i = 0; i < kRobots; ++i) {
     SacAgent<float>& a = agents_[i];

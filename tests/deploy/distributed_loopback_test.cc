@@ -109,5 +109,29 @@ TEST(DistributedLoopback, BadConfigurationExitsTwoBeforeStartingAnything) {
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
+// A learner whose update goes non-finite stops the run: the learner exits 2 naming the
+// divergence, the launcher exits non-zero, no weights after it reach the actors, and the
+// newest learner checkpoint is the last good one (written before the divergence).
+TEST(DistributedLoopback, DivergedLearnerEndsTheRunNonZeroAndKeepsTheLastGoodCheckpoint) {
+  const fs::path dir = FreshDir("diverge");
+  const std::string run = UniqueRunId("diverge");
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--set", "algorithm=MR_SAC", "--set", "train.warmup_episodes=2",
+                        "--set", "step_size.base=1e300", "--episodes", "8", "--run-id", run,
+                        "--runs-dir", (dir / "runs").string(), "--domain",
+                        std::to_string(TestDomain(7)), "--max-seconds", "30"},
+                       dir / "launcher.log");
+  EXPECT_NE(launcher.Wait(seconds(60)), 0);
+  const std::string log = ReadText(dir / "launcher.log");
+  EXPECT_NE(log.find("diverged at episode 2"), std::string::npos) << log;
+  const fs::path ckpt = dir / "runs" / run / "checkpoints";
+  EXPECT_TRUE(fs::exists(ckpt / "learner-2.ckpt")) << log;
+  for (const auto& e : fs::directory_iterator(ckpt)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name == "learner-2.ckpt" || name == "learner-latest.ckpt") << name;
+  }
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace cemrrl::testing

@@ -137,6 +137,28 @@ TEST(TrainCli, SigintWritesAFinalCheckpointAndExitsZero) {
   fs::remove_all(dir);
 }
 
+// A learner whose update goes non-finite (here: a learning rate that overflows float) stops
+// at once with a non-zero exit naming the divergence; nothing after it is checkpointed, so
+// latest.ckpt is still the last good one and eval loads it.
+TEST(TrainCli, DivergedLearnerExitsNonZeroAndKeepsTheLastGoodCheckpoint) {
+  const fs::path dir = TempDir("diverge");
+  const std::string out = (dir / "run").string();
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke +
+                                 " --algo mr-sac --set train.warmup_episodes=2"
+                                 " --set step_size.base=1e300 --episodes 6"
+                                 " --checkpoint-every 2 --out " + out, dir);
+  EXPECT_NE(t.exit_code, 0);
+  EXPECT_NE(t.err.find("diverged at episode 2"), std::string::npos) << t.err;
+  EXPECT_NE(t.err.find("non-finite parameters"), std::string::npos) << t.err;
+  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / "ckpt-2.ckpt"));
+  EXPECT_FALSE(fs::exists(dir / "run" / "checkpoints" / "ckpt-3.ckpt"));
+  const RunResult e = Cemrrl("eval --checkpoint " + out + "/checkpoints/latest.ckpt"
+                             " --humans 1 --episodes 2", dir);
+  EXPECT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(e.err.find("non-finite"), std::string::npos) << e.err;
+  fs::remove_all(dir);
+}
+
 // train.validation_episodes: one row per checkpoint, the same numbers `cemrrl eval` gives
 // on the same seeds, best.ckpt is the first checkpoint with the highest validation success,
 // and a resumed run only replaces it with a better one.

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -521,6 +523,21 @@ TEST(MultiRobotSac, SameSeedSameParameters) {
     EXPECT_EQ(a.agent(i).alpha(), b.agent(i).alpha());
     EXPECT_FALSE(a.agent(i).actor_params.values() == c.agent(i).actor_params.values());
   }
+}
+
+// CheckFinite names the robot and network that holds the first NaN or infinity.
+TEST(MultiRobotSac, CheckFiniteNamesTheDivergedNetwork) {
+  MultiRobotSac sac(TinyOptions());
+  sac.Update(MakeBatch(TinyOptions(), 16, 40), 3e-3, 0.0);
+  EXPECT_TRUE(sac.CheckFinite().ok());
+  sac.agent(2).critic_params.values()(3) = std::numeric_limits<float>::infinity();
+  const Status st = sac.CheckFinite();
+  EXPECT_EQ(st.code(), ErrorCode::kFailedPrecondition);
+  EXPECT_NE(st.message().find("robot 2's critic"), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("after update 1"), std::string::npos) << st.message();
+  sac.agent(2).critic_params.values()(3) = 0.0f;
+  sac.agent(1).actor_params.values()(0) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_NE(sac.CheckFinite().message().find("robot 1's actor"), std::string::npos);
 }
 
 TEST(MultiRobotSac, VisitStateSeesEveryBufferOnce) {

@@ -42,6 +42,10 @@ class ActorCriticLearner {
   // the episode's beta (used by CEMRRL's actor loss).
   AcReport IngestEpisode(const ScoredEpisode& episode);
 
+  // OK, or the first divergence IngestEpisode found (sticky): then no weights may be
+  // published or checkpointed, and the caller stops with this error.
+  const Status& health() const { return health_; }
+
   // The current actors as a weight message; version == updates().
   nn::PolicyWeights Weights() const;
   int64_t updates() const { return sac_.updates(); }
@@ -91,6 +95,7 @@ class ActorCriticLearner {
   Rng demo_rng_;
   DemoBatch demo_batch_;
   double pretrain_loss_first_ = 0, pretrain_loss_last_ = 0;
+  Status health_;
 };
 
 }  // namespace cemrrl::learner

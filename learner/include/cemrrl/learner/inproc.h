@@ -65,6 +65,8 @@ class InProcessTrainer {
   void RequestStop() { stop_.store(true); }
   void ClearStop() { stop_.store(false); }
   bool stop_requested() const { return stop_.load(); }
+  // The actor-critic learner's divergence check: Run stops at the first non-finite update.
+  const Status& health() const { return ac_.health(); }
 
   const TrainOptions& options() const { return options_; }
   const TrainerCounters& counters() const { return counters_; }

@@ -39,6 +39,9 @@ class MultiRobotSac {
   // Robot i's networks (tests, weight export: agent(i).actor_params has nn::Policy's layout
   // for actor_config()).
   const SacAgent<float>& agent(int i) const { return agents_.at(i); }
+  // FailedPrecondition naming the first robot and network whose parameters hold a NaN or
+  // an infinity (a diverged update); OK otherwise.
+  Status CheckFinite() const;
   SacAgent<float>& agent(int i) { return agents_.at(i); }
   const nn::ActorConfig& actor_config() const { return actor_config_; }
   // Last update's intermediates (target_q of the last robot, ...), for tests.
