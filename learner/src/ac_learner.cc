@@ -115,6 +115,7 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
     SampleBatch();
     CloneTerm clone;
     clone.weight = demos_ ? CloneWeight(options_, counters_.episodes - 1) : 0.0;
+    clone.actor_frozen = demos_ && counters_.episodes - 1 < options_.critic_warmup_episodes;
     report.clone_weight = clone.weight;
     if (clone.weight > 0.0) {
       SampleDemoBatch();

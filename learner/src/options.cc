@@ -109,6 +109,10 @@ Status ValidateRanges(const RunConfig& c) {
     return FieldError("imitation.anneal_episodes", "must be >= 0", Str(im.anneal_episodes()));
   }
   CEMRRL_RETURN_IF_ERROR(CheckPositive("imitation.batch_size", im.batch_size()));
+  if (im.critic_warmup_episodes() < 0) {
+    return FieldError("imitation.critic_warmup_episodes", "must be >= 0",
+                      Str(im.critic_warmup_episodes()));
+  }
   if (im.dagger_rounds() < 0) {
     return FieldError("imitation.dagger_rounds", "must be >= 0", Str(im.dagger_rounds()));
   }
@@ -116,9 +120,11 @@ Status ValidateRanges(const RunConfig& c) {
     return FieldError("imitation.dagger_episodes", "must be > 0 when dagger_rounds > 0",
                       Str(im.dagger_episodes()));
   }
-  if (im.demo_episodes() == 0 && (im.pretrain_updates() > 0 || im.weight() > 0.0)) {
+  if (im.demo_episodes() == 0 && (im.pretrain_updates() > 0 || im.weight() > 0.0 ||
+                                  im.critic_warmup_episodes() > 0 || im.has_objective())) {
     return FieldError("imitation.demo_episodes",
-                      "must be > 0 when imitation.pretrain_updates or imitation.weight is set",
+                      "must be > 0 when imitation.pretrain_updates, weight, objective or "
+                      "critic_warmup_episodes is set",
                       Str(im.demo_episodes()));
   }
   if (c.ablation() != RunConfig::NONE && !IsCemrrlFamily(c.algorithm())) {
@@ -272,6 +278,7 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.clone_batch = c.imitation().batch_size();
   o.dagger_rounds = c.imitation().dagger_rounds();
   o.dagger_episodes = c.imitation().dagger_episodes();
+  o.critic_warmup_episodes = c.imitation().critic_warmup_episodes();
   return o;
 }
 

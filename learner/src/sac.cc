@@ -65,6 +65,11 @@ SacStats MultiRobotSac::UpdateRobot(int i, double lr, double beta, const CloneTe
   st.critic_loss = CriticLoss(options_, i, inputs_, &a, &scratch_, &mean_q);
   st.mean_q = mean_q;
   a.critic_adam.Step(&a.critic_params, lr);
+  if (clone.actor_frozen) {
+    st.alpha = options_.entropy_in_reward ? beta : a.alpha();
+    nn::PolyakUpdate(a.critic_params, options_.tau, &a.target_params);
+    return st;
+  }
 
   // Actor step: CEMRRL puts beta where SAC has alpha_i.
   const float coef = options_.entropy_in_reward ? static_cast<float>(beta) : a.alpha();

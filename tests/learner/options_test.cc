@@ -159,6 +159,16 @@ TEST(Options, ErrorsNameTheField) {
   c = base;
   c.mutable_imitation()->set_demo_episodes(-1);
   ExpectError(c, "imitation.demo_episodes");
+  c = base;
+  c.mutable_imitation()->set_critic_warmup_episodes(100);  // nothing to warm up after
+  ExpectError(c, "imitation.demo_episodes");
+  c = base;
+  c.mutable_imitation()->set_objective(proto::ImitationConfig::SQUARED_ERROR);
+  ExpectError(c, "imitation.demo_episodes");
+  c = base;
+  c.mutable_imitation()->set_demo_episodes(10);
+  c.mutable_imitation()->set_critic_warmup_episodes(-1);
+  ExpectError(c, "imitation.critic_warmup_episodes");
 }
 
 // Every shipped config maps to options under every algorithm it can be run with (an

@@ -525,6 +525,33 @@ TEST(MultiRobotSac, SameSeedSameParameters) {
   }
 }
 
+// A frozen-actor update (critic warm-up after cloning) steps the critics and their targets
+// only: actors and temperatures stay bit for bit.
+TEST(MultiRobotSac, FrozenActorUpdateStepsOnlyTheCritics) {
+  MultiRobotSac sac(TinyOptions());
+  std::array<Eigen::VectorXf, kRobots> actor, critic, target;
+  std::array<float, kRobots> alpha{};
+  for (int i = 0; i < kRobots; ++i) {
+    actor[i] = sac.agent(i).actor_params.values();
+    critic[i] = sac.agent(i).critic_params.values();
+    target[i] = sac.agent(i).target_params.values();
+    alpha[i] = sac.agent(i).alpha();
+  }
+  CloneTerm frozen;
+  frozen.actor_frozen = true;
+  sac.Update(MakeBatch(TinyOptions(), 16, 41), 3e-3, 0.0, frozen);
+  for (int i = 0; i < kRobots; ++i) {
+    EXPECT_TRUE(sac.agent(i).actor_params.values() == actor[i]) << i;
+    EXPECT_EQ(sac.agent(i).alpha(), alpha[i]) << i;
+    EXPECT_FALSE(sac.agent(i).critic_params.values() == critic[i]) << i;
+    EXPECT_FALSE(sac.agent(i).target_params.values() == target[i]) << i;
+  }
+  sac.Update(MakeBatch(TinyOptions(), 16, 42), 3e-3, 0.0);
+  for (int i = 0; i < kRobots; ++i) {
+    EXPECT_FALSE(sac.agent(i).actor_params.values() == actor[i]) << i;
+  }
+}
+
 // CheckFinite names the robot and network that holds the first NaN or infinity.
 TEST(MultiRobotSac, CheckFiniteNamesTheDivergedNetwork) {
   MultiRobotSac sac(TinyOptions());

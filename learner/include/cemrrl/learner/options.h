@@ -44,6 +44,7 @@ struct TrainOptions {
   int clone_batch = 256;
   int dagger_rounds = 0;     // after the teacher's episodes: rounds where the clones act
   int dagger_episodes = 0;   // per round
+  int64_t critic_warmup_episodes = 0;  // RL episodes whose updates leave the actors alone
 };
 
 // The cloning term's weight for the update after `episodes` ingested episodes.

@@ -57,9 +57,14 @@ struct SacStats {
 // The behaviour-cloning term of an update: the actor loss becomes
 //   E[coef log pi - min Q] + weight * E|min Q| * L_bc
 // (TD3+BC's normalisation, so `weight` means the same whatever the critic's scale).
+// With actor_frozen (imitation.critic_warmup_episodes) only the critics step: the cloned
+// actors and their temperatures stay as they are until the critics have learned what the
+// clones' actions are worth, so the first actor steps follow a critic fitted to them rather
+// than a random one.
 struct CloneTerm {
   const DemoBatch* demo = nullptr;  // null: no term
   double weight = 0.0;
+  bool actor_frozen = false;
 };
 
 }  // namespace cemrrl::learner
