@@ -15,8 +15,13 @@
 namespace cemrrl::sim {
 namespace {
 
-std::map<std::string, ScenarioFactory>& Registry() {
-  static std::map<std::string, ScenarioFactory> registry;
+struct Registered {
+  std::string description;
+  ScenarioFactory factory;
+};
+
+std::map<std::string, Registered>& Registry() {
+  static std::map<std::string, Registered> registry;
   return registry;
 }
 std::mutex& RegistryMutex() {
@@ -69,39 +74,91 @@ Result<bool> ParseBool(std::string_view key, std::string_view v) {
 }
 
 // ---- the parameter table ----------------------------------------------------------------
+// One row per name the scenario string accepts: the setter the parser calls, the getter the
+// listing (`cemrrl scenarios`, `cemrrl config --resolved`) prints, and the help it shows, so
+// what is parsed and what is documented come from the same row.
 
 using Setter = std::function<Status(WorldModel&, std::string_view key, std::string_view v)>;
+// The value as the scenario string would write it; nullopt where one value cannot say it
+// (noise when obs_noise and action_noise differ).
+using Getter = std::function<std::optional<std::string>(const WorldModel&)>;
 
-Setter Double(double WorldModel::*field) {
-  return [field](WorldModel& m, std::string_view k, std::string_view v) -> Status {
-    CEMRRL_ASSIGN_OR_RETURN(m.*field, ParseDouble(k, v));
-    return OkStatus();
-  };
+// When BuildModel applies a row: the profile preset before everything, the time limit after
+// everything (it needs the final Δt and profile), the rest in between.
+enum class Stage { kPreset, kField, kLast };
+
+struct ParamRow {
+  std::string name;
+  std::string help;
+  Setter set;
+  Getter get;
+  Stage stage = Stage::kField;
+};
+
+std::string FormatDouble(double x) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof(buf), x);
+  return ec == std::errc() ? std::string(buf, end) : std::to_string(x);
 }
-template <typename Get>
-Setter DoubleAt(Get get) {
-  return [get](WorldModel& m, std::string_view k, std::string_view v) -> Status {
-    CEMRRL_ASSIGN_OR_RETURN(*get(m), ParseDouble(k, v));
-    return OkStatus();
-  };
+
+template <typename T>
+using Access = std::function<T*(WorldModel&)>;
+
+// Reads through the same accessor the setter writes through (const_cast: the accessor only
+// computes an address).
+template <typename T>
+const T& Read(const Access<T>& at, const WorldModel& m) {
+  return *at(const_cast<WorldModel&>(m));
 }
-Setter Int(int WorldModel::*field) {
-  return [field](WorldModel& m, std::string_view k, std::string_view v) -> Status {
-    CEMRRL_ASSIGN_OR_RETURN(m.*field, ParseInt(k, v));
-    return OkStatus();
-  };
+
+ParamRow DoubleRow(std::string name, std::string help, Access<double> at) {
+  return {std::move(name), std::move(help),
+          [at](WorldModel& m, std::string_view k, std::string_view v) -> Status {
+            CEMRRL_ASSIGN_OR_RETURN(*at(m), ParseDouble(k, v));
+            return OkStatus();
+          },
+          [at](const WorldModel& m) -> std::optional<std::string> {
+            return FormatDouble(Read(at, m));
+          }};
 }
-Setter BoolAt(bool* (*get)(WorldModel&)) {
-  return [get](WorldModel& m, std::string_view k, std::string_view v) -> Status {
-    CEMRRL_ASSIGN_OR_RETURN(*get(m), ParseBool(k, v));
-    return OkStatus();
-  };
+ParamRow IntRow(std::string name, std::string help, Access<int> at) {
+  return {std::move(name), std::move(help),
+          [at](WorldModel& m, std::string_view k, std::string_view v) -> Status {
+            CEMRRL_ASSIGN_OR_RETURN(*at(m), ParseInt(k, v));
+            return OkStatus();
+          },
+          [at](const WorldModel& m) -> std::optional<std::string> {
+            return std::to_string(Read(at, m));
+          }};
 }
-Setter Bool(bool WorldModel::*field) {
-  return [field](WorldModel& m, std::string_view k, std::string_view v) -> Status {
-    CEMRRL_ASSIGN_OR_RETURN(m.*field, ParseBool(k, v));
-    return OkStatus();
-  };
+ParamRow BoolRow(std::string name, std::string help, Access<bool> at) {
+  return {std::move(name), std::move(help),
+          [at](WorldModel& m, std::string_view k, std::string_view v) -> Status {
+            CEMRRL_ASSIGN_OR_RETURN(*at(m), ParseBool(k, v));
+            return OkStatus();
+          },
+          [at](const WorldModel& m) -> std::optional<std::string> {
+            return Read(at, m) ? "true" : "false";
+          }};
+}
+
+#define CEMRRL_FIELD(expr) [](WorldModel& m) { return &(expr); }
+
+// name_x, name_y of a Vec2.
+void AddVec(std::vector<ParamRow>& t, const std::string& name, const std::string& help,
+            Vec2 WorldModel::*f) {
+  t.push_back(DoubleRow(name + "_x", help + ", x (m)", [f](WorldModel& m) { return &(m.*f).x; }));
+  t.push_back(DoubleRow(name + "_y", help + ", y (m)", [f](WorldModel& m) { return &(m.*f).y; }));
+}
+// name1_x ... name2_y of a follower pair.
+void AddPair(std::vector<ParamRow>& t, const std::string& name, const std::string& help,
+             std::array<Vec2, 2> WorldModel::*f) {
+  for (int i = 0; i < 2; ++i) {
+    const std::string n = name + std::to_string(i + 1);
+    const std::string h = help + ", follower " + std::to_string(i + 1);
+    t.push_back(DoubleRow(n + "_x", h + ", x (m)", [f, i](WorldModel& m) { return &(m.*f)[i].x; }));
+    t.push_back(DoubleRow(n + "_y", h + ", y (m)", [f, i](WorldModel& m) { return &(m.*f)[i].y; }));
+  }
 }
 
 Status SetKinematics(WorldModel& m, std::string_view k, std::string_view v) {
@@ -118,86 +175,147 @@ Status SetNoise(WorldModel& m, std::string_view k, std::string_view v) {
   return OkStatus();
 }
 
-void AddVec(std::map<std::string, Setter>& t, const std::string& name, Vec2 WorldModel::*f) {
-  t[name + "_x"] = DoubleAt([f](WorldModel& m) { return &(m.*f).x; });
-  t[name + "_y"] = DoubleAt([f](WorldModel& m) { return &(m.*f).y; });
+// Reference: the code's timeout at limit − 1 gives 81 steps for 20 s (docs/behaviour.md §1),
+// i.e. one step more than limit / Δt.
+int StepsForTimeLimit(const WorldModel& m, double seconds) {
+  const int steps = static_cast<int>(std::lround(seconds / m.time_step));
+  return m.profile == Profile::kReference ? steps + 1 : steps;
 }
-void AddPair(std::map<std::string, Setter>& t, const std::string& name,
-             std::array<Vec2, 2> WorldModel::*f) {
-  for (int i = 0; i < 2; ++i) {
-    const std::string n = name + std::to_string(i + 1);
-    t[n + "_x"] = DoubleAt([f, i](WorldModel& m) { return &(m.*f)[i].x; });
-    t[n + "_y"] = DoubleAt([f, i](WorldModel& m) { return &(m.*f)[i].y; });
-  }
+double TimeLimitOf(const WorldModel& m) {
+  return (m.profile == Profile::kReference ? m.max_steps - 1 : m.max_steps) * m.time_step;
 }
 
-// Every settable field. "profile" and "time_limit" are handled by BuildModel (the preset
-// comes first; the time limit needs the final Δt and profile).
-const std::map<std::string, Setter>& ParamTable() {
-  static const std::map<std::string, Setter> table = [] {
-    std::map<std::string, Setter> t;
-    t["humans"] = Int(&WorldModel::num_humans);
-    t["time_step"] = Double(&WorldModel::time_step);
-    t["max_steps"] = Int(&WorldModel::max_steps);
-    t["kinematics"] = SetKinematics;
-    t["robot_radius"] = Double(&WorldModel::robot_radius);
-    t["robot_v_pref"] = Double(&WorldModel::robot_v_pref);
-    t["v_max"] = Double(&WorldModel::v_max);
-    t["w_max"] = Double(&WorldModel::w_max);
-    t["holonomic_gain"] = Double(&WorldModel::holonomic_gain);
-    t["human_radius"] = Double(&WorldModel::human_radius);
-    t["human_v_pref"] = Double(&WorldModel::human_v_pref);
-    t["orca_neighbor_dist"] = DoubleAt([](WorldModel& m) { return &m.orca.neighbor_dist; });
-    t["orca_time_horizon"] = DoubleAt([](WorldModel& m) { return &m.orca.time_horizon; });
-    t["orca_radius_padding"] = DoubleAt([](WorldModel& m) { return &m.orca.radius_padding; });
-    t["orca_max_neighbors"] = [](WorldModel& m, std::string_view k, std::string_view v) {
-      CEMRRL_ASSIGN_OR_RETURN(m.orca.max_neighbors, ParseInt(k, v));
-      return OkStatus();
-    };
-    t["circle_radius"] = Double(&WorldModel::circle_radius);
-    AddVec(t, "circle_center", &WorldModel::circle_center);
-    t["start_jitter"] = Double(&WorldModel::start_jitter);
-    t["min_start_separation"] = Double(&WorldModel::min_start_separation);
-    AddVec(t, "leader_start", &WorldModel::leader_start);
-    AddVec(t, "leader_goal", &WorldModel::leader_goal);
-    t["randomize_layout"] = Bool(&WorldModel::randomize_layout);
-    AddPair(t, "follower_start", &WorldModel::follower_start_offsets);
-    AddPair(t, "formation", &WorldModel::formation_offsets);
-    AddPair(t, "follower_goal", &WorldModel::follower_goal_offsets);
-    t["formation_in_travel_frame"] = Bool(&WorldModel::formation_in_travel_frame);
-    t["dmin_counts_robots"] = Bool(&WorldModel::dmin_counts_robots);
-    t["noise"] = SetNoise;
-    t["obs_noise"] = Double(&WorldModel::obs_noise);
-    t["action_noise"] = Double(&WorldModel::action_noise);
-    t["stop_ped"] = Int(&WorldModel::stop_ped);
-    t["stop_at"] = Double(&WorldModel::stop_at);
-    t["reverse_ped"] = Int(&WorldModel::reverse_ped);
-    t["reverse_at"] = Double(&WorldModel::reverse_at);
-    t["reward_collision"] = DoubleAt([](WorldModel& m) { return &m.rewards.collision; });
-    t["reward_follower_collision"] =
-        DoubleAt([](WorldModel& m) { return &m.rewards.follower_collision; });
-    t["reward_discomfort_dist"] =
-        DoubleAt([](WorldModel& m) { return &m.rewards.discomfort_dist; });
-    t["reward_discomfort_scale"] =
-        DoubleAt([](WorldModel& m) { return &m.rewards.discomfort_scale; });
-    t["reward_success"] = DoubleAt([](WorldModel& m) { return &m.rewards.success; });
-    t["reward_progress_scale"] = DoubleAt([](WorldModel& m) { return &m.rewards.progress_scale; });
-    t["reward_formation_offset"] =
-        DoubleAt([](WorldModel& m) { return &m.rewards.formation_offset; });
-    t["reward_formation_progress"] =
-        DoubleAt([](WorldModel& m) { return &m.rewards.formation_progress; });
-    t["reward_leader_step"] = DoubleAt([](WorldModel& m) { return &m.rewards.leader_step; });
-    t["reward_discomfort_additive"] =
-        BoolAt([](WorldModel& m) { return &m.rewards.discomfort_additive; });
-    t["k_nearest"] = Int(&WorldModel::k_nearest);
+Status NoSetter(WorldModel&, std::string_view, std::string_view) { return OkStatus(); }
+
+const std::vector<ParamRow>& ParamTable() {
+  static const std::vector<ParamRow> table = [] {
+    std::vector<ParamRow> t;
+    t.push_back({"profile", "preset applied before every other parameter: paper or reference",
+                 NoSetter,
+                 [](const WorldModel& m) -> std::optional<std::string> {
+                   return m.profile == Profile::kReference ? "reference" : "paper";
+                 },
+                 Stage::kPreset});
+    t.push_back(IntRow("humans", "number of ORCA pedestrians", CEMRRL_FIELD(m.num_humans)));
+    t.push_back(DoubleRow("time_step", "simulation step Δt (s)", CEMRRL_FIELD(m.time_step)));
+    t.push_back(IntRow("max_steps", "steps before the episode is truncated (timeout)",
+                       CEMRRL_FIELD(m.max_steps)));
+    t.push_back({"time_limit",
+                 "episode length (s), applied after time_step: sets max_steps (reference: one "
+                 "step more)",
+                 NoSetter,
+                 [](const WorldModel& m) -> std::optional<std::string> {
+                   return FormatDouble(TimeLimitOf(m));
+                 },
+                 Stage::kLast});
+    t.push_back({"kinematics", "robot motion model: unicycle (v, ω) or holonomic (vx, vy)",
+                 SetKinematics,
+                 [](const WorldModel& m) -> std::optional<std::string> {
+                   return m.kinematics == Kinematics::kHolonomic ? "holonomic" : "unicycle";
+                 }});
+    t.push_back(DoubleRow("robot_radius", "robot radius (m)", CEMRRL_FIELD(m.robot_radius)));
+    t.push_back(DoubleRow("robot_v_pref", "robot preferred speed (m/s)",
+                          CEMRRL_FIELD(m.robot_v_pref)));
+    t.push_back(DoubleRow("v_max", "robot top speed (m/s)", CEMRRL_FIELD(m.v_max)));
+    t.push_back(DoubleRow("w_max", "unicycle top turn rate (rad/s)", CEMRRL_FIELD(m.w_max)));
+    t.push_back(DoubleRow("holonomic_gain", "holonomic command = clip(gain·v_max·action)",
+                          CEMRRL_FIELD(m.holonomic_gain)));
+    t.push_back(DoubleRow("human_radius", "pedestrian radius (m)", CEMRRL_FIELD(m.human_radius)));
+    t.push_back(DoubleRow("human_v_pref", "pedestrian preferred speed (m/s)",
+                          CEMRRL_FIELD(m.human_v_pref)));
+    t.push_back(DoubleRow("orca_neighbor_dist", "ORCA: agents farther than this are ignored (m)",
+                          CEMRRL_FIELD(m.orca.neighbor_dist)));
+    t.push_back(IntRow("orca_max_neighbors", "ORCA: nearest agents considered",
+                       CEMRRL_FIELD(m.orca.max_neighbors)));
+    t.push_back(DoubleRow("orca_time_horizon", "ORCA: collision-avoidance horizon (s)",
+                          CEMRRL_FIELD(m.orca.time_horizon)));
+    t.push_back(DoubleRow("orca_radius_padding", "ORCA: radius margin (m)",
+                          CEMRRL_FIELD(m.orca.radius_padding)));
+    t.push_back(DoubleRow("circle_radius", "pedestrians start and aim on this circle (m)",
+                          CEMRRL_FIELD(m.circle_radius)));
+    AddVec(t, "circle_center", "centre of the pedestrians' circle", &WorldModel::circle_center);
+    t.push_back(DoubleRow("start_jitter", "pedestrian start/goal jitter, each coordinate ± (m)",
+                          CEMRRL_FIELD(m.start_jitter)));
+    t.push_back(DoubleRow("min_start_separation", "least distance between sampled starts (m)",
+                          CEMRRL_FIELD(m.min_start_separation)));
+    AddVec(t, "leader_start", "leader start", &WorldModel::leader_start);
+    AddVec(t, "leader_goal", "leader goal", &WorldModel::leader_goal);
+    t.push_back(BoolRow("randomize_layout", "rotate the robot layout by a random angle each episode",
+                        CEMRRL_FIELD(m.randomize_layout)));
+    AddPair(t, "follower_start", "start offset from the leader's start",
+            &WorldModel::follower_start_offsets);
+    AddPair(t, "formation", "formation slot f^i relative to the leader",
+            &WorldModel::formation_offsets);
+    AddPair(t, "follower_goal", "goal offset from the leader's goal (when not in travel frame)",
+            &WorldModel::follower_goal_offsets);
+    t.push_back(BoolRow("formation_in_travel_frame",
+                        "formation slots rotate with the layout (false: world frame, reference)",
+                        CEMRRL_FIELD(m.formation_in_travel_frame)));
+    t.push_back(BoolRow("dmin_counts_robots",
+                        "the discomfort distance d_min counts other robots, not only pedestrians",
+                        CEMRRL_FIELD(m.dmin_counts_robots)));
+    t.push_back({"noise", "sets obs_noise and action_noise together", SetNoise,
+                 [](const WorldModel& m) -> std::optional<std::string> {
+                   if (m.obs_noise != m.action_noise) return std::nullopt;
+                   return FormatDouble(m.obs_noise);
+                 }});
+    t.push_back(DoubleRow("obs_noise", "σ of Gaussian noise on perceived positions, velocities",
+                          CEMRRL_FIELD(m.obs_noise)));
+    t.push_back(DoubleRow("action_noise", "σ of Gaussian noise on executed commands",
+                          CEMRRL_FIELD(m.action_noise)));
+    t.push_back(IntRow("stop_ped", "pedestrian that stops suddenly (-1: none)",
+                       CEMRRL_FIELD(m.stop_ped)));
+    t.push_back(DoubleRow("stop_at", "time it stops (s)", CEMRRL_FIELD(m.stop_at)));
+    t.push_back(IntRow("reverse_ped", "pedestrian that turns back (-1: none)",
+                       CEMRRL_FIELD(m.reverse_ped)));
+    t.push_back(DoubleRow("reverse_at", "time it turns back (s)", CEMRRL_FIELD(m.reverse_at)));
+    t.push_back(DoubleRow("reward_collision", "leader's reward for a collision",
+                          CEMRRL_FIELD(m.rewards.collision)));
+    t.push_back(DoubleRow("reward_follower_collision",
+                          "follower's reward for a collision (reference adds F(e))",
+                          CEMRRL_FIELD(m.rewards.follower_collision)));
+    t.push_back(DoubleRow("reward_discomfort_dist", "d_min below this is discomfort (m)",
+                          CEMRRL_FIELD(m.rewards.discomfort_dist)));
+    t.push_back(DoubleRow("reward_discomfort_scale",
+                          "k in the discomfort reward k·(d_min − reward_discomfort_dist)",
+                          CEMRRL_FIELD(m.rewards.discomfort_scale)));
+    t.push_back(DoubleRow("reward_success", "leader's reward for reaching its goal",
+                          CEMRRL_FIELD(m.rewards.success)));
+    t.push_back(DoubleRow("reward_progress_scale",
+                          "k in the leader's progress reward k·(‖p_t − g‖ − ‖p_t+1 − g‖)",
+                          CEMRRL_FIELD(m.rewards.progress_scale)));
+    t.push_back(DoubleRow("reward_formation_offset",
+                          "ours: constant on every non-collision follower reward",
+                          CEMRRL_FIELD(m.rewards.formation_offset)));
+    t.push_back(DoubleRow("reward_formation_progress",
+                          "ours: k in the follower shaping k·(e_t − e_t+1)",
+                          CEMRRL_FIELD(m.rewards.formation_progress)));
+    t.push_back(DoubleRow("reward_leader_step",
+                          "ours: constant on every leader step without collision or goal",
+                          CEMRRL_FIELD(m.rewards.leader_step)));
+    t.push_back(BoolRow("reward_discomfort_additive",
+                        "ours: the discomfort penalty adds to the other terms instead of "
+                        "replacing them",
+                        CEMRRL_FIELD(m.rewards.discomfort_additive)));
+    t.push_back(IntRow("k_nearest", "pedestrian rows in the MLP observation (nearest first)",
+                       CEMRRL_FIELD(m.k_nearest)));
     return t;
   }();
   return table;
 }
 
+#undef CEMRRL_FIELD
+
+const ParamRow* FindParam(std::string_view name) {
+  for (const ParamRow& row : ParamTable()) {
+    if (row.name == name) return &row;
+  }
+  return nullptr;
+}
+
 std::string ValidParamNames() {
-  std::vector<std::string> names{"profile", "time_limit"};
-  for (const auto& [name, setter] : ParamTable()) names.push_back(name);
+  std::vector<std::string> names;
+  for (const ParamRow& row : ParamTable()) names.push_back(row.name);
   std::sort(names.begin(), names.end());
   return Join(names);
 }
@@ -225,13 +343,6 @@ Status Validate(const WorldModel& m) {
   return OkStatus();
 }
 
-// Time limit (s) → steps. Reference: the code's timeout at limit − 1 gives 81 steps for
-// 20 s (docs/behaviour.md §1), i.e. one step more than limit / Δt.
-int StepsForTimeLimit(const WorldModel& m, double seconds) {
-  const int steps = static_cast<int>(std::lround(seconds / m.time_step));
-  return m.profile == Profile::kReference ? steps + 1 : steps;
-}
-
 Result<Profile> ParseProfile(const ScenarioParams& params) {
   const auto it = params.find("profile");
   if (it == params.end() || it->second == "paper") return Profile::kPaper;
@@ -247,17 +358,17 @@ Result<WorldModel> BuildModel(const ScenarioParams& params,
   scenario_defaults(m);
   std::optional<double> time_limit;
   for (const auto& [key, value] : params) {
-    if (key == "profile") continue;
-    if (key == "time_limit") {
-      CEMRRL_ASSIGN_OR_RETURN(time_limit, ParseDouble(key, value));
-      continue;
-    }
-    const auto it = ParamTable().find(key);
-    if (it == ParamTable().end()) {
+    const ParamRow* row = FindParam(key);
+    if (row == nullptr) {
       return InvalidArgument("unknown scenario parameter '" + key + "'; valid: " +
                              ValidParamNames());
     }
-    CEMRRL_RETURN_IF_ERROR(it->second(m, key, value));
+    if (row->stage == Stage::kPreset) continue;
+    if (row->stage == Stage::kLast) {
+      CEMRRL_ASSIGN_OR_RETURN(time_limit, ParseDouble(key, value));
+      continue;
+    }
+    CEMRRL_RETURN_IF_ERROR(row->set(m, key, value));
   }
   if (time_limit) m.max_steps = StepsForTimeLimit(m, *time_limit);
   m.orca.time_step = m.time_step;
@@ -335,23 +446,52 @@ Result<WorldModel> Reversal(const ScenarioParams& p) {
   });
 }
 
-const ScenarioRegistrar kCircleCrossing("circle_crossing", CircleCrossing);
-const ScenarioRegistrar kOpenField("open_field", OpenField);
-const ScenarioRegistrar kSuddenStop("sudden_stop", SuddenStop);
-const ScenarioRegistrar kReversal("reversal", Reversal);
+const ScenarioRegistrar kCircleCrossing(
+    "circle_crossing", "pedestrians cross a circle between antipodal points (the paper's scene)",
+    CircleCrossing);
+const ScenarioRegistrar kOpenField("open_field", "no pedestrians: formation keeping only",
+                                   OpenField);
+const ScenarioRegistrar kSuddenStop("sudden_stop",
+                                    "circle_crossing; pedestrian 0 stops dead at 2 s", SuddenStop);
+const ScenarioRegistrar kReversal("reversal", "circle_crossing; pedestrian 0 turns back at 2 s",
+                                  Reversal);
 
 }  // namespace
 
-ScenarioRegistrar::ScenarioRegistrar(const std::string& name, ScenarioFactory factory) {
+ScenarioRegistrar::ScenarioRegistrar(const std::string& name, std::string description,
+                                     ScenarioFactory factory) {
   std::lock_guard<std::mutex> lock(RegistryMutex());
-  Registry()[name] = std::move(factory);
+  Registry()[name] = Registered{std::move(description), std::move(factory)};
 }
 
 std::vector<std::string> RegisteredScenarios() {
-  std::lock_guard<std::mutex> lock(RegistryMutex());
   std::vector<std::string> names;
-  for (const auto& [name, factory] : Registry()) names.push_back(name);
-  return names;  // std::map keeps them sorted
+  for (const ScenarioInfo& s : RegisteredScenarioInfo()) names.push_back(s.name);
+  return names;
+}
+
+std::vector<ScenarioInfo> RegisteredScenarioInfo() {
+  std::lock_guard<std::mutex> lock(RegistryMutex());
+  std::vector<ScenarioInfo> out;
+  for (const auto& [name, r] : Registry()) out.push_back({name, r.description});
+  return out;  // std::map keeps them sorted
+}
+
+std::vector<ScenarioParam> ScenarioParameters() {
+  std::vector<ScenarioParam> out;
+  for (const ParamRow& row : ParamTable()) out.push_back({row.name, row.help});
+  return out;
+}
+
+Result<std::string> ScenarioParamValue(const WorldModel& model, std::string_view name) {
+  const ParamRow* row = FindParam(name);
+  if (row == nullptr) {
+    return NotFound("unknown scenario parameter '" + std::string(name) + "'; valid: " +
+                    ValidParamNames());
+  }
+  std::optional<std::string> value = row->get(model);
+  if (!value) return FailedPrecondition("'" + std::string(name) + "' has no single value here");
+  return *value;
 }
 
 Result<WorldModel> MakeScenario(std::string_view spec) {
@@ -360,7 +500,7 @@ Result<WorldModel> MakeScenario(std::string_view spec) {
   {
     std::lock_guard<std::mutex> lock(RegistryMutex());
     const auto it = Registry().find(parsed.name);
-    if (it != Registry().end()) factory = it->second;
+    if (it != Registry().end()) factory = it->second.factory;
   }
   if (!factory) {
     return NotFound("unknown scenario '" + parsed.name + "'; registered: " +

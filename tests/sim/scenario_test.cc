@@ -23,6 +23,11 @@ WorldModel MustMake(const std::string& spec) {
   return m.ok() ? *m : WorldModel{};
 }
 
+// "name(a=1)" + "b=2" -> "name(a=1,b=2)".
+std::string WithParam(const std::string& spec, const std::string& kv) {
+  return spec.substr(0, spec.size() - 1) + "," + kv + ")";
+}
+
 std::string ErrorOf(const std::string& spec) {
   Result<WorldModel> m = MakeScenario(spec);
   EXPECT_FALSE(m.ok()) << spec;
@@ -100,6 +105,67 @@ TEST(ScenarioTest, ErrorsSayWhatIsWrong) {
   EXPECT_CONTAINS(ErrorOf("(humans=5)"), "missing scenario name");
   EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=3,stop_ped=3)"), "stop_ped=3");
   EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=-1)"), "humans=-1");
+}
+
+// Every parameter's value in `m`, as ScenarioParamValue writes it ("-" where none).
+std::vector<std::string> AllValues(const WorldModel& m) {
+  std::vector<std::string> out;
+  for (const ScenarioParam& p : ScenarioParameters()) {
+    Result<std::string> v = ScenarioParamValue(m, p.name);
+    out.push_back(p.name + "=" + (v.ok() ? *v : "-"));
+  }
+  return out;
+}
+
+TEST(ScenarioTest, TheListedParametersAreExactlyTheAcceptedOnes) {
+  std::vector<std::string> listed;
+  for (const ScenarioParam& p : ScenarioParameters()) {
+    EXPECT_FALSE(p.help.empty()) << p.name;
+    EXPECT_EQ(p.help.find('\n'), std::string::npos) << p.name;
+    listed.push_back(p.name);
+  }
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(std::adjacent_find(listed.begin(), listed.end()), listed.end()) << "a name twice";
+  std::string names;
+  for (const std::string& n : listed) names += (names.empty() ? "" : ", ") + n;
+  // The parser's own list of what it accepts.
+  const std::string e = ErrorOf("circle_crossing(no_such_parameter=1)");
+  EXPECT_EQ(e.substr(e.find("valid: ") + 7), names);
+  for (const char* n : {"humans", "profile", "time_limit", "noise", "reward_success",
+                        "formation2_y", "orca_max_neighbors", "k_nearest"}) {
+    EXPECT_TRUE(std::binary_search(listed.begin(), listed.end(), std::string(n))) << n;
+  }
+}
+
+TEST(ScenarioTest, ShownDefaultsRebuildTheSameModel) {
+  for (const std::string& scenario : RegisteredScenarios()) {
+    for (const char* profile : {"paper", "reference"}) {
+      const std::string base = scenario + "(profile=" + profile + ")";
+      const std::vector<std::string> defaults = AllValues(MustMake(base));
+      for (const ScenarioParam& p : ScenarioParameters()) {
+        if (p.name == "profile") continue;
+        Result<std::string> v = ScenarioParamValue(MustMake(base), p.name);
+        ASSERT_TRUE(v.ok()) << base << " " << p.name << ": " << v.status().ToString();
+        const std::string spec = WithParam(base, p.name + "=" + *v);
+        EXPECT_EQ(AllValues(MustMake(spec)), defaults) << spec;
+      }
+    }
+  }
+  const WorldModel m = MustMake("sudden_stop(profile=reference)");
+  EXPECT_EQ(*ScenarioParamValue(m, "stop_ped"), "0");
+  EXPECT_EQ(*ScenarioParamValue(m, "stop_at"), "2");
+  EXPECT_EQ(*ScenarioParamValue(m, "time_limit"), "20");
+  EXPECT_EQ(*ScenarioParamValue(m, "kinematics"), "holonomic");
+  EXPECT_EQ(*ScenarioParamValue(MustMake("circle_crossing"), "time_limit"), "21");
+  EXPECT_EQ(*ScenarioParamValue(MustMake("circle_crossing"), "w_max"), "1.5707963267948966");
+  EXPECT_FALSE(ScenarioParamValue(MustMake("circle_crossing(obs_noise=0.2)"), "noise").ok());
+  EXPECT_FALSE(ScenarioParamValue(m, "hmans").ok());
+}
+
+TEST(ScenarioTest, EveryScenarioHasADescription) {
+  const std::vector<ScenarioInfo> info = RegisteredScenarioInfo();
+  ASSERT_EQ(info.size(), RegisteredScenarios().size());
+  for (const ScenarioInfo& s : info) EXPECT_FALSE(s.description.empty()) << s.name;
 }
 
 bool Finite(const Agent& a) {

@@ -8,6 +8,7 @@
 // (follower_start, formation, follower_goal), OrcaParams as orca_<field>, RewardParams as
 // reward_<field>. Built in: circle_crossing (humans=5), open_field (humans=0),
 // sudden_stop (pedestrian 0 stops at 2 s), reversal (pedestrian 0 turns back at 2 s).
+// `cemrrl scenarios` lists every scenario and parameter with its default.
 #pragma once
 
 #include <functional>
@@ -31,9 +32,31 @@ Result<WorldModel> MakeScenario(std::string_view spec);
 // Names of every registered scenario, sorted.
 std::vector<std::string> RegisteredScenarios();
 
-// Registers at static-initialisation time: static ScenarioRegistrar r("name", factory);
+struct ScenarioInfo {
+  std::string name;
+  std::string description;  // one line
+};
+// Every registered scenario with its description, sorted by name.
+std::vector<ScenarioInfo> RegisteredScenarioInfo();
+
+// Every parameter the scenario string accepts, in a reading order (model, robots,
+// pedestrians, layout, noise, events, rewards, observation), with a one-line meaning. The
+// parser uses the same table, so this list is exactly what MakeScenario accepts.
+struct ScenarioParam {
+  std::string name;
+  std::string help;
+};
+std::vector<ScenarioParam> ScenarioParameters();
+
+// The value of parameter `name` in `model`, written as the scenario string takes it (so
+// "name(<param>=<value>)" rebuilds the same model). NotFound for an unknown name;
+// FailedPrecondition where no single value says it (noise when obs_noise != action_noise).
+Result<std::string> ScenarioParamValue(const WorldModel& model, std::string_view name);
+
+// Registers at static-initialisation time:
+//   static ScenarioRegistrar r("name", "one-line description", factory);
 struct ScenarioRegistrar {
-  ScenarioRegistrar(const std::string& name, ScenarioFactory factory);
+  ScenarioRegistrar(const std::string& name, std::string description, ScenarioFactory factory);
 };
 
 // The profile preset (the profile columns of docs/behaviour.md §1–3).
