@@ -191,5 +191,58 @@ TEST(ProtoConfig, TextRoundTrip) {
   EXPECT_EQ(again->SerializeAsString(), cfg->SerializeAsString());
 }
 
+TEST(ProtoConfig, BadEnumValuesListTheValidOnes) {
+  const Result<RunConfig> file = ParseConfig("seed: 3\nalgorithm: MRSAC\n", "e.pbtxt");
+  ASSERT_FALSE(file.ok());
+  EXPECT_TRUE(Contains(file.status().message(), "valid: CEMRRL, MR_SAC, CEMRRL_ATT, MR_SAC_ATT"))
+      << file.status().message();
+  const std::vector<std::string> overrides = {"sac.sampling=UNIFORM"};
+  const Result<RunConfig> set = LoadConfig(ConfigPath("smoke.pbtxt"), overrides);
+  ASSERT_FALSE(set.ok());
+  EXPECT_TRUE(Contains(set.status().message(), "valid: TRAJECTORY_UNIFORM, TRANSITION_UNIFORM"))
+      << set.status().message();
+}
+
+TEST(ProtoConfig, ScenarioParametersCanBeSetByPath) {
+  const std::vector<std::string> overrides = {"scenario.reward_success=25",
+                                              "--set scenario.humans=7"};
+  const Result<RunConfig> cfg = ParseConfig("scenario: \"sudden_stop(humans=5, stop_at=3)\"",
+                                            "s.pbtxt", overrides);
+  ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
+  EXPECT_EQ(cfg->scenario(), "sudden_stop(humans=7,stop_at=3,reward_success=25)");
+  // Unset scenario: the edit applies to the profile's default string, so it still agrees
+  // with the profile (the reference default names profile=reference).
+  const Result<RunConfig> ref = ParseConfig("profile: REFERENCE", "r.pbtxt", overrides);
+  ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+  EXPECT_EQ(ref->scenario(), "circle_crossing(humans=7,profile=reference,reward_success=25)");
+  const Result<RunConfig> bare = ParseConfig("scenario: \"open_field\"", "b.pbtxt", overrides);
+  ASSERT_TRUE(bare.ok()) << bare.status().ToString();
+  EXPECT_EQ(bare->scenario(), "open_field(reward_success=25,humans=7)");
+  const std::vector<std::string> bad = {"scenario.=3"};
+  const Result<RunConfig> err = ParseConfig("", "x.pbtxt", bad);
+  ASSERT_FALSE(err.ok());
+  EXPECT_TRUE(Contains(err.status().message(), "scenario.PARAMETER=VALUE"))
+      << err.status().message();
+}
+
+TEST(ProtoConfig, TextWithDefaultsWritesEveryField) {
+  const Result<RunConfig> cfg = LoadConfig(ConfigPath("smoke.pbtxt"));
+  ASSERT_TRUE(cfg.ok());
+  const std::string plain = ConfigToText(*cfg);
+  const std::string full = ConfigToTextWithDefaults(*cfg);
+  for (const char* field : {"followers_bootstrap_at_goal: false", "tau: 0.005",
+                            "novelty_loss: L2_NORM", "max_policy_lag: 2",
+                            "validation_seed: 2000000000"}) {
+    EXPECT_TRUE(Contains(full, field)) << field;
+  }
+  EXPECT_FALSE(Contains(plain, "tau:")) << "smoke.pbtxt sets tau? then pick another field";
+  // Same effective configuration: only presence differs.
+  const Result<RunConfig> again = ParseConfig(full, "full");
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_EQ(ConfigToTextWithDefaults(*again), full);
+  EXPECT_EQ(again->sac().tau(), cfg->sac().tau());
+  EXPECT_EQ(again->scenario(), cfg->scenario());
+}
+
 }  // namespace
 }  // namespace cemrrl::idl

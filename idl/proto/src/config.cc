@@ -72,6 +72,60 @@ void FillIfEmpty(pb::RepeatedField<int32_t>* f, std::initializer_list<int32_t> v
   if (f->empty()) f->Add(values.begin(), values.end());
 }
 
+std::string EnumValueNames(const pb::EnumDescriptor* e) {
+  std::string out;
+  for (int i = 0; i < e->value_count(); ++i) out += (i ? ", " : "") + e->value(i)->name();
+  return out;
+}
+
+// The enum field at dotted `path` from RunConfig, or null.
+const pb::EnumDescriptor* EnumAtPath(std::string_view path) {
+  const pb::Descriptor* d = RunConfig::descriptor();
+  while (d != nullptr) {
+    const size_t dot = path.find('.');
+    const pb::FieldDescriptor* f = d->FindFieldByName(std::string(path.substr(0, dot)));
+    if (f == nullptr) return nullptr;
+    if (dot == std::string_view::npos) return f->enum_type();
+    d = f->message_type();
+    path = path.substr(dot + 1);
+  }
+  return nullptr;
+}
+
+constexpr std::string_view kScenarioParamPrefix = "scenario.";
+
+bool IsScenarioParamOverride(std::string_view assignment) {
+  std::string_view a = Trim(assignment);
+  if (a.substr(0, 5) == "--set") a = Trim(a.substr(5));
+  return a.substr(0, kScenarioParamPrefix.size()) == kScenarioParamPrefix;
+}
+
+// "name(a=1,b=2)" with key=value replacing an existing `key` or appended. A malformed string
+// is left for the scenario parser to report, so only the happy path is handled here.
+std::string SetScenarioParam(const std::string& spec, const std::string& key,
+                             const std::string& value) {
+  const size_t open = spec.find('(');
+  const size_t close = spec.rfind(')');
+  if (open == std::string::npos || close == std::string::npos || close < open) {
+    return std::string(Trim(spec)) + "(" + key + "=" + value + ")";
+  }
+  std::vector<std::string> items;
+  bool replaced = false;
+  for (std::string& item : SplitComma(std::string_view(spec).substr(open + 1, close - open - 1))) {
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    if (Trim(std::string_view(item).substr(0, eq)) == key) {
+      item = key + "=" + value;
+      replaced = true;
+    }
+    items.push_back(item);
+  }
+  if (!replaced) items.push_back(key + "=" + value);
+  std::string body;
+  for (const std::string& item : items) body += (body.empty() ? "" : ",") + item;
+  return spec.substr(0, open + 1) + body + spec.substr(close);
+}
+
 }  // namespace
 
 Status ApplyOverride(RunConfig* config, std::string_view assignment) {
@@ -84,6 +138,16 @@ Status ApplyOverride(RunConfig* config, std::string_view assignment) {
   }
   const std::string path(Trim(a.substr(0, eq)));
   const std::string value(Trim(a.substr(eq + 1)));
+  if (path.substr(0, kScenarioParamPrefix.size()) == kScenarioParamPrefix) {
+    const std::string key = path.substr(kScenarioParamPrefix.size());
+    if (key.empty() || value.empty() || key.find_first_of("(),= ") != std::string::npos ||
+        value.find_first_of("(),") != std::string::npos) {
+      return InvalidArgument(shown + ": expected scenario.PARAMETER=VALUE (see `cemrrl "
+                             "scenarios`)");
+    }
+    config->set_scenario(SetScenarioParam(config->scenario(), key, value));
+    return OkStatus();
+  }
   pb::Message* msg = config;
   std::string_view rest = path;
   while (true) {
@@ -113,8 +177,10 @@ Status ApplyOverride(RunConfig* config, std::string_view assignment) {
         field->is_repeated() ? SplitComma(value) : std::vector<std::string>{value};
     for (const std::string& item : items) {
       if (!ParseValue(item, field, msg)) {
+        const std::string valid =
+            field->enum_type() ? "; valid: " + EnumValueNames(field->enum_type()) : "";
         return InvalidArgument(shown + ": bad value \"" + item + "\" for " +
-                               field->type_name() + " field (field path " + path + ")");
+                               field->type_name() + " field (field path " + path + ")" + valid);
       }
     }
     return OkStatus();
@@ -173,20 +239,34 @@ Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
     int line = errors.line, col = errors.column;
     internal::RefineErrorLocation(text, errors.message, &line, &col);
     const std::string path = internal::FieldPathAt(text, line, col);
+    const pb::EnumDescriptor* e = errors.message.find("Unknown enumeration value") !=
+                                          std::string::npos
+                                      ? EnumAtPath(path)
+                                      : nullptr;
     return InvalidArgument(std::string(source) + ":" + std::to_string(line + 1) + ":" +
                            std::to_string(col + 1) + ": " + errors.message +
-                           " (field path " + (path.empty() ? "<top>" : path) + ")");
+                           " (field path " + (path.empty() ? "<top>" : path) + ")" +
+                           (e ? "; valid: " + EnumValueNames(e) : ""));
   }
   std::set<std::string, std::less<>> overridden;
-  for (const std::string& o : overrides) {
-    CEMRRL_RETURN_IF_ERROR(ApplyOverride(&config, o));
-    const std::string_view a = o;
-    const size_t eq = a.find('=');
-    std::string p(Trim(a.substr(0, eq)));
+  auto note_overridden = [&overridden](std::string_view a) {
+    std::string p(Trim(a.substr(0, a.find('='))));
     if (p.rfind("--set", 0) == 0) p = std::string(Trim(std::string_view(p).substr(5)));
+    if (p.rfind(kScenarioParamPrefix, 0) == 0) p = "scenario";
     overridden.insert(p);
+  };
+  for (const std::string& o : overrides) {
+    if (IsScenarioParamOverride(o)) continue;
+    CEMRRL_RETURN_IF_ERROR(ApplyOverride(&config, o));
+    note_overridden(o);
   }
   ApplyProfileDefaults(&config);
+  // After the profile's default scenario: scenario.K=V edits the string the run will use.
+  for (const std::string& o : overrides) {
+    if (!IsScenarioParamOverride(o)) continue;
+    CEMRRL_RETURN_IF_ERROR(ApplyOverride(&config, o));
+    note_overridden(o);
+  }
   const std::string src(source);
   const internal::Locator locate = [&](std::string_view path) -> std::string {
     if (overridden.count(path) > 0) return src + " (--set " + std::string(path) + ")";
@@ -206,6 +286,52 @@ Result<RunConfig> LoadConfig(const std::string& path, std::span<const std::strin
   std::ostringstream text;
   text << in.rdbuf();
   return ParseConfig(text.str(), path, overrides);
+}
+
+namespace {
+
+// Sets every unset singular field of `msg` (and of its sub-messages, created) to its
+// schema default; repeated fields are left as they are.
+void FillDefaults(pb::Message* msg) {
+  const pb::Descriptor* d = msg->GetDescriptor();
+  const pb::Reflection* r = msg->GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const pb::FieldDescriptor* f = d->field(i);
+    if (f->is_repeated()) continue;
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      FillDefaults(r->MutableMessage(msg, f));
+      continue;
+    }
+    if (r->HasField(*msg, f)) continue;
+    switch (f->cpp_type()) {
+      case pb::FieldDescriptor::CPPTYPE_INT32: r->SetInt32(msg, f, f->default_value_int32()); break;
+      case pb::FieldDescriptor::CPPTYPE_INT64: r->SetInt64(msg, f, f->default_value_int64()); break;
+      case pb::FieldDescriptor::CPPTYPE_UINT32:
+        r->SetUInt32(msg, f, f->default_value_uint32());
+        break;
+      case pb::FieldDescriptor::CPPTYPE_UINT64:
+        r->SetUInt64(msg, f, f->default_value_uint64());
+        break;
+      case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+        r->SetDouble(msg, f, f->default_value_double());
+        break;
+      case pb::FieldDescriptor::CPPTYPE_FLOAT: r->SetFloat(msg, f, f->default_value_float()); break;
+      case pb::FieldDescriptor::CPPTYPE_BOOL: r->SetBool(msg, f, f->default_value_bool()); break;
+      case pb::FieldDescriptor::CPPTYPE_ENUM: r->SetEnum(msg, f, f->default_value_enum()); break;
+      case pb::FieldDescriptor::CPPTYPE_STRING:
+        r->SetString(msg, f, f->default_value_string());
+        break;
+      case pb::FieldDescriptor::CPPTYPE_MESSAGE: break;
+    }
+  }
+}
+
+}  // namespace
+
+std::string ConfigToTextWithDefaults(const RunConfig& config) {
+  RunConfig full = config;
+  FillDefaults(&full);
+  return ConfigToText(full);
 }
 
 std::string ConfigToText(const RunConfig& config) {

@@ -29,6 +29,11 @@ Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
 
 // Applies one "a.b.c=value" assignment: nested messages by name, enums by value name,
 // bools true/false, repeated fields as a comma list (replacing the old contents).
+// "scenario.K=V" sets (or replaces) parameter K of the scenario string instead, e.g.
+// scenario.reward_success=25 turns "circle_crossing(humans=5)" into
+// "circle_crossing(humans=5,reward_success=25)"; LoadConfig applies these after the other
+// overrides and the profile's default scenario. The scenario itself is checked by the sim
+// layer (MakeScenario), not here.
 Status ApplyOverride(RunConfig* config, std::string_view assignment);
 
 // The profile is a preset: every profile-dependent field left unset (proto2 has_x() false)
@@ -44,5 +49,9 @@ Status ValidateConfig(const RunConfig& config, std::string_view source);
 
 // Text-format rendering (for logs and for writing the effective config of a run).
 std::string ConfigToText(const RunConfig& config);
+
+// As ConfigToText, with every singular field the config leaves unset written out at its
+// schema default (`cemrrl config --resolved`): the whole effective configuration.
+std::string ConfigToTextWithDefaults(const RunConfig& config);
 
 }  // namespace cemrrl::idl
