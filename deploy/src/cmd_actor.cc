@@ -11,6 +11,7 @@
 #include "cli_util.h"
 #include "command.h"
 #include "proc_common.h"
+#include "run_config.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -77,7 +78,7 @@ int Run(const ActorFlags& f) {
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<ActorFlags>();
   sub->add_option("--config", f->proc.config, "Run configuration (.pbtxt)")->required();
-  sub->add_option("--set", f->proc.sets, "Override a config field: a.b=value (repeatable)");
+  sub->add_option("--set", f->proc.sets, kSetHelp);
   sub->add_option("--actor-id", f->actor_id, "This actor's index, 0..num_actors-1")->required();
   sub->add_option("--run-id", f->proc.run_id, "Run id / DDS partition (default: config run_id)");
   sub->add_option("--episodes", f->proc.episodes,

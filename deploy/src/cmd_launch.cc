@@ -7,13 +7,15 @@
 #include "command.h"
 #include "launcher.h"
 #include "launcher_flags.h"
+#include "run_config.h"
 
 namespace cemrrl::deploy {
 
 void AddLaunchFlags(CLI::App* sub, LaunchOptions* o, bool with_config_and_set) {
   if (with_config_and_set) {
     sub->add_option("--config", o->config_path, "Run configuration (.pbtxt)")->required();
-    sub->add_option("--set", o->overrides, "Override a config field: a.b=value (repeatable)");
+    sub->add_option("--set", o->overrides, kSetHelp);
+    sub->add_option("--algo", o->algo, AlgoHelp());
     sub->add_option("--episodes", o->episodes, "Stop after this many episodes (default "
                                                "train.episodes)");
     // `train` has its own --resume (a checkpoint for --inproc, this folder otherwise).
@@ -34,13 +36,16 @@ void AddLaunchFlags(CLI::App* sub, LaunchOptions* o, bool with_config_and_set) {
   sub->add_option("--first-actor-id", o->first_actor_id,
                   "Id of the first actor (multi-host: give each host its own range)")
       ->capture_default_str();
+  // A string option, not a CheckedTransformer onto the enum: that one's --help shows the
+  // enum's integer values.
   static const std::map<std::string, LearnerLayout> kLayouts = {
       {"both", LearnerLayout::kBoth}, {"split", LearnerLayout::kSplit},
       {"none", LearnerLayout::kNone}};
-  sub->add_option("--learners", o->learners,
-                  "Learner processes: both (one process, --role both), split (intrinsic + "
-                  "actor-critic), none (they run elsewhere)")
-      ->transform(CLI::CheckedTransformer(kLayouts, CLI::ignore_case));
+  sub->add_option_function<std::string>(
+         "--learners", [o](const std::string& v) { o->learners = kLayouts.at(v); },
+         "Learner processes: both (one process, --role both, the default), split (intrinsic + "
+         "actor-critic), none (they run elsewhere)")
+      ->transform(CLI::IsMember({"both", "split", "none"}, CLI::ignore_case));
   sub->add_option("--max-seconds", o->max_seconds, "Stop after this wall time (0 = no limit)")
       ->capture_default_str();
   sub->add_option("--max-restarts", o->max_restarts, "Restarts allowed per actor id")

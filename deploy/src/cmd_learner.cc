@@ -17,6 +17,7 @@
 #include "cli_util.h"
 #include "command.h"
 #include "proc_common.h"
+#include "run_config.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -127,7 +128,7 @@ int Run(const LearnerFlags& f) {
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<LearnerFlags>();
   sub->add_option("--config", f->proc.config, "Run configuration (.pbtxt)")->required();
-  sub->add_option("--set", f->proc.sets, "Override a config field: a.b=value (repeatable)");
+  sub->add_option("--set", f->proc.sets, kSetHelp);
   sub->add_option("--role", f->role, "intrinsic, actor-critic or both")->required();
   sub->add_option("--run-id", f->proc.run_id, "Run id / DDS partition (default: config run_id)");
   sub->add_option("--episodes", f->proc.episodes,

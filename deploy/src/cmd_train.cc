@@ -22,6 +22,7 @@
 #include "command.h"
 #include "launcher.h"
 #include "launcher_flags.h"
+#include "run_config.h"
 #include "train_metrics.h"
 #include "train_validation.h"
 
@@ -41,35 +42,16 @@ struct TrainFlags {
   int keep = 5;                   // numbered checkpoints kept (latest.ckpt always)
 };
 
-// --algo names → config overrides (ablations are CEMRRL with terms of r_int switched off).
-Result<std::vector<std::string>> AlgoOverrides(const std::string& algo) {
-  struct Entry { const char* flag; const char* algorithm; const char* ablation; };
-  static constexpr Entry kAlgos[] = {
-      {"mr-sac", "MR_SAC", "NONE"},         {"cemrrl", "CEMRRL", "NONE"},
-      {"cemrrl-att", "CEMRRL_ATT", "NONE"}, {"mr-sac-att", "MR_SAC_ATT", "NONE"},
-      {"eb-pe", "CEMRRL", "EB_PE"},         {"nf-pe", "CEMRRL", "NF_PE"},
-      {"nf-eb", "CEMRRL", "NF_EB"}};
-  if (algo.empty()) return std::vector<std::string>{};
-  for (const Entry& e : kAlgos) {
-    if (algo == e.flag) {
-      return std::vector<std::string>{std::string("algorithm=") + e.algorithm,
-                                      std::string("ablation=") + e.ablation};
-    }
-  }
-  return InvalidArgument("--algo '" + algo +
-                         "': expected mr-sac, cemrrl, cemrrl-att, mr-sac-att, eb-pe, nf-pe, nf-eb");
-}
-
 // The run's config: the file (or, with --resume and no --config, the checkpoint's) with
 // --algo and then --set applied; validated.
 Result<proto::RunConfig> BuildConfig(const TrainFlags& f, const proto::Checkpoint* resume) {
-  CEMRRL_ASSIGN_OR_RETURN(std::vector<std::string> overrides, AlgoOverrides(f.algo));
-  overrides.insert(overrides.end(), f.sets.begin(), f.sets.end());
-  if (!f.config.empty()) return idl::LoadConfig(f.config, overrides);
+  if (!f.config.empty()) return LoadRunConfig(f.config, f.algo, f.sets);
   if (!resume) return InvalidArgument("--config FILE is required (or --resume CKPT)");
+  CEMRRL_ASSIGN_OR_RETURN(std::vector<std::string> overrides, RunOverrides(f.algo, f.sets));
   proto::RunConfig config = resume->config();
   for (const std::string& o : overrides) CEMRRL_RETURN_IF_ERROR(idl::ApplyOverride(&config, o));
   CEMRRL_RETURN_IF_ERROR(idl::ValidateConfig(config, f.resume + " (embedded config)"));
+  CEMRRL_RETURN_IF_ERROR(CheckRunnable(config));
   return config;
 }
 
@@ -166,10 +148,8 @@ int RunDistributed(const TrainFlags& f) {
   if (f.config.empty()) return ReportError("train", InvalidArgument("--config is required"));
   LaunchOptions o = f.launch;
   o.config_path = f.config;
-  Result<std::vector<std::string>> algo = AlgoOverrides(f.algo);
-  if (!algo.ok()) return ReportError("train", algo.status());
-  o.overrides = *algo;
-  o.overrides.insert(o.overrides.end(), f.sets.begin(), f.sets.end());
+  o.algo = f.algo;
+  o.overrides = f.sets;
   if (f.episodes) o.episodes = *f.episodes;  // the launcher refuses a negative one
   o.resume = f.resume;  // a run folder / checkpoints folder (launcher_plan.cc)
   return RunDistributedTrain(o);
@@ -239,8 +219,8 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_flag("--inproc", f->inproc,
                 "Algorithm 1 in one process (default: the distributed run over DDS)");
   sub->add_option("--config", f->config, "Run configuration (.pbtxt)");
-  sub->add_option("--set", f->sets, "Override a config field: --set a.b=value (repeatable)");
-  sub->add_option("--algo", f->algo, "mr-sac|cemrrl|cemrrl-att|mr-sac-att|eb-pe|nf-pe|nf-eb");
+  sub->add_option("--set", f->sets, kSetHelp);
+  sub->add_option("--algo", f->algo, AlgoHelp());
   sub->add_option("--episodes", f->episodes, "Total episodes of the run (default: config)");
   sub->add_option("--checkpoint-every", f->checkpoint_every,
                   "Checkpoint every N episodes (default: config; 0 = only at the end)");

@@ -19,6 +19,7 @@ enum class LearnerLayout {
 
 struct LaunchOptions {
   std::string config_path;             // .pbtxt (required)
+  std::string algo;                    // --algo name ("" = the config's); before `overrides`
   std::vector<std::string> overrides;  // "a.b=value", forwarded to every child too
   std::string run_id;                  // "" = <config.run_id>-<UTC yyyymmdd-hhmmss>
   std::string runs_dir = "runs";       // the run's files go to <runs_dir>/<run_id>/

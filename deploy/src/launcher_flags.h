@@ -8,10 +8,11 @@
 
 namespace cemrrl::deploy {
 
-// Adds --config, --set, --run-id, --runs-dir, --dds-config, --domain, --actors,
-// --first-actor-id, --learners, --episodes, --max-seconds, --max-restarts, --eval-episodes
-// to `app`, writing into *options (which must outlive the parse). Without
-// with_config_and_set, --config, --set and --episodes are the caller's (`train` has them).
+// Adds --config, --set, --algo, --episodes, --resume, --run-id, --runs-dir, --dds-config,
+// --domain, --actors, --first-actor-id, --learners, --max-seconds, --max-restarts,
+// --eval-episodes to `app`, writing into *options (which must outlive the parse). Without
+// with_config_and_set, --config, --set, --algo, --episodes and --resume are the caller's
+// (`train` has them, with its --inproc meanings).
 void AddLaunchFlags(CLI::App* app, LaunchOptions* options, bool with_config_and_set = true);
 
 }  // namespace cemrrl::deploy

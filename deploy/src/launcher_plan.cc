@@ -13,6 +13,7 @@
 #include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/idl/participant.h"
 #include "cli_util.h"
+#include "run_config.h"
 
 namespace cemrrl::deploy {
 namespace fs = std::filesystem;
@@ -102,7 +103,7 @@ Status CheckOptions(const LaunchOptions& o, const proto::RunConfig& c, int actor
 
 std::vector<std::string> CommonArgs(const LaunchOptions& o, const LaunchPlan& p) {
   std::vector<std::string> a = {Absolute(o.self_exe), "", "--config", Absolute(o.config_path)};
-  std::vector<std::string> sets = o.overrides;
+  std::vector<std::string> sets = p.overrides;
   sets.push_back("distributed.domain_id=" + std::to_string(p.domain_id));
   sets.push_back("distributed.cyclone_config=" + p.dds_config);
   sets.push_back("distributed.num_actors=" + std::to_string(p.config.distributed().num_actors()));
@@ -208,7 +209,8 @@ Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
   if (o.config_path.empty()) return InvalidArgument("--config FILE is required");
   CEMRRL_RETURN_IF_ERROR(CheckFlagSigns(o));
   LaunchPlan p;
-  CEMRRL_ASSIGN_OR_RETURN(p.config, idl::LoadConfig(o.config_path, o.overrides));
+  CEMRRL_ASSIGN_OR_RETURN(p.overrides, RunOverrides(o.algo, o.overrides));
+  CEMRRL_ASSIGN_OR_RETURN(p.config, LoadRunConfig(o.config_path, "", p.overrides));
   const int actors = o.num_actors.value_or(p.config.distributed().num_actors());
   CEMRRL_RETURN_IF_ERROR(CheckOptions(o, p.config, actors));
   // Actor ids must be < distributed.num_actors in every process (the learners and the

@@ -22,6 +22,7 @@ struct ChildSpec {
 
 struct LaunchPlan {
   proto::RunConfig config;  // with the launcher's overrides applied
+  std::vector<std::string> overrides;  // --algo's then --set's, as every child gets them
   std::string run_id;
   std::string run_dir, log_dir, checkpoint_dir;
   std::string dds_config;  // absolute file path given to the children and the monitor
@@ -41,8 +42,9 @@ struct LaunchPlan {
 // "<base>-<UTC yyyymmdd-hhmmss>-<pid>": unique per launch on one host.
 std::string DefaultRunId(const std::string& base);
 
-// Loads the config (LoadConfig errors as they are) and builds the plan. InvalidArgument for
-// bad options (naming the flag), NotFound for a missing DDS configuration file.
+// Loads the config (LoadRunConfig errors as they are: a bad field, value or scenario string)
+// and builds the plan. InvalidArgument for bad options (naming the flag), NotFound for a
+// missing DDS configuration file.
 Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& options);
 
 // Creates run_dir/logs and writes run_dir/config.pbtxt (the effective configuration).

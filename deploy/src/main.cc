@@ -5,6 +5,7 @@
 
 #include "command.h"
 #include "cemrrl/base/logging.h"
+#include "version.h"
 
 namespace cemrrl::deploy {
 std::vector<CommandInfo>& Commands() {
@@ -17,6 +18,8 @@ int main(int argc, char** argv) {
   using namespace cemrrl::deploy;
   CLI::App app{"CEMRRL: multi-robot social formation navigation, distributed over DDS"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("cemrrl ") + kVersion + " (git " + kGitDescribe + ")",
+                       "Print the version and the git revision it was built from");
   auto& commands = Commands();
   std::sort(commands.begin(), commands.end(),
             [](const CommandInfo& a, const CommandInfo& b) { return a.name < b.name; });

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "cemrrl/idl/config.h"
+#include "run_config.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -30,7 +31,7 @@ Result<proto::RunConfig> LoadProcConfig(const ProcFlags& f) {
   }
   std::vector<std::string> sets = f.sets;
   if (f.lockstep) sets.push_back("distributed.lockstep=true");
-  CEMRRL_ASSIGN_OR_RETURN(proto::RunConfig c, idl::LoadConfig(f.config, sets));
+  CEMRRL_ASSIGN_OR_RETURN(proto::RunConfig c, LoadRunConfig(f.config, "", sets));
   const proto::DistributedConfig& d = c.distributed();
   if (d.lockstep() && (d.num_actors() != 1 || d.envs_per_actor() != 1)) {
     return InvalidArgument(f.config + ": field distributed.lockstep needs num_actors = 1 and "

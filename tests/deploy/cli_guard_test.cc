@@ -55,6 +55,19 @@ TEST(CliGuard, LaunchRefusesNegativeCounts) {
   ExpectRefused("neg_restarts", launch + " --max-restarts -1", "--max-restarts -1: must be >= 0");
 }
 
+// A scenario string is made (sim::MakeScenario) before any process starts or any run folder
+// is created, and launch takes the same --algo as train.
+TEST(CliGuard, LaunchAndTrainCheckTheScenarioAndTheMethodFirst) {
+  for (const std::string cmd : {"launch", "train"}) {
+    const std::string run = cmd + " --config " + Smoke();
+    ExpectRefused(cmd + "_scenario", run + " --set 'scenario=circle_crossing(hmans=3)'",
+                  "unknown scenario parameter 'hmans'");
+    ExpectRefused(cmd + "_scenario_param", run + " --set scenario.stop_ped=4",
+                  "stop_ped=4 is not -1 or a pedestrian index");
+    ExpectRefused(cmd + "_algo", run + " --algo sac", "--algo 'sac': valid: cemrrl, mr-sac");
+  }
+}
+
 // `train` without --inproc shares the launcher's flags (launcher_flags.h).
 TEST(CliGuard, DistributedTrainRefusesNegativeLauncherCounts) {
   const std::string train = "train --config " + Smoke();
