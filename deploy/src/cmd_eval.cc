@@ -60,18 +60,16 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o) {
 // Plays every (method, pedestrian count) pair on the scenario; scenario h of a run seeded `seed` uses
 // seeds seed + h·10⁶ + k, the same as sim::EvaluateBaseline, so rows are comparable.
 Result<std::vector<sim::EvalRow>> Evaluate(const EvalOptions& o, const std::vector<int>& humans,
+                                           const std::vector<sim::WorldModel>& models,
                                            std::vector<EvalMethod>& methods) {
   std::vector<sim::EvalRow> rows;
   const int total = o.episodes * static_cast<int>(humans.size() * methods.size());
   int done_before = 0;
   ProgressLine progress;
   for (EvalMethod& method : methods) {
-    for (int h : humans) {
-      const std::string spec = WithScenarioParam(
-          WithScenarioParam(o.scenario, "humans=" + std::to_string(h)), "profile=" + o.profile);
-      Result<sim::WorldModel> made = sim::MakeScenario(spec);
-      if (!made.ok()) return InvalidArgument("--scenario '" + spec + "': " + made.status().message());
-      const sim::WorldModel& model = *made;
+    for (size_t i = 0; i < humans.size(); ++i) {
+      const int h = humans[i];
+      const sim::WorldModel& model = models[i];
       CEMRRL_ASSIGN_OR_RETURN(EvalPolicy policy, method.make(model));
       const uint64_t seed = o.seed + static_cast<uint64_t>(h) * sim::kEvalSeedsPerScenario;
       auto report = [&](int done, int) {
@@ -92,16 +90,32 @@ Result<std::vector<sim::EvalRow>> Evaluate(const EvalOptions& o, const std::vect
   return rows;
 }
 
+// Every pedestrian count's scenario, built before anything is played or written: a bad
+// --scenario must not surface after the first count's thousand episodes.
+Result<std::vector<sim::WorldModel>> EvalModels(const EvalOptions& o, const std::vector<int>& humans) {
+  std::vector<sim::WorldModel> models;
+  for (int h : humans) {
+    const std::string spec = WithScenarioParam(
+        WithScenarioParam(o.scenario, "humans=" + std::to_string(h)), "profile=" + o.profile);
+    Result<sim::WorldModel> made = sim::MakeScenario(spec);
+    if (!made.ok()) return InvalidArgument("--scenario '" + spec + "': " + made.status().message());
+    models.push_back(*made);
+  }
+  return models;
+}
+
 int Run(const EvalOptions& o) {
   Result<std::vector<int>> humans = ParseIntList(o.humans, "--humans");
   if (!humans.ok()) return ReportError("eval", humans.status());
   if (o.episodes < 1) return ReportError("eval", InvalidArgument("--episodes must be >= 1"));
+  Result<std::vector<sim::WorldModel>> models = EvalModels(o, *humans);
+  if (!models.ok()) return ReportError("eval", models.status());
   if (!o.out.empty()) {
     if (Status s = EnsureWritableDir(o.out); !s.ok()) return ReportError("eval", s);
   }
   Result<std::vector<EvalMethod>> methods = CollectMethods(o);
   if (!methods.ok()) return ReportError("eval", methods.status());
-  Result<std::vector<sim::EvalRow>> rows = Evaluate(o, *humans, *methods);
+  Result<std::vector<sim::EvalRow>> rows = Evaluate(o, *humans, *models, *methods);
   if (!rows.ok()) return ReportError("eval", rows.status());
   const std::string table = sim::MarkdownTable(*rows);
   std::fputs(table.c_str(), stdout);

@@ -61,6 +61,20 @@ TEST(CliTest, BadScenarioExitsTwoNamingIt) {
   fs::remove_all(dir);
 }
 
+// The last pedestrian count's scenario is refused before the first count is played and
+// before --out is created.
+TEST(CliTest, EvalChecksEveryScenarioBeforePlaying) {
+  const fs::path dir = TempDir("eval_scenario");
+  // Pedestrian 6 exists among 9, not among 5.
+  const RunResult r = Cemrrl("eval --baseline --scenario 'circle_crossing(stop_ped=6)' --humans "
+                             "9,5 --episodes 1000 --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("stop_ped=6 is not -1 or a pedestrian index"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "") << "nothing was played";
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 TEST(CliTest, BadHumansListExitsTwoNamingTheEntry) {
   const fs::path dir = TempDir("bad_humans");
   const RunResult r = Cemrrl("eval --baseline --humans 5,x7 --episodes 2", dir);
