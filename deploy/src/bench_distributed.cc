@@ -380,7 +380,9 @@ int RunE2e(const DistBenchOptions& o) {
 
 std::function<int()> SetUp(CLI::App* sub) {
   auto o = std::make_shared<DistBenchOptions>();
-  sub->add_option("--what", o->what, "push, scaling, e2e or all")->capture_default_str();
+  sub->add_option("--what", o->what, "push, scaling, e2e or all")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"push", "scaling", "e2e", "all"}));
   sub->add_option("--config", o->config, "Run configuration")->capture_default_str();
   sub->add_option("--actors", o->actors, "push: actor processes")->capture_default_str();
   sub->add_option("--pushes", o->pushes, "push: versions published")->capture_default_str();

@@ -96,6 +96,9 @@ TEST_F(ConfigCli, BadValuesListWhatIsValid) {
                 "unknown scenario parameter 'hmans'");
   ExpectRefused("config --config " + kSmoke + " --set 'scenario=corridor(humans=3)'",
                 "unknown scenario 'corridor'; registered: circle_crossing");
+  const RunResult bench = Run("bench distributed --what everything");
+  EXPECT_EQ(bench.exit_code, 2) << bench.err;
+  EXPECT_TRUE(Has(bench.err, "everything not in {push,scaling,e2e,all}")) << bench.err;
 }
 
 TEST_F(ConfigCli, ScenariosListsEveryScenarioAndParameterAndDocsMatch) {
