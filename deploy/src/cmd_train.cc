@@ -201,6 +201,13 @@ int Run(const TrainFlags& f) {
     spdlog::info("resumed {} at episode {}", f.resume, t.counters().episodes);
   }
   if (Status s = EnsureWritableDir(paths.checkpoint_dir); !s.ok()) return ReportError("train", s);
+  // As in a launcher's run folder: what the run used, next to its metrics (and `cemrrl plot`
+  // groups seeds of one configuration by it).
+  const std::string config_file =
+      (std::filesystem::path(paths.metrics).parent_path() / "config.pbtxt").string();
+  if (Status s = WriteTextFile(config_file, idl::ConfigToText(*config)); !s.ok()) {
+    return ReportError("train", s);
+  }
   const int64_t total = f.episodes.value_or(config->train().episodes());
   const int64_t every =
       f.checkpoint_every.value_or(config->train().checkpoint_every_episodes());

@@ -118,6 +118,22 @@ TEST_F(PlotCli, LabelsGroupExplicitlyAndSeparateDrawsEveryRunAlone) {
   EXPECT_NE(s.find("band: 95% CI"), std::string::npos);
 }
 
+// config.pbtxt (written by train and launch) decides: the same config but for the seed is
+// one series, another algorithm is another, whatever the folder names.
+TEST_F(PlotCli, RunsWithAConfigGroupByIt) {
+  for (const char* name : {"first", "second", "third"}) WriteInprocRun(dir_ / name, 20, "success", 50);
+  std::ofstream(dir_ / "first" / "config.pbtxt") << "seed: 1\nrun_id: \"first\"\n";
+  std::ofstream(dir_ / "second" / "config.pbtxt") << "seed: 2\nrun_id: \"second\"\n";
+  std::ofstream(dir_ / "third" / "config.pbtxt") << "seed: 3\nalgorithm: MR_SAC\n";
+  const std::string svg = (dir_ / "g.svg").string();
+  const RunResult r = Plot(Run("first") + " " + Run("second") + " " + Run("third") + " --out " + svg);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string s = ReadFile(svg);
+  EXPECT_EQ(Count(s, "class=\"series\" data-label=\"first (2 seeds)\""), 5u) << s;
+  EXPECT_EQ(Count(s, "class=\"series\" data-label=\"third\""), 5u);
+  EXPECT_EQ(Count(s, "class=\"legend-entry\""), 2u);
+}
+
 TEST_F(PlotCli, ABaselineCsvGivesSuccessCollisionAndAfeLines) {
   const fs::path eval = dir_ / "eval.csv";
   std::ofstream(eval) << "method,humans,episodes,success_pct,success_pct_ci95,collision_pct,"

@@ -63,6 +63,7 @@ TEST(TrainCli, TrainWritesMetricsAndCheckpointsThatEvalLoads) {
   EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / "ckpt-2.ckpt"));
   EXPECT_TRUE(fs::exists(dir / "run" / "checkpoints" / "ckpt-4.ckpt"));
   EXPECT_NE(t.err.find("ep 4/4"), std::string::npos) << t.err;
+  EXPECT_NE(ReadFile(dir / "run" / "config.pbtxt").find("run_id: \"smoke\""), std::string::npos);
 
   const std::string ckpt = (dir / "run" / "checkpoints" / "latest.ckpt").string();
   const RunResult e = Cemrrl("eval --checkpoint " + ckpt + " --baseline --humans 1,2 --episodes 3",
