@@ -4,7 +4,7 @@ add_subdirectory(policy)  # the deployable inference library (no training code)
 file(GLOB CEMRRL_CMD_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
 add_executable(cemrrl ${CEMRRL_CMD_SRCS})
 # `cemrrl --version`: the project version and, in a git checkout, `git describe` as of the
-# last CMake configure (re-run cmake to refresh it; a source tarball says "no git").
+# last CMake configure (re-run cmake to refresh it); outside a git checkout, the version only.
 execute_process(
   COMMAND git describe --always --dirty
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
@@ -13,7 +13,7 @@ execute_process(
   ERROR_QUIET
   RESULT_VARIABLE CEMRRL_GIT_RESULT)
 if(NOT CEMRRL_GIT_RESULT EQUAL 0 OR CEMRRL_GIT_DESCRIBE STREQUAL "")
-  set(CEMRRL_GIT_DESCRIBE "no git")
+  set(CEMRRL_GIT_DESCRIBE "")
 endif()
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/gen/version.h @ONLY)

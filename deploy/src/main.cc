@@ -18,7 +18,8 @@ int main(int argc, char** argv) {
   using namespace cemrrl::deploy;
   CLI::App app{"CEMRRL: multi-robot social formation navigation, distributed over DDS"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("cemrrl ") + kVersion + " (git " + kGitDescribe + ")",
+  const std::string git = *kGitDescribe ? std::string(" (git ") + kGitDescribe + ")" : "";
+  app.set_version_flag("--version", std::string("cemrrl ") + kVersion + git,
                        "Print the version and the git revision it was built from");
   auto& commands = Commands();
   std::sort(commands.begin(), commands.end(),

@@ -33,7 +33,7 @@ Result<std::vector<std::string>> AlgoOverrides(std::string_view algo);
 // Help of --set and --algo, the same in every command that takes them.
 inline constexpr const char* kSetHelp =
     "Override a config field, a.b=value, or a scenario parameter, scenario.humans=7 "
-    "(repeatable; applied in order after the file)";
+    "(repeatable; in order after the file and --algo, scenario.* last)";
 std::string AlgoHelp();
 
 // The --algo name of a config's method.

@@ -127,8 +127,10 @@ TEST_F(ConfigCli, ScenariosListsEveryScenarioAndParameterAndDocsMatch) {
 TEST_F(ConfigCli, VersionNamesTheReleaseAndTheRevision) {
   const RunResult r = Run("--version");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_TRUE(Has(r.out, "cemrrl 0.")) << r.out;
-  EXPECT_TRUE(Has(r.out, "(git ")) << r.out;
+  EXPECT_EQ(r.out.rfind("cemrrl 0.", 0), 0u) << r.out;
+  // A git checkout (a worktree's .git is a file) names its revision; a tarball only the version.
+  const bool git = fs::exists(fs::path(CEMRRL_SOURCE_DIR) / ".git");
+  EXPECT_EQ(Has(r.out, " (git "), git) << r.out;
 }
 
 TEST_F(ConfigCli, HelpTextsSpellMethodsAsTheCliTakesThem) {
