@@ -6,6 +6,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
 #include <map>
 #include <regex>
 
@@ -56,8 +58,13 @@ struct Csv {
 };
 
 Result<Csv> ReadCsv(const std::string& path, std::string_view what) {
-  std::ifstream in(path);
-  if (!in) return NotFound(std::string(what) + " '" + path + "': cannot open");
+  std::ifstream file(path, std::ios::binary);
+  if (!file) return NotFound(std::string(what) + " '" + path + "': cannot open");
+  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  // A run still training appends a row at a time: a last line without its newline is the
+  // row being written, not damage.
+  if (!text.empty() && text.back() != '\n') text.erase(text.rfind('\n') + 1);
+  std::istringstream in(text);
   Csv csv;
   csv.path = path;
   std::string line;

@@ -149,6 +149,17 @@ TEST_F(PlotCli, ABaselineCsvGivesSuccessCollisionAndAfeLines) {
   EXPECT_EQ(Count(s, "class=\"baseline\" data-label=\"ORCA-formation, 5 pedestrians\""), 4u);
 }
 
+// A run still training: its last row is half written (no newline yet) and is left out.
+TEST_F(PlotCli, ARowBeingWrittenIsNotAnError) {
+  std::ofstream(dir_ / "tuned-s1" / "metrics.csv", std::ios::app) << "40,10,succ";
+  const std::string csv = (dir_ / "w.csv").string();
+  const RunResult r = Plot(Run("tuned-s1") + " --window 10 --out " + (dir_ / "w.svg").string() +
+                           " --csv " + csv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadFile(csv).find("\"tuned\",1,40,100,"), std::string::npos) << ReadFile(csv);
+  EXPECT_EQ(ReadFile(csv).find("\"tuned\",1,41,"), std::string::npos);
+}
+
 TEST_F(PlotCli, BadInputIsOneLineAndExitTwo) {
   auto refused = [&](const std::string& args, const std::string& want) {
     const RunResult r = Plot(args + " --out " + (dir_ / "x.svg").string());
