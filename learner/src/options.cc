@@ -121,7 +121,8 @@ Status ValidateRanges(const RunConfig& c) {
                       Str(im.dagger_episodes()));
   }
   if (im.demo_episodes() == 0 && (im.pretrain_updates() > 0 || im.weight() > 0.0 ||
-                                  im.critic_warmup_episodes() > 0 || im.has_objective())) {
+                                  im.critic_warmup_episodes() > 0 ||
+                                  im.objective() != proto::ImitationConfig::LIKELIHOOD)) {
     return FieldError("imitation.demo_episodes",
                       "must be > 0 when imitation.pretrain_updates, weight, objective or "
                       "critic_warmup_episodes is set",
