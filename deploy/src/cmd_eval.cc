@@ -3,127 +3,124 @@
 // paper's table. Each method is a policy factory, so trained policies (--checkpoint) and
 // the scripted baseline (--baseline) go through the same loop and land in one table.
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/scenario.h"
 #include "cli_util.h"
 #include "command.h"
 #include "eval_methods.h"
+#include "eval_table.h"
 
 namespace cemrrl::deploy {
 namespace {
 
 struct EvalOptions {
   bool baseline = false;
-  std::string checkpoint;
+  std::vector<std::string> checkpoints;
+  std::vector<std::string> runs;
   std::string policy;
-  std::string scenario = "circle_crossing";  // humans= and profile= are appended
+  EvalSpec spec;
   std::string humans = "5,7,9";
-  int episodes = 1000;
-  std::string profile = "paper";
-  uint64_t seed = sim::kEvalSeedBase;
   std::string out;
 };
 
 std::string CommandLine(const EvalOptions& o) {
   std::string s = "cemrrl eval";
   if (o.baseline) s += " --baseline";
-  if (!o.checkpoint.empty()) s += " --checkpoint " + o.checkpoint;
+  for (const std::string& c : o.checkpoints) s += " --checkpoint " + c;
+  for (const std::string& r : o.runs) s += " --runs " + r;
   if (!o.policy.empty()) s += " --policy " + o.policy;
-  s += " --scenario '" + o.scenario + "' --humans " + o.humans + " --episodes " + std::to_string(o.episodes) + " --profile " +
-       o.profile + " --seed " + std::to_string(o.seed);
+  s += " --scenario '" + o.spec.scenario + "' --humans " + o.humans + " --episodes " +
+       std::to_string(o.spec.episodes) + " --profile " + o.spec.profile + " --seed " +
+       std::to_string(o.spec.seed);
   return s;
 }
 
-Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o) {
+// A run folder's policy: the checkpoint chosen on validation seeds when the run validated
+// (checkpoints/best.ckpt), else its newest checkpoint with the actors.
+Result<std::string> RunCheckpoint(const std::string& run) {
+  const std::string best = run + "/checkpoints/best.ckpt";
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(best, ec)) return best;
+  Result<std::string> newest = learner::FindLearnerCheckpoint(run, false, true);
+  if (!newest.ok()) return NotFound("--runs '" + run + "': no checkpoint with a policy in it");
+  return newest;
+}
+
+// The methods to play and, per method, where it came from (the per-seed table's labels).
+Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
+                                               std::vector<std::string>* sources) {
+  std::vector<std::string> checkpoints = o.checkpoints;
+  for (const std::string& run : o.runs) {
+    CEMRRL_ASSIGN_OR_RETURN(std::string c, RunCheckpoint(run));
+    checkpoints.push_back(std::move(c));
+  }
   std::vector<EvalMethod> methods;
-  if (!o.checkpoint.empty()) {
-    CEMRRL_ASSIGN_OR_RETURN(EvalMethod m, CheckpointMethod(o.checkpoint));
+  for (const std::string& c : checkpoints) {
+    CEMRRL_ASSIGN_OR_RETURN(EvalMethod m, CheckpointMethod(c));
     methods.push_back(std::move(m));
+    sources->push_back(c);
   }
   if (!o.policy.empty()) {
     CEMRRL_ASSIGN_OR_RETURN(EvalMethod m, PolicyFileMethod(o.policy));
     methods.push_back(std::move(m));
+    sources->push_back(o.policy);
   }
-  if (o.baseline) methods.push_back(BaselineMethod());
+  if (o.baseline) {
+    methods.push_back(BaselineMethod());
+    sources->push_back("scripted");
+  }
   if (methods.empty()) {
-    return InvalidArgument("nothing to evaluate: give --baseline, --checkpoint FILE and/or --policy FILE");
+    return InvalidArgument("nothing to evaluate: give --baseline, --checkpoint FILE, --runs DIR "
+                           "and/or --policy FILE");
   }
   return methods;
 }
 
-// Plays every (method, pedestrian count) pair on the scenario; scenario h of a run seeded `seed` uses
-// seeds seed + h·10⁶ + k, the same as sim::EvaluateBaseline, so rows are comparable.
-Result<std::vector<sim::EvalRow>> Evaluate(const EvalOptions& o, const std::vector<int>& humans,
-                                           const std::vector<sim::WorldModel>& models,
-                                           std::vector<EvalMethod>& methods) {
-  std::vector<sim::EvalRow> rows;
-  const int total = o.episodes * static_cast<int>(humans.size() * methods.size());
-  int done_before = 0;
-  ProgressLine progress;
-  for (EvalMethod& method : methods) {
-    for (size_t i = 0; i < humans.size(); ++i) {
-      const int h = humans[i];
-      const sim::WorldModel& model = models[i];
-      CEMRRL_ASSIGN_OR_RETURN(EvalPolicy policy, method.make(model));
-      const uint64_t seed = o.seed + static_cast<uint64_t>(h) * sim::kEvalSeedsPerScenario;
-      auto report = [&](int done, int) {
-        const int all = done_before + done;
-        const double rate = all / std::max(progress.elapsed_seconds(), 1e-9);
-        progress.Update("eval " + method.name + " humans=" + std::to_string(h) + ": " +
-                            std::to_string(all) + "/" + std::to_string(total) + " episodes, " +
-                            FormatRate(rate) + " ep/s, ETA " + FormatDuration((total - all) / rate),
-                        all == total);
-      };
-      const std::vector<sim::EpisodeMetrics> metrics =
-          sim::RunEpisodes(model, o.episodes, seed, policy, report);
-      done_before += o.episodes;
-      rows.push_back(sim::Summarize(method.name, h, metrics));
-    }
-  }
-  progress.Finish();
-  return rows;
-}
-
-// Every pedestrian count's scenario, built before anything is played or written: a bad
-// --scenario must not surface after the first count's thousand episodes.
-Result<std::vector<sim::WorldModel>> EvalModels(const EvalOptions& o, const std::vector<int>& humans) {
-  std::vector<sim::WorldModel> models;
-  for (int h : humans) {
-    const std::string spec = WithScenarioParam(
-        WithScenarioParam(o.scenario, "humans=" + std::to_string(h)), "profile=" + o.profile);
-    Result<sim::WorldModel> made = sim::MakeScenario(spec);
-    if (!made.ok()) return InvalidArgument("--scenario '" + spec + "': " + made.status().message());
-    models.push_back(*made);
-  }
-  return models;
-}
-
-int Run(const EvalOptions& o) {
+int Run(EvalOptions o) {
   Result<std::vector<int>> humans = ParseIntList(o.humans, "--humans");
   if (!humans.ok()) return ReportError("eval", humans.status());
-  if (o.episodes < 1) return ReportError("eval", InvalidArgument("--episodes must be >= 1"));
-  Result<std::vector<sim::WorldModel>> models = EvalModels(o, *humans);
-  if (!models.ok()) return ReportError("eval", models.status());
+  o.spec.humans = *humans;
+  if (o.spec.episodes < 1) return ReportError("eval", InvalidArgument("--episodes must be >= 1"));
+  Result<std::vector<sim::WorldModel>> models = BuildEvalModels(o.spec);
+  if (!models.ok()) {
+    return ReportError("eval", InvalidArgument("--scenario: " + models.status().message()));
+  }
   if (!o.out.empty()) {
     if (Status s = EnsureWritableDir(o.out); !s.ok()) return ReportError("eval", s);
   }
-  Result<std::vector<EvalMethod>> methods = CollectMethods(o);
+  std::vector<std::string> sources;
+  Result<std::vector<EvalMethod>> methods = CollectMethods(o, &sources);
   if (!methods.ok()) return ReportError("eval", methods.status());
-  Result<std::vector<sim::EvalRow>> rows = Evaluate(o, *humans, *models, *methods);
+  Result<std::vector<sim::EvalRow>> rows = PlayMethods(o.spec, *models, *methods, true);
   if (!rows.ok()) return ReportError("eval", rows.status());
-  const std::string table = sim::MarkdownTable(*rows);
+  const std::vector<sim::EvalRow> table_rows = MeanOverSeeds(*rows);
+  const bool over_seeds = table_rows.size() < rows->size();
+  std::string table = sim::MarkdownTable(table_rows) + "\n" + EvalLegend(over_seeds);
+  std::string per_seed;
+  if (over_seeds) {
+    // Every seed's own row too, labelled by its checkpoint, so the spread is visible.
+    std::vector<sim::EvalRow> labelled = *rows;
+    for (size_t i = 0; i < labelled.size(); ++i) {
+      labelled[i].method += " [" + sources[i / o.spec.humans.size()] + "]";
+    }
+    per_seed = sim::MarkdownTable(labelled);
+    table += "\nPer seed:\n\n" + per_seed;
+  }
   std::fputs(table.c_str(), stdout);
   std::fflush(stdout);
   if (!o.out.empty()) {
     const std::string md = "<!-- " + CommandLine(o) + " -->\n\n" + table;
     Status s = WriteTextFile(o.out + "/eval.md", md);
-    if (s.ok()) s = WriteTextFile(o.out + "/eval.csv", sim::CsvTable(*rows));
+    if (s.ok()) s = WriteTextFile(o.out + "/eval.csv", sim::CsvTable(table_rows));
+    if (s.ok() && over_seeds) s = WriteTextFile(o.out + "/eval-per-seed.csv", sim::CsvTable(*rows));
     if (!s.ok()) return ReportError("eval", s);
   }
   return 0;
@@ -132,19 +129,25 @@ int Run(const EvalOptions& o) {
 std::function<int()> SetUp(CLI::App* sub) {
   auto o = std::make_shared<EvalOptions>();
   sub->add_flag("--baseline", o->baseline, "Evaluate the scripted ORCA formation baseline");
-  sub->add_option("--checkpoint", o->checkpoint,
-                  "Evaluate the trained policies in this checkpoint (deterministic actions)");
+  sub->add_option("--checkpoint", o->checkpoints,
+                  "Evaluate the trained policies in this checkpoint (deterministic actions); "
+                  "repeat it for several seeds of a method: the table gives their mean and the "
+                  "CI across seeds");
+  sub->add_option("--runs", o->runs,
+                  "Run folders whose policies to evaluate (checkpoints/best.ckpt when the run "
+                  "validated, else its newest checkpoint); several seeds of a method are "
+                  "averaged as with --checkpoint");
   sub->add_option("--policy", o->policy,
                   "Evaluate an exported team policy (cemrrl export) through the deployable library");
-  sub->add_option("--scenario", o->scenario,
+  sub->add_option("--scenario", o->spec.scenario,
                   "Scenario without humans/profile, e.g. sudden_stop or circle_crossing(stop_ped=0)")
       ->capture_default_str();
   sub->add_option("--humans", o->humans, "Comma-separated pedestrian counts")->capture_default_str();
-  sub->add_option("--episodes", o->episodes, "Test episodes per pedestrian count")
+  sub->add_option("--episodes", o->spec.episodes, "Test episodes per pedestrian count")
       ->capture_default_str();
-  sub->add_option("--profile", o->profile, "Environment profile: paper or reference")
+  sub->add_option("--profile", o->spec.profile, "Environment profile: paper or reference")
       ->capture_default_str();
-  sub->add_option("--seed", o->seed, "Base test seed (scenario h uses seed + h*1e6 + k)")
+  sub->add_option("--seed", o->spec.seed, "Base test seed (scenario h uses seed + h*1e6 + k)")
       ->capture_default_str();
   sub->add_option("--out", o->out, "Directory for eval.md and eval.csv (default: stdout only)");
   return [o] { return Run(*o); };

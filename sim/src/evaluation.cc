@@ -134,12 +134,41 @@ EvalRow Summarize(const std::string& method, int humans,
   return row;
 }
 
+EvalRow AcrossSeeds(const std::string& method, const std::vector<EvalRow>& per_seed) {
+  CEMRRL_CHECK_MSG(per_seed.size() >= 2, "AcrossSeeds of %zu rows", per_seed.size());
+  EvalRow row;
+  row.method = method;
+  row.humans = per_seed.front().humans;
+  row.episodes = per_seed.front().episodes;
+  row.seeds = static_cast<int>(per_seed.size());
+  const auto across = [&](double EvalRow::*value, double* mean, double* ci) {
+    std::vector<double> x;
+    for (const EvalRow& r : per_seed) {
+      CEMRRL_CHECK_MSG(r.humans == row.humans, "AcrossSeeds mixes %d and %d pedestrians",
+                       r.humans, row.humans);
+      if (!std::isnan(r.*value)) x.push_back(r.*value);
+    }
+    const MeanCi m = MeanWithCi(x);
+    *mean = m.mean;
+    *ci = m.ci;
+  };
+  across(&EvalRow::success, &row.success, &row.success_ci);
+  across(&EvalRow::collision, &row.collision, &row.collision_ci);
+  across(&EvalRow::timeout, &row.timeout, &row.timeout_ci);
+  across(&EvalRow::nav_time, &row.nav_time, &row.nav_time_ci);
+  across(&EvalRow::afe, &row.afe, &row.afe_ci);
+  for (const EvalRow& r : per_seed) row.successes += r.successes;
+  return row;
+}
+
 std::string MarkdownTable(const std::vector<EvalRow>& rows) {
   std::string s =
       "| method | peds | episodes | success % | collision % | timeout % | navigation time s "
       "| AFE m |\n|---|---|---|---|---|---|---|---|\n";
   for (const EvalRow& r : rows) {
-    s += "| " + r.method + " | " + std::to_string(r.humans) + " | " +
+    const std::string method =
+        r.seeds >= 2 ? r.method + ", " + std::to_string(r.seeds) + " seeds" : r.method;
+    s += "| " + method + " | " + std::to_string(r.humans) + " | " +
          std::to_string(r.episodes) + " | " + PlusMinus(r.success, r.success_ci, 100, "%.1f") +
          " | " + PlusMinus(r.collision, r.collision_ci, 100, "%.1f") + " | " +
          PlusMinus(r.timeout, r.timeout_ci, 100, "%.1f") + " | " +
@@ -152,7 +181,7 @@ std::string MarkdownTable(const std::vector<EvalRow>& rows) {
 std::string CsvTable(const std::vector<EvalRow>& rows) {
   std::string s =
       "method,humans,episodes,success_pct,success_pct_ci95,collision_pct,collision_pct_ci95,"
-      "timeout_pct,timeout_pct_ci95,nav_time_s,nav_time_s_ci95,afe_m,afe_m_ci95\n";
+      "timeout_pct,timeout_pct_ci95,nav_time_s,nav_time_s_ci95,afe_m,afe_m_ci95,seeds\n";
   for (const EvalRow& r : rows) {
     s += CsvQuote(r.method) + "," + std::to_string(r.humans) + "," + std::to_string(r.episodes);
     const double values[10] = {100 * r.success,   100 * r.success_ci, 100 * r.collision,
@@ -163,6 +192,7 @@ std::string CsvTable(const std::vector<EvalRow>& rows) {
       s += ',';
       s += std::isnan(v) ? std::string("nan") : Fmt("%.6g", v);
     }
+    s += "," + std::to_string(r.seeds);
     s += "\n";
   }
   return s;

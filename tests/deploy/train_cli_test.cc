@@ -138,6 +138,33 @@ TEST(TrainCli, SigintWritesAFinalCheckpointAndExitsZero) {
   fs::remove_all(dir);
 }
 
+// Two seeds of one method, evaluated together (--runs and --checkpoint alike): one row over
+// seeds per pedestrian count, the per-seed rows under it, eval-per-seed.csv; a run folder
+// without a checkpoint is refused in one line.
+TEST(TrainCli, EvalOfSeveralSeedsGivesTheMeanOverSeeds) {
+  const fs::path dir = TempDir("seeds");
+  for (const char* seed : {"1", "2"}) {
+    const RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo mr-sac --set seed=" +
+                               seed + " --episodes 3 --out " + (dir / ("s" + std::string(seed))).string(),
+                               dir);
+    ASSERT_EQ(t.exit_code, 0) << t.err;
+  }
+  const RunResult e = Cemrrl("eval --runs " + (dir / "s1").string() + " --checkpoint " +
+                             (dir / "s2" / "checkpoints" / "latest.ckpt").string() +
+                             " --humans 1,2 --episodes 3 --out " + (dir / "eval").string(), dir);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("| MR-SAC, 2 seeds | 1 | 3 |"), std::string::npos) << e.out;
+  EXPECT_NE(e.out.find("| MR-SAC, 2 seeds | 2 | 3 |"), std::string::npos) << e.out;
+  EXPECT_NE(e.out.find("CI across seeds"), std::string::npos) << e.out;
+  EXPECT_NE(e.out.find("s1/checkpoints/latest.ckpt] | 1 |"), std::string::npos) << e.out;
+  EXPECT_EQ(Lines(ReadFile(dir / "eval" / "eval.csv")).size(), 3u);
+  EXPECT_EQ(Lines(ReadFile(dir / "eval" / "eval-per-seed.csv")).size(), 5u);
+  const RunResult missing = Cemrrl("eval --runs " + dir.string(), dir);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("no checkpoint with a policy"), std::string::npos) << missing.err;
+  fs::remove_all(dir);
+}
+
 // A learner whose update goes non-finite (here: a learning rate that overflows float) stops
 // at once with a non-zero exit naming the divergence; nothing after it is checkpointed, so
 // latest.ckpt is still the last good one and eval loads it.

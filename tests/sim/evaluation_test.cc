@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 #include <sstream>
 
@@ -108,6 +110,31 @@ TEST(Evaluation, MarkdownAndCsvContainTheRows) {
   EXPECT_EQ(csv[1].rfind("CEMRRL,5,4,50,34.9961,25,", 0), 0u) << csv[1];
   EXPECT_EQ(csv[2].rfind("\"MR, SAC\",7,1,0,", 0), 0u) << csv[2];
   EXPECT_NE(csv[2].find(",nan,nan,nan,nan"), std::string::npos) << csv[2];
+}
+
+// Three seeds of one method: each figure is the mean of the seeds' figures, its CI the t
+// half-width across them (2 dof: 4.303); a seed without successes is left out of nav time.
+TEST(Evaluation, AcrossSeedsMeansTheSeedsWithATCi) {
+  EvalRow a, b, c;
+  a.humans = b.humans = c.humans = 5;
+  a.episodes = b.episodes = c.episodes = 10;
+  a.success = 0.5, b.success = 0.7, c.success = 0.9;
+  a.successes = 5, b.successes = 7, c.successes = 9;
+  a.nav_time = 10, b.nav_time = 12, c.nav_time = std::numeric_limits<double>::quiet_NaN();
+  const EvalRow r = AcrossSeeds("MR-SAC", {a, b, c});
+  EXPECT_EQ(r.seeds, 3);
+  EXPECT_EQ(r.episodes, 10);
+  EXPECT_EQ(r.successes, 21);
+  EXPECT_NEAR(r.success, 0.7, 1e-12);
+  EXPECT_NEAR(r.success_ci, 4.303 * 0.2 / std::sqrt(3.0), 1e-9);  // sd 0.2 across seeds
+  EXPECT_NEAR(r.nav_time, 11.0, 1e-12);
+  EXPECT_NEAR(r.nav_time_ci, 12.706 * std::sqrt(2.0) / std::sqrt(2.0), 1e-9);
+  const std::vector<std::string> md = Lines(MarkdownTable({r}));
+  EXPECT_EQ(md[2].rfind("| MR-SAC, 3 seeds | 5 | 10 | 70.0 ± 49.7 |", 0), 0u) << md[2];
+  EXPECT_NE(Lines(CsvTable({r}))[1].find(",3"), std::string::npos);
+  EvalRow other = a;
+  other.humans = 7;
+  EXPECT_DEATH(AcrossSeeds("MR-SAC", {a, other}), "mixes");
 }
 
 TEST(Evaluation, SeedSchemeIsDisjointFromTrainingAndDistinct) {

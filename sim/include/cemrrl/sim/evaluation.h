@@ -39,17 +39,28 @@ struct EvalRow {
   // m: mean over all steps of the successful episodes (episodes weighted by their step
   // counts) of the followers' mean formation error; CI by the ratio-estimator variance.
   double afe = 0.0, afe_ci = 0.0;
+  // 0: one policy, CIs over its episodes. n >= 2: the mean over n independently trained
+  // policies (seeds), every CI a Student-t half-width across them (AcrossSeeds).
+  int seeds = 0;
 };
 
 // Builds the row. Every episode must have finished (outcome != kRunning).
 EvalRow Summarize(const std::string& method, int humans,
                   const std::vector<EpisodeMetrics>& episodes);
 
+// The row of several seeds of one method on one scenario: every figure is the mean of the
+// per-seed figures (nav time and AFE over the seeds that had a success), its CI the t
+// half-width across seeds (n - 1 degrees of freedom), episodes the per-seed count.
+// CHECKs >= 2 rows of the same pedestrian count.
+EvalRow AcrossSeeds(const std::string& method, const std::vector<EvalRow>& per_seed);
+
 // Paper-style Markdown table: method | peds | episodes | success % | collision % |
-// timeout % | navigation time s | AFE m, each "value ± CI"; NaN prints as "–".
+// timeout % | navigation time s | AFE m, each "value ± CI"; NaN prints as "–". A row over
+// seeds says so after its method ("MR-SAC, 3 seeds").
 std::string MarkdownTable(const std::vector<EvalRow>& rows);
 
-// CSV with a header line; rates in percent, one *_ci95 column after each value.
+// CSV with a header line; rates in percent, one *_ci95 column after each value; a last
+// column `seeds` (0 for a single policy).
 std::string CsvTable(const std::vector<EvalRow>& rows);
 
 // Plays `episodes` episodes of `model` (episode k seeded seed + k, see above) with
