@@ -4,6 +4,8 @@
 #include <map>
 #include <utility>
 
+#include <spdlog/spdlog.h>
+
 #include "cemrrl/sim/scenario.h"
 #include "cli_util.h"
 
@@ -23,7 +25,8 @@ Result<std::vector<sim::WorldModel>> BuildEvalModels(const EvalSpec& spec) {
 
 Result<std::vector<sim::EvalRow>> PlayMethods(const EvalSpec& spec,
                                               const std::vector<sim::WorldModel>& models,
-                                              std::vector<EvalMethod>& methods, bool progress) {
+                                              std::vector<EvalMethod>& methods, bool progress,
+                                              bool skip_unplayable) {
   std::vector<sim::EvalRow> rows;
   const int total = spec.episodes * static_cast<int>(spec.humans.size() * methods.size());
   int done_before = 0;
@@ -31,7 +34,14 @@ Result<std::vector<sim::EvalRow>> PlayMethods(const EvalSpec& spec,
   for (EvalMethod& method : methods) {
     for (size_t i = 0; i < spec.humans.size(); ++i) {
       const int h = spec.humans[i];
-      CEMRRL_ASSIGN_OR_RETURN(EvalPolicy policy, method.make(models[i]));
+      Result<EvalPolicy> made = method.make(models[i]);
+      if (!made.ok() && skip_unplayable) {
+        spdlog::warn("{} with {} pedestrians skipped: {}", method.name, h, made.status().message());
+        done_before += spec.episodes;
+        continue;
+      }
+      CEMRRL_RETURN_IF_ERROR(made.status());
+      const EvalPolicy& policy = *made;
       const uint64_t seed = spec.seed + static_cast<uint64_t>(h) * sim::kEvalSeedsPerScenario;
       auto report = [&](int done, int) {
         const int all = done_before + done;
@@ -66,6 +76,13 @@ std::vector<sim::EvalRow> MeanOverSeeds(const std::vector<sim::EvalRow>& rows) {
     out.push_back(g.size() >= 2 ? sim::AcrossSeeds(key.first, g) : g.front());
   }
   return out;
+}
+
+std::string ScenarioName(const std::string& spec) {
+  const size_t open = spec.find('(');
+  std::string name = spec.substr(0, open);
+  while (!name.empty() && name.back() == ' ') name.pop_back();
+  return name;
 }
 
 std::string EvalLegend(bool over_seeds) {

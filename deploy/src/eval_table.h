@@ -26,14 +26,21 @@ struct EvalSpec {
 Result<std::vector<sim::WorldModel>> BuildEvalModels(const EvalSpec& spec);
 
 // Plays every (method, pedestrian count) pair: rows method by method, in the order given,
-// with a progress line when `progress` is set.
+// with a progress line when `progress` is set. A method that cannot play a scenario (an
+// attention policy with a fixed row count) fails the call, or with skip_unplayable is left
+// out of that scenario with a warning.
 Result<std::vector<sim::EvalRow>> PlayMethods(const EvalSpec& spec,
                                               const std::vector<sim::WorldModel>& models,
-                                              std::vector<EvalMethod>& methods, bool progress);
+                                              std::vector<EvalMethod>& methods, bool progress,
+                                              bool skip_unplayable = false);
 
 // Rows of the same method and pedestrian count (several seeds of one method) become one
 // row over seeds (sim::AcrossSeeds); the others stay as they are, in first-seen order.
 std::vector<sim::EvalRow> MeanOverSeeds(const std::vector<sim::EvalRow>& rows);
+
+// The scenario's registered name without its parameters: "open_field" of
+// "open_field(profile=paper,reward_success=25)".
+std::string ScenarioName(const std::string& spec);
 
 // One line under a table: what the columns mean.
 std::string EvalLegend(bool over_seeds);

@@ -15,6 +15,7 @@
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
 #include "cli_util.h"
+#include "eval_table.h"
 #include "launcher_eval.h"
 #include "launcher_monitor.h"
 #include "launcher_plan.h"
@@ -374,7 +375,7 @@ int FinalEvaluation(const RunState& s) {
     Event("evaluation skipped: " + rows.status().message());
     return 0;
   }
-  const std::string table = sim::MarkdownTable(*rows);
+  const std::string table = sim::MarkdownTable(*rows) + "\n" + EvalLegend(false);
   std::fprintf(stdout, "\nEvaluation (%s, %d episodes per pedestrian count):\n\n%s",
                source.c_str(), s.plan.eval_episodes, table.c_str());
   std::fflush(stdout);

@@ -1,5 +1,6 @@
 #include "launcher_eval.h"
 
+#include <algorithm>
 #include <array>
 #include <filesystem>
 #include <memory>
@@ -11,6 +12,7 @@
 #include "cemrrl/nn/policy.h"
 #include "cemrrl/sim/scenario.h"
 #include "eval_methods.h"
+#include "eval_table.h"
 
 namespace cemrrl::deploy {
 namespace fs = std::filesystem;
@@ -101,27 +103,35 @@ Result<EvalMethod> ChooseMethod(const proto::RunConfig& config, const std::strin
 Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
     const proto::RunConfig& config, const std::string& checkpoint_dir,
     const std::optional<idl::PolicyWeightsMsg>& weights, int episodes, std::string* source) {
-  CEMRRL_ASSIGN_OR_RETURN(EvalMethod method, ChooseMethod(config, checkpoint_dir, weights, source));
-  const std::string profile = config.profile() == proto::RunConfig::REFERENCE ? "reference" : "paper";
-  const int k_nearest = config.networks().nearest_pedestrians();
-  std::vector<sim::EvalRow> rows;
-  for (int h : config.eval().humans()) {
-    const std::string spec =
-        "circle_crossing(humans=" + std::to_string(h) + ",profile=" + profile + ")";
-    CEMRRL_ASSIGN_OR_RETURN(sim::WorldModel model, sim::MakeScenario(spec));
-    model.k_nearest = k_nearest;
-    Result<EvalPolicy> policy = method.make(model);
-    if (!policy.ok()) {
-      spdlog::warn("evaluation with {} pedestrians skipped: {}", h, policy.status().message());
-      continue;
-    }
-    const uint64_t seed = config.eval().seed_offset() +
-                          static_cast<uint64_t>(h) * sim::kEvalSeedsPerScenario;
-    const std::vector<sim::EpisodeMetrics> metrics =
-        sim::RunEpisodes(model, episodes, seed, *policy);
-    rows.push_back(sim::Summarize(method.name, h, metrics));
+  CEMRRL_ASSIGN_OR_RETURN(EvalMethod trained, ChooseMethod(config, checkpoint_dir, weights, source));
+  EvalSpec spec;
+  spec.scenario = ScenarioName(config.scenario());
+  if (config.eval().humans_size() > 0) {
+    spec.humans.assign(config.eval().humans().begin(), config.eval().humans().end());
   }
+  spec.episodes = episodes;
+  spec.profile = config.profile() == proto::RunConfig::REFERENCE ? "reference" : "paper";
+  spec.seed = config.eval().seed_offset();
+  CEMRRL_ASSIGN_OR_RETURN(std::vector<sim::WorldModel> models, BuildEvalModels(spec));
+  for (sim::WorldModel& m : models) m.k_nearest = config.networks().nearest_pedestrians();
+  // Next to the trained policy, on the same test episodes: the scripted baseline, and the
+  // shipped pretrained policy that a full training run gives, so a short run can be read.
+  std::vector<EvalMethod> methods{std::move(trained), BaselineMethod()};
+  if (const std::string& shipped = config.eval().pretrained_policy(); !shipped.empty()) {
+    Result<EvalMethod> m = PolicyFileMethod(shipped);
+    if (m.ok()) {
+      m->name = "pretrained " + m->name;
+      methods.push_back(std::move(*m));
+    } else {
+      spdlog::warn("eval.pretrained_policy not evaluated: {}", m.status().message());
+    }
+  }
+  CEMRRL_ASSIGN_OR_RETURN(std::vector<sim::EvalRow> rows,
+                          PlayMethods(spec, models, methods, false, /*skip_unplayable=*/true));
   if (rows.empty()) return Unavailable("no pedestrian count of config.eval could be evaluated");
+  std::stable_sort(rows.begin(), rows.end(), [](const sim::EvalRow& a, const sim::EvalRow& b) {
+    return a.humans < b.humans;
+  });
   return rows;
 }
 

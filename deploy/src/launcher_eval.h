@@ -18,8 +18,11 @@ namespace cemrrl::deploy {
 std::string NewestFileIn(const std::string& dir);
 
 // Plays config.eval (humans list, seeds seed_offset + h·10⁶ + k) with `episodes` per
-// pedestrian count. *source says what was evaluated. kUnavailable when neither a loadable
-// checkpoint nor weights exist; pedestrian counts an attention policy cannot see are skipped.
+// pedestrian count, on the training scenario's name (open_field, circle_crossing, ...) with
+// its default parameters. Rows, grouped by pedestrian count: the trained policy, the ORCA
+// baseline and, when eval.pretrained_policy is set, that shipped policy. *source says what
+// was evaluated. kUnavailable when neither a loadable checkpoint nor weights exist;
+// pedestrian counts an attention policy cannot see are skipped.
 Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
     const proto::RunConfig& config, const std::string& checkpoint_dir,
     const std::optional<idl::PolicyWeightsMsg>& weights, int episodes, std::string* source);
