@@ -9,7 +9,7 @@ PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  cyclonedds-dev cyclonedds-tools
+  cyclonedds-dev cyclonedds-tools libssl-dev openssl
   iproute2 procps
 )
 

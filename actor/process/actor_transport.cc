@@ -22,7 +22,7 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
   layout.param_counts.assign(nn::kRobots, params);
 
   CEMRRL_ASSIGN_OR_RETURN(idl::Participant p,
-                          idl::Participant::Create({o.domain_id, o.dds_config}));
+                          idl::Participant::Create({o.domain_id, o.dds_config, o.security}));
   CEMRRL_ASSIGN_OR_RETURN(auto tt, idl::Topic<idl::TransitionMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::EpisodeStatsMsg>::Create(p));
@@ -43,33 +43,64 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
                         {},            {},            -1,
                         -1,            0,             {},
                         0,             {},            {},
-                        -1,            -1,            {}};
+                        -1,            -1,            {},
+                        {},            {},            {},
+                        {}};
+}
+
+bool ActorTransport::FollowedAlive() const {
+  return followed.has_value() &&
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - followed_seen).count() <
+             kLearnerDeadAfterS;
 }
 
 Result<bool> ActorTransport::PollWeights(std::chrono::milliseconds timeout, int64_t have,
                                          nn::PolicyWeights* out) {
-  CEMRRL_ASSIGN_OR_RETURN(size_t n, weights.Take(&weights_batch, 8, timeout));
-  if (n == 0) return false;
+  const bool held_due = held.has_value() && !FollowedAlive();
+  CEMRRL_ASSIGN_OR_RETURN(size_t n, weights.Take(&weights_batch, 8,
+                                                 held_due ? std::chrono::milliseconds(0) : timeout));
+  if (n == 0 && !held_due) return false;
   validator.DropInvalid(&weights_batch);
   const idl::PolicyWeightsMsg* best = nullptr;
   const bool first = weights_seen < 0;
   bool restarted = false;
+  // The followed instance is gone: its successor's newest weights, as if they came now.
+  if (held_due) {
+    weights_batch.insert(weights_batch.begin(), std::move(*held));
+    held.reset();
+  }
   for (const idl::PolicyWeightsMsg& m : weights_batch) {
     const int64_t v = static_cast<int64_t>(m.version);
-    if (v < weights_seen) {  // a new learner instance: its samples follow the old ones
-      restarted = true;
+    if (followed && m.instance != *followed) {
+      if (FollowedAlive()) {
+        if (warned_instances.insert(m.instance).second) {
+          spdlog::warn("policy weights v{} from learner instance {:016x} ignored: the learner "
+                       "instance {:016x} this actor follows is alive (a second learner with "
+                       "run id '{}'?)",
+                       m.version, m.instance, *followed, m.run_id);
+        }
+        held = m;
+        continue;
+      }
+      restarted = true;  // the followed instance is gone: this one speaks for the learner
+      followed = m.instance;
+      best = &m;
+    } else if (v < weights_seen && m.instance == 0) {
+      restarted = true;  // no instance ids: a lower version can only be a new learner
       best = &m;
     } else if (v > (best ? static_cast<int64_t>(best->version) : have)) {
       best = &m;
     }
+    if (!followed) followed = m.instance;
+    if (m.instance == *followed) followed_seen = std::chrono::steady_clock::now();
     weights_seen = v;
   }
   if (best == nullptr) return false;
   *out = idl::FromWeightsMsg(*best);
   if (first || restarted) version_base = out->version;  // > 0: a resumed learner
   if (restarted) {
-    spdlog::info("policy weights v{} below v{} seen before: a new learner instance; taking them",
-                 out->version, have);
+    spdlog::info("policy weights v{} (v{} before) from a new learner instance {:016x}; taking them",
+                 out->version, have, best->instance);
     learner_version = out->version;  // the old instance's versions no longer bound the lag
   }
   learner_version = std::max(learner_version, out->version);
@@ -89,7 +120,12 @@ void ActorTransport::PollStatus() {
     if (s.role == "learner-intrinsic" || s.role == "learner-ac") {
       learner_dropped[s.role + "/" + s.process_id] = static_cast<int64_t>(s.dropped_episodes);
     }
+    if (s.role == "learner-ac" && followed && s.instance == *followed) {
+      followed_seen = std::chrono::steady_clock::now();
+    }
     if (s.role != "learner-ac" || retired_pids.count(s.pid) != 0) continue;
+    // A second live learner's counters must not replace those of the one we follow.
+    if (followed && s.instance != *followed && FollowedAlive()) continue;
     if (s.pid != learner_pid && learner_pid != 0) {
       // A new instance (restarted, with or without --resume) speaks for the learner now.
       retired_pids.insert(learner_pid);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -23,10 +24,13 @@ struct ActorTransport {
                                        int joint_dim, uint64_t fingerprint, size_t params);
 
   // Takes every pending weights message (waiting up to `timeout` for the first); returns
-  // the newest valid one in *out (version > *have) and true, else false. A version below
-  // the last one seen on the topic comes from a new learner instance (one actor-critic
-  // writer per run, versions increase per instance): a learner restarted without --resume
-  // counts from 0 again, so it is taken too and the lag bound restarts from it.
+  // the newest valid one in *out (version > *have) and true, else false. The actor follows
+  // one learner instance (PolicyWeightsMsg::instance) at a time: weights of another instance
+  // are held back while the followed one is alive (its Status or weights seen within
+  // kLearnerDeadAfterS) and taken once it is gone, whatever their version: a learner
+  // restarted without --resume counts from 0 again, and the lag bound restarts from it.
+  // Weights without an instance (0) keep the older rule: a version below the last one seen
+  // means a new learner.
   Result<bool> PollWeights(std::chrono::milliseconds timeout, int64_t have,
                            nn::PolicyWeights* out);
   // Reads cemrrl/status: the actor-critic learner's newest version and ingested episodes,
@@ -68,6 +72,14 @@ struct ActorTransport {
   int64_t weights_seen = -1;           // newest version received on the weights topic
   int64_t version_base = -1;           // first version taken from this learner instance
   std::set<uint32_t> retired_pids;     // earlier learner-ac instances: late statuses ignored
+  // The learner instance whose weights we take, when it was last heard of, and the newest
+  // weights of another instance held back while it lives.
+  static constexpr double kLearnerDeadAfterS = 3.0;  // 3 missed 1 Hz statuses
+  std::optional<uint64_t> followed;
+  std::chrono::steady_clock::time_point followed_seen{};
+  std::optional<idl::PolicyWeightsMsg> held;
+  std::set<uint64_t> warned_instances;
+  bool FollowedAlive() const;
 };
 
 }  // namespace cemrrl::actor

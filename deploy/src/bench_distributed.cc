@@ -8,6 +8,8 @@
 //   e2e      training episodes/s and env steps/s (= intrinsic updates/s): distributed
 //            faithful run (launcher) vs `train --inproc`, in pairs, with medians and ratios
 //            and optionally CPU seconds per process and thread (/proc sampling).
+// --security off,sign,encrypt runs the chosen suites once per DDS Security mode (a
+// throwaway security folder) and ends with the cost of each mode relative to "off".
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -28,6 +30,7 @@
 #include "cemrrl/idl/config.h"
 #include "cemrrl/idl/endpoints.h"
 #include "cemrrl/idl/participant.h"
+#include "cemrrl/idl/security.h"
 #include "cemrrl/idl/validate.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
@@ -54,7 +57,20 @@ struct DistBenchOptions {
   bool threads = false;      // e2e: print CPU by thread
   bool keep = false;         // e2e: keep the run directories (process logs)
   int domain = 90;
+  std::string security = "off";  // comma list of off | sign | encrypt
+  // Set per mode by the driver; results read back by it.
+  std::string sec_dir;
+  bool encrypt = false;
+  double push_median_ms = 0, push_write_ms = 0;
+  std::map<int, double> scaling_sps;
 };
+
+// What a child process of the benchmark needs for the current security mode.
+std::vector<std::string> SecurityArgs(const DistBenchOptions& o) {
+  if (o.sec_dir.empty()) return {};
+  return {"--security", o.sec_dir, "--set",
+          std::string("distributed.security.encrypt=") + (o.encrypt ? "true" : "false")};
+}
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
@@ -89,11 +105,16 @@ std::vector<ChildProcess> SpawnActors(const DistBenchOptions& o, const std::stri
   std::vector<ChildProcess> actors;
   for (int a = 0; a < o.actors; ++a) {
     Result<ChildProcess> p = ChildProcess::Spawn(
-        {"/proc/self/exe", "actor", "--config", fs::absolute(o.config).string(), "--actor-id",
-         std::to_string(a), "--run-id", run, "--episodes", "0", "--set",
-         "distributed.num_actors=" + std::to_string(o.actors), "--set",
-         "distributed.domain_id=" + std::to_string(o.domain), "--set",
-         "distributed.weight_swap=STEP", "--set", "distributed.max_policy_lag=1000000"},
+        [&] {
+          std::vector<std::string> argv = {
+              "/proc/self/exe", "actor", "--config", fs::absolute(o.config).string(),
+              "--actor-id", std::to_string(a), "--run-id", run, "--episodes", "0", "--set",
+              "distributed.num_actors=" + std::to_string(o.actors), "--set",
+              "distributed.domain_id=" + std::to_string(o.domain), "--set",
+              "distributed.weight_swap=STEP", "--set", "distributed.max_policy_lag=1000000"};
+          for (const std::string& s : SecurityArgs(o)) argv.push_back(s);
+          return argv;
+        }(),
         {}, (dir / ("actor-" + std::to_string(a) + ".log")).string());
     if (p.ok()) actors.push_back(std::move(*p));
   }
@@ -124,8 +145,11 @@ struct PushEndpoints {
   idl::Reader<idl::TransitionMsg> rx;
 };
 
-Result<std::unique_ptr<PushEndpoints>> OpenPush(int domain, const std::string& run) {
-  CEMRRL_ASSIGN_OR_RETURN(idl::Participant p, idl::Participant::Create({static_cast<uint32_t>(domain), ""}));
+Result<std::unique_ptr<PushEndpoints>> OpenPush(const DistBenchOptions& o, const std::string& run) {
+  // The probe plays the learner: the weights writer and transition reader are its grant.
+  CEMRRL_ASSIGN_OR_RETURN(idl::Participant p,
+                          idl::Participant::Create({static_cast<uint32_t>(o.domain), "",
+                                                    {o.sec_dir, "learner", o.encrypt}}));
   CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto tt, idl::Topic<idl::TransitionMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto tx, idl::Writer<idl::PolicyWeightsMsg>::Create(p, wt, run));
@@ -134,13 +158,13 @@ Result<std::unique_ptr<PushEndpoints>> OpenPush(int domain, const std::string& r
                                                           std::move(tx), std::move(rx)});
 }
 
-int RunPush(const DistBenchOptions& o) {
+int RunPush(DistBenchOptions& o) {
   Result<proto::RunConfig> c = idl::LoadConfig(o.config);
   if (!c.ok()) return ReportError("bench distributed", c.status());
   const std::string run = "bench-push-" + std::to_string(::getpid());
   Result<idl::PolicyWeightsMsg> w = MakeWeights(*c, run);
   if (!w.ok()) return ReportError("bench distributed", w.status());
-  Result<std::unique_ptr<PushEndpoints>> ends = OpenPush(o.domain, run);
+  Result<std::unique_ptr<PushEndpoints>> ends = OpenPush(o, run);
   if (!ends.ok()) return ReportError("bench distributed", ends.status());
   idl::Writer<idl::PolicyWeightsMsg>& tx = (*ends)->tx;
   idl::Reader<idl::TransitionMsg>& rx = (*ends)->rx;
@@ -175,6 +199,8 @@ int RunPush(const DistBenchOptions& o) {
               o.actors, floats, floats * 4.0 / 1e6, latency.size(), o.pushes,
               Percentile(latency, 0.5), Percentile(latency, 0.9), Percentile(latency, 1.0),
               Percentile(write_ms, 0.5));
+  o.push_median_ms = Percentile(latency, 0.5);
+  o.push_write_ms = Percentile(write_ms, 0.5);
   fs::remove_all(dir);
   return latency.empty() ? 1 : 0;
 }
@@ -235,10 +261,14 @@ LaunchOptions BaseLaunch(const DistBenchOptions& o, const fs::path& dir, const s
   l.runs_dir = dir.string();
   l.domain_id = o.domain;
   l.eval_episodes = 0;
+  l.security = o.sec_dir;
+  if (!o.sec_dir.empty()) {
+    l.overrides.push_back(std::string("distributed.security.encrypt=") + (o.encrypt ? "true" : "false"));
+  }
   return l;
 }
 
-int RunScaling(const DistBenchOptions& o) {
+int RunScaling(DistBenchOptions& o) {
   Result<std::vector<int>> counts = ParseIntList(o.actor_counts, "--actor-counts");
   if (!counts.ok()) return ReportError("bench distributed", counts.status());
   const fs::path dir = BenchDir("scaling");
@@ -251,12 +281,14 @@ int RunScaling(const DistBenchOptions& o) {
     l.num_actors = k;
     l.episodes = 10000000;
     l.max_seconds = o.seconds;
-    l.overrides = {"distributed.mode=THROUGHPUT", "distributed.max_policy_lag=1000000"};
+    l.overrides.push_back("distributed.mode=THROUGHPUT");
+    l.overrides.push_back("distributed.max_policy_lag=1000000");
     if (RunDistributedTrain(l) != 0) return 1;
     const auto s = Summary(dir / run);
     const double updates = SumStatus(s, "learner-intrinsic", ".updates");
     const double env_steps = s.count("env_steps") ? std::stod(s.at("env_steps")) : 0;
-    std::printf("| %d | %.0f | %s | %.3f |\n", k, CollectedStepsPerSecond(dir / run),
+    o.scaling_sps[k] = CollectedStepsPerSecond(dir / run);
+    std::printf("| %d | %.0f | %s | %.3f |\n", k, o.scaling_sps[k],
                 s.count("episodes") ? s.at("episodes").c_str() : "?",
                 env_steps > 0 ? updates / env_steps : 0.0);
     std::fflush(stdout);
@@ -392,13 +424,65 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_flag("--threads", o->threads, "e2e: print CPU seconds by process and thread");
   sub->add_flag("--keep", o->keep, "e2e: keep the run directories and process logs");
   sub->add_option("--domain", o->domain, "DDS domain id")->capture_default_str();
+  sub->add_option("--security", o->security,
+                  "DDS Security modes to run, comma separated: off, sign, encrypt (a "
+                  "throwaway security folder; ratios to off at the end)")
+      ->capture_default_str();
   return [o] {
-    std::printf("<!-- cemrrl bench distributed --what %s --config %s; %s -->\n", o->what.c_str(),
-                o->config.c_str(), MachineDescription().c_str());
+    std::printf("<!-- cemrrl bench distributed --what %s --config %s --security %s; %s -->\n",
+                o->what.c_str(), o->config.c_str(), o->security.c_str(),
+                MachineDescription().c_str());
+    std::vector<std::string> modes;
+    std::stringstream ss(o->security);
+    for (std::string m; std::getline(ss, m, ',');) {
+      if (m != "off" && m != "sign" && m != "encrypt") {
+        return ReportError("bench distributed", InvalidArgument("--security '" + m +
+                                                                "': expected off, sign or encrypt"));
+      }
+      modes.push_back(m);
+    }
+    const fs::path sec = BenchDir("security");
+    if (Status st = idl::CreateSecurityDir({(sec / "ca").string()}); !st.ok()) {
+      return ReportError("bench distributed", st);
+    }
+    struct Row {
+      std::string mode;
+      double push_ms, write_ms;
+      std::map<int, double> sps;
+    };
+    std::vector<Row> rows;
     int rc = 0;
-    if (o->what == "push" || o->what == "all") rc |= RunPush(*o);
-    if (o->what == "scaling" || o->what == "all") rc |= RunScaling(*o);
-    if (o->what == "e2e" || o->what == "all") rc |= RunE2e(*o);
+    for (const std::string& m : modes) {
+      o->sec_dir = m == "off" ? "" : (sec / "ca").string();
+      o->encrypt = m == "encrypt";
+      o->push_median_ms = o->push_write_ms = 0;
+      o->scaling_sps.clear();
+      if (modes.size() > 1) std::printf("\n## DDS Security: %s\n", m.c_str());
+      if (o->what == "push" || o->what == "all") rc |= RunPush(*o);
+      if (o->what == "scaling" || o->what == "all") rc |= RunScaling(*o);
+      if (o->what == "e2e" || o->what == "all") rc |= RunE2e(*o);
+      rows.push_back({m, o->push_median_ms, o->push_write_ms, o->scaling_sps});
+    }
+    if (rows.size() > 1 && rows.front().mode == "off") {
+      const Row& base = rows.front();
+      std::printf("\n### DDS Security cost (ratio to off, same session)\n\n"
+                  "| mode | push median ms | ratio | writer blocked ms | ratio |");
+      for (const auto& [k, v] : base.sps) std::printf(" steps/s %d actors | ratio |", k);
+      std::printf("\n|---|---|---|---|---|");
+      for (size_t i = 0; i < base.sps.size(); ++i) std::printf("---|---|");
+      std::printf("\n");
+      auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
+      for (const Row& r : rows) {
+        std::printf("| %s | %.2f | %.2fx | %.2f | %.2fx |", r.mode.c_str(), r.push_ms,
+                    ratio(r.push_ms, base.push_ms), r.write_ms, ratio(r.write_ms, base.write_ms));
+        for (const auto& [k, v] : base.sps) {
+          const double x = r.sps.count(k) ? r.sps.at(k) : 0;
+          std::printf(" %.0f | %.2fx |", x, ratio(x, v));
+        }
+        std::printf("\n");
+      }
+    }
+    fs::remove_all(sec);
     return rc;
   };
 }

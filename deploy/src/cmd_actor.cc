@@ -54,6 +54,7 @@ Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
   CEMRRL_ASSIGN_OR_RETURN(o.run_id, RunIdOf(f.proc, c));
   o.domain_id = static_cast<uint32_t>(d.domain_id());
   o.dds_config = DdsConfigOf(c);
+  o.security = SecurityOf(c, "actor");
   o.episodes = f.proc.episodes.value_or(EpisodeShare(c, f.actor_id));
   o.max_policy_lag = d.max_policy_lag();
   o.throughput = d.mode() == proto::DistributedConfig::THROUGHPUT;
@@ -84,6 +85,9 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "Episodes to play (default: this actor's share of train.episodes; 0 = until "
                   "stopped)");
   sub->add_flag("--lockstep", f->proc.lockstep, "Same as --set distributed.lockstep=true");
+  sub->add_option("--security", f->proc.security,
+                  "DDS Security folder (cemrrl security init); same as --set "
+                  "distributed.security.dir=DIR");
   return [f] { return Run(*f); };
 }
 

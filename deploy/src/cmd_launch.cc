@@ -28,6 +28,9 @@ void AddLaunchFlags(CLI::App* sub, LaunchOptions* o, bool with_config_and_set) {
   sub->add_option("--dds-config", o->dds_config,
                   "Cyclone XML for every process (default: $CEMRRL_DDS_CONFIG, else "
                   "distributed.cyclone_config, else the built-in loopback XML)");
+  sub->add_option("--security", o->security,
+                  "DDS Security folder for every process (cemrrl security init), or 'auto' "
+                  "for a throwaway one in the run folder (default distributed.security.dir)");
   sub->add_option("--domain", o->domain_id, "DDS domain id (default distributed.domain_id)");
   sub->add_option("--actors", o->num_actors,
                   "Actor processes to start (default distributed.num_actors; 0 = none)");

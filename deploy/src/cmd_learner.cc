@@ -71,6 +71,9 @@ Result<learner::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
   CEMRRL_ASSIGN_OR_RETURN(o.run_id, RunIdOf(f.proc, c));
   o.domain_id = static_cast<uint32_t>(d.domain_id());
   o.dds_config = DdsConfigOf(c);
+  o.security = SecurityOf(c, "learner");
+  // Discovery of a live run: ~0.1 s on loopback, longer behind the security handshake.
+  o.guard_quiet = std::chrono::milliseconds(o.security.enabled() ? 1500 : 500);
   o.throughput = d.mode() == proto::DistributedConfig::THROUGHPUT;
   o.transition_depth = d.transition_queue_depth();
   o.trajectory_depth = d.trajectory_queue_depth();
@@ -134,6 +137,9 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "Stop after ingesting this many episodes (default: train.episodes; 0 = until "
                   "stopped)");
   sub->add_flag("--lockstep", f->proc.lockstep, "Same as --set distributed.lockstep=true");
+  sub->add_option("--security", f->proc.security,
+                  "DDS Security folder (cemrrl security init); same as --set "
+                  "distributed.security.dir=DIR");
   sub->add_option("--resume", f->resume,
                   "Restore this role's part from a checkpoint file, or the newest fitting one "
                   "in a folder (checkpoints/ or a run folder)");

@@ -394,8 +394,19 @@ int RunDistributedTrain(const LaunchOptions& options) {
   s.max_restarts = options.max_restarts;
   s.max_seconds = options.max_seconds;
   if (Status st = PrepareRunDir(s.plan); !st.ok()) return ReportError(s.command, st);
-  Result<std::unique_ptr<RunMonitor>> monitor = RunMonitor::Create(
-      {s.plan.run_id, s.plan.domain_id, s.plan.dds_config, s.plan.run_dir, MonitorLayout(s.plan)});
+  MonitorOptions mo{s.plan.run_id, s.plan.domain_id, s.plan.dds_config, s.plan.run_dir,
+                    MonitorLayout(s.plan)};
+  mo.security = {s.plan.security_dir, "monitor", s.plan.config.distributed().security().encrypt()};
+  mo.conflicts = [&s](const idl::StatusMsg& st) {
+    if (!s.plan.learners.empty() && st.role.rfind("learner", 0) == 0) return true;
+    for (const ChildSpec& a : s.plan.actors) {
+      if (st.role == "actor" && st.process_id == a.name) return true;
+    }
+    return false;
+  };
+  // Discovery of a live run: ~0.1 s on loopback, longer behind the security handshake.
+  mo.guard_quiet = std::chrono::milliseconds(mo.security.enabled() ? 1500 : 500);
+  Result<std::unique_ptr<RunMonitor>> monitor = RunMonitor::Create(mo);
   if (!monitor.ok()) return ReportError(s.command, monitor.status());
   s.monitor = std::move(*monitor);
   Event("run " + s.plan.run_id + ": " + std::to_string(s.plan.learners.size()) + " learner and " +

@@ -23,6 +23,9 @@ struct LaunchOptions {
   std::string run_id;                  // "" = <config.run_id>-<UTC yyyymmdd-hhmmss>
   std::string runs_dir = "runs";       // the run's files go to <runs_dir>/<run_id>/
   std::string dds_config;              // "" = config.distributed.cyclone_config
+  // DDS Security folder for every process ("" = config.distributed.security.dir); "auto" =
+  // a throwaway one made in <run_dir>/security (kept and reused by a relaunch of the run).
+  std::string security;
   // Counts and ids left unset take the config's value; a negative one given is refused
   // (MakeLaunchPlan), never silently replaced by the config's.
   std::optional<int> domain_id;        // unset = config.distributed.domain_id

@@ -7,6 +7,7 @@
 
 #include "cemrrl/idl/endpoints.h"
 #include "cemrrl/idl/participant.h"
+#include "cemrrl/idl/run_guard.h"
 #include "cemrrl/idl/topic.h"
 
 namespace cemrrl::deploy {
@@ -64,7 +65,18 @@ RunMonitor::~RunMonitor() = default;
 
 Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) {
   CEMRRL_ASSIGN_OR_RETURN(idl::Participant p,
-                          idl::Participant::Create({o.domain_id, o.dds_config}));
+                          idl::Participant::Create({o.domain_id, o.dds_config, o.security}));
+  if (o.conflicts) {
+    CEMRRL_ASSIGN_OR_RETURN(std::optional<idl::StatusMsg> other,
+                            idl::FindLiveConflict(p, o.run_id, o.conflicts, o.guard_window,
+                                                  o.guard_quiet));
+    if (other) {
+      return FailedPrecondition("run '" + o.run_id + "' on DDS domain " +
+                                std::to_string(o.domain_id) + " already has a live " +
+                                other->process_id + " (pid " + std::to_string(other->pid) +
+                                "): refusing to start a second launcher with the same run id");
+    }
+  }
   CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::EpisodeStatsMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto stt, idl::Topic<idl::StatusMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -17,6 +18,7 @@
 
 #include "cemrrl/base/result.h"
 #include "cemrrl/idl/messages.h"
+#include "cemrrl/idl/security.h"
 #include "cemrrl/idl/validate.h"
 
 namespace cemrrl::deploy {
@@ -27,6 +29,12 @@ struct MonitorOptions {
   std::string dds_config;  // as idl::ParticipantOptions::config
   std::string run_dir;     // metrics.csv and status.csv go here
   idl::ExpectedLayout layout;  // run id, accepted architectures, parameter counts
+  idl::SecurityOptions security;  // identity "monitor" (read-only grant)
+  // Before the CSV files are opened: a live process of the run that this launch clashes
+  // with (idl/run_guard.h) makes Create fail with kFailedPrecondition. Empty: no check.
+  std::function<bool(const idl::StatusMsg&)> conflicts;
+  std::chrono::milliseconds guard_window{2500};
+  std::chrono::milliseconds guard_quiet{1000};
 };
 
 struct MonitorTotals {

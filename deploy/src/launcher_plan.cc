@@ -12,6 +12,7 @@
 #include "cemrrl/idl/config.h"
 #include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/idl/participant.h"
+#include "cemrrl/idl/security.h"
 #include "cli_util.h"
 
 namespace cemrrl::deploy {
@@ -110,6 +111,7 @@ std::vector<std::string> CommonArgs(const LaunchOptions& o, const LaunchPlan& p)
   // the launcher stops them (SIGTERM) after draining and they write the final checkpoint.
   sets.push_back("train.episodes=" + std::to_string(p.episodes));
   sets.push_back("train.checkpoint_dir=" + p.checkpoint_dir);
+  if (!p.security_dir.empty()) sets.push_back("distributed.security.dir=" + p.security_dir);
   for (const std::string& s : sets) {
     a.push_back("--set");
     a.push_back(s);
@@ -157,6 +159,33 @@ Status PlanResume(const LaunchOptions& o, LaunchPlan* p) {
                            "(--episodes / train.episodes) is " + std::to_string(p->episodes));
   }
   p->episodes -= p->episodes_restored;
+  return OkStatus();
+}
+
+// --security / distributed.security.dir: every identity is checked now, so a bad folder is
+// exit 2 naming the file before anything starts.
+Status PlanSecurity(const LaunchOptions& o, LaunchPlan* p) {
+  const std::string wanted = !o.security.empty() ? o.security : p->config.distributed().security().dir();
+  if (wanted == "auto") {
+    p->security_dir = p->run_dir + "/security";
+    std::error_code ec;
+    p->make_security = !fs::exists(p->security_dir + "/identity_ca.pem", ec);
+  } else if (!wanted.empty()) {
+    p->security_dir = Absolute(wanted);
+  }
+  p->config.mutable_distributed()->mutable_security()->set_dir(p->security_dir);
+  if (p->security_dir.empty()) {
+    if (idl::DdsConfigWantsSecurity("file://" + p->dds_config)) {
+      return FailedPrecondition(p->dds_config + " enables DDS Security: give --security DIR "
+                                "(made by `cemrrl security init --dir DIR`) or --security auto");
+    }
+    return OkStatus();
+  }
+  if (p->make_security) return OkStatus();
+  const bool encrypt = p->config.distributed().security().encrypt();
+  for (const char* id : idl::kSecurityIdentities) {
+    CEMRRL_RETURN_IF_ERROR(idl::SecurityProperties({p->security_dir, id, encrypt}).status());
+  }
   return OkStatus();
 }
 
@@ -238,6 +267,7 @@ Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
                           ChooseDdsConfig(o, p.config, p.run_dir, &p.write_builtin_dds));
   p.config.mutable_distributed()->set_cyclone_config(p.dds_config);
   p.child_env = {"CYCLONEDDS_URI=file://" + p.dds_config, "CEMRRL_DDS_CONFIG=" + p.dds_config};
+  CEMRRL_RETURN_IF_ERROR(PlanSecurity(o, &p));
   AddChildren(o, actors, &p);
   return p;
 }
@@ -248,6 +278,9 @@ Status PrepareRunDir(const LaunchPlan& p) {
   if (ec) return Internal("cannot create '" + p.log_dir + "': " + ec.message());
   fs::create_directories(p.checkpoint_dir, ec);
   if (ec) return Internal("cannot create '" + p.checkpoint_dir + "': " + ec.message());
+  if (p.make_security) {
+    CEMRRL_RETURN_IF_ERROR(idl::CreateSecurityDir({p.security_dir}));
+  }
   if (p.write_builtin_dds) {
     // $CEMRRL_DDS_CONFIG is unset on this path, so "" resolves to the built-in loopback XML.
     CEMRRL_RETURN_IF_ERROR(WriteTextFile(p.dds_config, idl::ResolveDdsConfig("")));

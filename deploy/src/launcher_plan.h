@@ -34,6 +34,8 @@ struct LaunchPlan {
   int64_t episodes_restored = 0;  // --resume: episodes in the actor-critic's checkpoint
   std::string resume_intrinsic, resume_ac;  // --resume: the learners' checkpoint files
   int eval_episodes = 0;
+  std::string security_dir;         // absolute; "" = DDS Security off
+  bool make_security = false;       // --security auto: PrepareRunDir makes security_dir
   std::vector<std::string> child_env;  // "CYCLONEDDS_URI=file://...", "CEMRRL_DDS_CONFIG=..."
   std::vector<ChildSpec> learners, actors;
 };

@@ -30,6 +30,7 @@ Result<proto::RunConfig> LoadProcConfig(const ProcFlags& f) {
   }
   std::vector<std::string> sets = f.sets;
   if (f.lockstep) sets.push_back("distributed.lockstep=true");
+  if (!f.security.empty()) sets.push_back("distributed.security.dir=" + f.security);
   CEMRRL_ASSIGN_OR_RETURN(proto::RunConfig c, idl::LoadConfig(f.config, sets));
   const proto::DistributedConfig& d = c.distributed();
   if (d.lockstep() && (d.num_actors() != 1 || d.envs_per_actor() != 1)) {
@@ -54,6 +55,11 @@ std::string DdsConfigOf(const proto::RunConfig& c) {
   const std::string schema_default = proto::DistributedConfig().cyclone_config();
   if (path == schema_default && !std::filesystem::exists(path)) return "";  // built-in copy
   return path;
+}
+
+idl::SecurityOptions SecurityOf(const proto::RunConfig& c, const std::string& identity) {
+  const proto::SecurityConfig& s = c.distributed().security();
+  return {s.dir(), identity, s.encrypt()};
 }
 
 }  // namespace cemrrl::deploy

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cemrrl/base/result.h"
+#include "cemrrl/idl/security.h"
 #include "cemrrl/proto/config.pb.h"
 
 namespace cemrrl::deploy {
@@ -24,6 +25,7 @@ struct ProcFlags {
   std::string run_id;  // empty = config.run_id
   bool lockstep = false;  // same as --set distributed.lockstep=true
   std::optional<int64_t> episodes;  // unset = from the config; a negative one is refused
+  std::string security;  // --security DIR: same as --set distributed.security.dir=DIR
 };
 
 // LoadConfig(config, sets [+ lockstep]); InvalidArgument also for a negative --episodes,
@@ -37,5 +39,8 @@ Result<std::string> RunIdOf(const ProcFlags& flags, const proto::RunConfig& conf
 // distributed.cyclone_config as ParticipantOptions::config: the schema's default path
 // relative to a working directory that does not have it means the built-in loopback XML.
 std::string DdsConfigOf(const proto::RunConfig& config);
+
+// distributed.security as this process's DDS Security options with `identity`.
+idl::SecurityOptions SecurityOf(const proto::RunConfig& config, const std::string& identity);
 
 }  // namespace cemrrl::deploy

@@ -29,7 +29,7 @@ AcRole::AcRole(const LearnerProcessOptions& o, const StreamRange& streams,
     : options_(o),
       learner_(o.train),
       reader_(std::move(r)),
-      publisher_(std::move(w), o.run_id),
+      publisher_(std::move(w), o.run_id, o.instance),
       reporter_(std::move(s), o, "learner-ac"),
       validator_(MakeLayout(o, streams)) {}
 

@@ -2,9 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <optional>
+#include <random>
 #include <string>
 #include <thread>
 
+#include "cemrrl/idl/run_guard.h"
 #include "roles.h"
 
 namespace cemrrl::learner {
@@ -28,12 +31,39 @@ std::string StreamsText(const StreamRange& r) {
 }
 
 // streams {0, 0}: ids unchecked (the overload without a range).
-Status RunRoles(const LearnerProcessOptions& o, const StreamRange& streams,
+uint64_t NewInstance() {
+  std::random_device rd;
+  uint64_t v = 0;
+  while (v == 0) v = (static_cast<uint64_t>(rd()) << 32) ^ rd();
+  return v;
+}
+
+// Refuses to run beside a live learner of the same run and role: the actors would get two
+// weight streams, and which one they follow would depend on timing.
+Status GuardRunId(const idl::Participant& participant, const LearnerProcessOptions& o,
+                  bool run_intrinsic, bool run_ac) {
+  auto clash = [&](const idl::StatusMsg& s) {
+    return (run_intrinsic && s.role == "learner-intrinsic") || (run_ac && s.role == "learner-ac");
+  };
+  CEMRRL_ASSIGN_OR_RETURN(std::optional<idl::StatusMsg> other,
+                          idl::FindLiveConflict(participant, o.run_id, clash, o.guard_window,
+                                                o.guard_quiet));
+  if (!other) return OkStatus();
+  return FailedPrecondition(fmt::format(
+      "run '{}' on DDS domain {} already has a live {} (pid {}): refusing to start a second "
+      "one with the same run id",
+      o.run_id, o.domain_id, other->role, other->pid));
+}
+
+Status RunRoles(const LearnerProcessOptions& options, const StreamRange& streams,
                 const std::atomic<bool>& stop) {
+  LearnerProcessOptions o = options;  // outlives the roles, which keep a reference
+  if (o.instance == 0) o.instance = NewInstance();
   CEMRRL_ASSIGN_OR_RETURN(idl::Participant participant,
-                          idl::Participant::Create({o.domain_id, o.dds_config}));
+                          idl::Participant::Create({o.domain_id, o.dds_config, o.security}));
   const bool run_intrinsic = o.role != LearnerRole::kActorCritic;
   const bool run_ac = o.role != LearnerRole::kIntrinsic;
+  CEMRRL_RETURN_IF_ERROR(GuardRunId(participant, o, run_intrinsic, run_ac));
   std::unique_ptr<IntrinsicRole> intrinsic;
   std::unique_ptr<AcRole> ac;
   if (run_intrinsic) {

@@ -66,6 +66,7 @@ void RoleReporter::Tick(const idl::StatusMsg& c, const std::function<std::string
     s.process_id = role_;
     s.role = role_;
     s.pid = static_cast<uint32_t>(getpid());
+    s.instance = options_.instance;
     s.steps_per_s = steps_rate_;
     s.updates_per_s = updates_rate_;
     (void)writer_.Write(s);  // best effort, keep-last 1

@@ -60,7 +60,8 @@ class RoleReporter {
 // unpublished one (counted as superseded).
 class WeightsPublisher {
  public:
-  WeightsPublisher(idl::Writer<idl::PolicyWeightsMsg> writer, std::string run_id);
+  WeightsPublisher(idl::Writer<idl::PolicyWeightsMsg> writer, std::string run_id,
+                   uint64_t instance);
   ~WeightsPublisher();  // Stop()
   void Offer(nn::PolicyWeights weights);
   // Publishes what is pending, then joins the thread.
@@ -72,6 +73,7 @@ class WeightsPublisher {
   void Loop();
   idl::Writer<idl::PolicyWeightsMsg> writer_;
   std::string run_id_;
+  uint64_t instance_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::optional<nn::PolicyWeights> pending_;

@@ -6,8 +6,12 @@
 
 namespace cemrrl::learner {
 
-WeightsPublisher::WeightsPublisher(idl::Writer<idl::PolicyWeightsMsg> writer, std::string run_id)
-    : writer_(std::move(writer)), run_id_(std::move(run_id)), thread_([this] { Loop(); }) {}
+WeightsPublisher::WeightsPublisher(idl::Writer<idl::PolicyWeightsMsg> writer, std::string run_id,
+                                   uint64_t instance)
+    : writer_(std::move(writer)),
+      run_id_(std::move(run_id)),
+      instance_(instance),
+      thread_([this] { Loop(); }) {}
 
 WeightsPublisher::~WeightsPublisher() { Stop(); }
 
@@ -51,7 +55,8 @@ void WeightsPublisher::Loop() {
       w = std::move(*pending_);
       pending_.reset();
     }
-    const idl::PolicyWeightsMsg msg = idl::ToWeightsMsg(run_id_, w);
+    idl::PolicyWeightsMsg msg = idl::ToWeightsMsg(run_id_, w);
+    msg.instance = instance_;
     Status st = writer_.Write(msg);
     for (int tries = 0; !st.ok() && st.code() == ErrorCode::kUnavailable && tries < 10; ++tries) {
       st = writer_.Write(msg);  // a slow reader holds acks back; the newest still matters

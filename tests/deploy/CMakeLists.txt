@@ -12,3 +12,7 @@ endforeach()
 
 # procs/: multi-process tests of `cemrrl actor` / `cemrrl learner` (owner: procs).
 cemrrl_optional_subdirectory(procs)
+
+# Five multi-process scenarios (a secured launch, two run-id clashes): more than a minute
+# on a loaded 2-core host.
+set_tests_properties(deploy_distributed_security_test PROPERTIES TIMEOUT 150)

@@ -20,6 +20,8 @@ TEST(DistributedNetns, LearnerAndActorsInDifferentNamespacesTrain) {
   ASSERT_NE(tmpl.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
   ASSERT_NE(tmpl.find("multicast=\"false\""), std::string::npos);
   ASSERT_NE(tmpl.find("<Peer Address=\"${CEMRRL_DDS_PEER_1"), std::string::npos);
+  // And secured: across hosts every participant must hold this run's certificate.
+  ASSERT_NE(tmpl.find("<Security>"), std::string::npos);
 
   const fs::path dir = FreshDir("netns");
   const std::string run = UniqueRunId("netns");
@@ -27,6 +29,9 @@ TEST(DistributedNetns, LearnerAndActorsInDifferentNamespacesTrain) {
   // The shipped template itself: Cyclone expands ${CEMRRL_DDS_IFACE_ADDR} and
   // ${CEMRRL_DDS_PEER_1} from each process's environment (unset peers default to this host).
   const fs::path xml = SourcePath("deploy/cyclonedds/multihost-template.xml");
+  // One run folder for both "hosts", as copied to each of them.
+  const fs::path sec = dir / "security";
+  ASSERT_EQ(Shell(std::string(CEMRRL_BIN) + " security init --dir " + sec.string()), 0);
   {
     const NetnsPair ns("cemrrl-test-lrn", "cemrrl-test-act", 77);
     ASSERT_TRUE(ns.ok()) << "could not set up the namespaces";
@@ -36,23 +41,27 @@ TEST(DistributedNetns, LearnerAndActorsInDifferentNamespacesTrain) {
     ASSERT_NE(Shell("sh -c 'ip -o addr show | grep -q \" 10.231.77.\"'"), 0);
     const std::vector<std::string> dds_env_a = {
         "CEMRRL_DDS_IFACE_ADDR=" + ns.addr_a(), "CEMRRL_DDS_PEER_1=" + ns.addr_b(),
-        "CYCLONEDDS_URI=file://" + xml.string(), "CEMRRL_DDS_CONFIG=" + xml.string()};
+        "CYCLONEDDS_URI=file://" + xml.string(), "CEMRRL_DDS_CONFIG=" + xml.string(),
+        "CEMRRL_SECURITY_DIR=" + sec.string()};
     const std::vector<std::string> dds_env_b = {
         "CEMRRL_DDS_IFACE_ADDR=" + ns.addr_b(), "CEMRRL_DDS_PEER_1=" + ns.addr_a(),
-        "CYCLONEDDS_URI=file://" + xml.string(), "CEMRRL_DDS_CONFIG=" + xml.string()};
+        "CYCLONEDDS_URI=file://" + xml.string(), "CEMRRL_DDS_CONFIG=" + xml.string(),
+        "CEMRRL_SECURITY_DIR=" + sec.string()};
     const std::string config = SourcePath("deploy/configs/smoke.pbtxt");
     TestProcess learner({"/usr/sbin/ip", "netns", "exec", ns.a(), CEMRRL_BIN, "learner",
                          "--config", config, "--role", "both", "--episodes", "0", "--run-id", run,
                          "--set", "distributed.domain_id=" + domain, "--set",
                          "distributed.cyclone_config=" + xml.string(), "--set",
                          "distributed.num_actors=2", "--set",
-                         "train.checkpoint_dir=" + (dir / "ckpt").string()},
+                         "train.checkpoint_dir=" + (dir / "ckpt").string(), "--security",
+                         sec.string()},
                         dir / "learner.log", dds_env_a);
     TestProcess launcher({"/usr/sbin/ip", "netns", "exec", ns.b(), CEMRRL_BIN, "launch",
                           "--config", config, "--learners", "none", "--actors", "2",
                           "--episodes", "30", "--run-id", run, "--runs-dir",
                           (dir / "runs").string(), "--domain", domain, "--dds-config",
-                          xml.string(), "--eval-episodes", "2", "--max-seconds", "60"},
+                          xml.string(), "--eval-episodes", "2", "--max-seconds", "60",
+                          "--security", sec.string()},
                          dir / "launcher.log", dds_env_b);
     ASSERT_EQ(launcher.Wait(seconds(75)), 0)
         << ReadText(dir / "launcher.log") << "\n--- learner:\n" << ReadText(dir / "learner.log");

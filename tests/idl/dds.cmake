@@ -14,3 +14,6 @@ cemrrl_add_test(dds_batching_test ${CMAKE_CURRENT_LIST_DIR}/dds_batching_test.cc
   LIBS cemrrl_idl Threads::Threads TIMEOUT 60 LABELS dds)
 cemrrl_add_test(dds_packed_step_test ${CMAKE_CURRENT_LIST_DIR}/dds_packed_step_test.cc
   LIBS cemrrl_idl TIMEOUT 60 LABELS dds)
+# DDS Security attack replays: attackers are this binary re-executed (--attacker).
+cemrrl_add_test(dds_security_test ${CMAKE_CURRENT_LIST_DIR}/dds_security_test.cc
+  LIBS cemrrl_idl Threads::Threads TIMEOUT 120 LABELS dds)

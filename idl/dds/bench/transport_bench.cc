@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <thread>
 #include <vector>
@@ -100,6 +101,12 @@ size_t PayloadBytes(const TransitionMsg& m) {
 std::string Exe() { return "/proc/self/exe"; }
 
 // Spawns this program with args; stdout to `out_fd` when >= 0.
+// --security DIR / --encrypt: every participant secured with its role's identity (children
+// inherit them through the environment).
+std::string g_sec_dir;
+bool g_encrypt = false;
+SecurityOptions Sec(const char* identity) { return {g_sec_dir, identity, g_encrypt}; }
+
 pid_t Spawn(std::vector<std::string> args, int out_fd = -1) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -184,6 +191,11 @@ void Report(const char* label, const Counts& c, size_t payload) {
 
 int RunInproc(uint32_t domain, double seconds) {
   const std::string run = "bench-inproc-" + std::to_string(getpid());
+  if (!g_sec_dir.empty()) {
+    // Cyclone 0.10.2 gives every secured participant of a process the first one's rights.
+    std::fprintf(stderr, "inproc: DDS Security needs one identity per process; use xproc\n");
+    return 2;
+  }
   Participant p = OrDie(Participant::Create({domain, ""}), "participant");
   Participant q = OrDie(Participant::Create({domain, ""}), "participant");
   Topic<TransitionMsg> tp = OrDie(Topic<TransitionMsg>::Create(p), "topic");
@@ -200,7 +212,7 @@ int RunInproc(uint32_t domain, double seconds) {
 }
 
 int RunSub(uint32_t domain, const std::string& run) {
-  Participant p = OrDie(Participant::Create({domain, ""}), "participant");
+  Participant p = OrDie(Participant::Create({domain, "", Sec("learner")}), "participant");
   Topic<TransitionMsg> t = OrDie(Topic<TransitionMsg>::Create(p), "topic");
   Reader<TransitionMsg> reader = OrDie(Reader<TransitionMsg>::Create(p, t, run, g_reader_opts), "reader");
   Report("xproc transition (reader process)", ConsumeTransitions(reader, run),
@@ -210,7 +222,7 @@ int RunSub(uint32_t domain, const std::string& run) {
 
 int RunXproc(uint32_t domain, double seconds) {
   const std::string run = "bench-xproc-" + std::to_string(getpid());
-  Participant p = OrDie(Participant::Create({domain, ""}), "participant");
+  Participant p = OrDie(Participant::Create({domain, "", Sec("actor")}), "participant");
   Topic<TransitionMsg> t = OrDie(Topic<TransitionMsg>::Create(p), "topic");
   Writer<TransitionMsg> writer = OrDie(Writer<TransitionMsg>::Create(p, t, run, g_writer_opts), "writer");
   const pid_t child = Spawn({"sub", "--domain", std::to_string(domain), "--run", run,
@@ -243,7 +255,7 @@ std::vector<std::pair<uint64_t, double>> ReceiveWeights(Reader<PolicyWeightsMsg>
 }
 
 int RunWeightsSub(uint32_t domain, const std::string& run, int pushes) {
-  Participant p = OrDie(Participant::Create({domain, ""}), "participant");
+  Participant p = OrDie(Participant::Create({domain, "", Sec("actor")}), "participant");
   Topic<PolicyWeightsMsg> t = OrDie(Topic<PolicyWeightsMsg>::Create(p), "topic");
   Reader<PolicyWeightsMsg> reader = OrDie(Reader<PolicyWeightsMsg>::Create(p, t, run), "reader");
   for (const auto& [version, us] : ReceiveWeights(reader, run, pushes)) {
@@ -290,7 +302,11 @@ double Percentile(std::vector<double> v, double q) {
 int RunWeights(uint32_t domain, int readers, int pushes, size_t params, bool xproc) {
   const std::string run = "bench-weights-" + std::to_string(getpid());
   const ExpectedLayout l = Layout(run);
-  Participant p = OrDie(Participant::Create({domain, ""}), "participant");
+  if (!g_sec_dir.empty() && !xproc) {
+    std::fprintf(stderr, "weights: DDS Security needs one identity per process; add --xproc\n");
+    return 2;
+  }
+  Participant p = OrDie(Participant::Create({domain, "", Sec("learner")}), "participant");
   Topic<PolicyWeightsMsg> t = OrDie(Topic<PolicyWeightsMsg>::Create(p), "topic");
   Writer<PolicyWeightsMsg> writer = OrDie(Writer<PolicyWeightsMsg>::Create(p, t, run), "writer");
   std::vector<std::vector<std::pair<uint64_t, double>>> per_reader(readers);
@@ -385,6 +401,8 @@ int main(int argc, char** argv) {
   bool xproc = false;
   int64_t coalesce_us = 0;
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
+  app.add_option("--security", g_sec_dir, "DDS Security folder (cemrrl security init)");
+  app.add_flag("--encrypt", g_encrypt, "with --security: encrypted governance");
   CLI::App* inproc = app.add_subcommand("inproc", "transition throughput, threads");
   CLI::App* xp = app.add_subcommand("xproc", "transition throughput, two processes");
   CLI::App* sub = app.add_subcommand("sub", "(child) transition reader");
@@ -408,6 +426,14 @@ int main(int argc, char** argv) {
   weights->add_option("--params", params, "floats per robot")->capture_default_str();
   weights->add_flag("--xproc", xproc, "readers in child processes");
   CLI11_PARSE(app, argc, argv);
+  if (!g_sec_dir.empty()) {
+    setenv("CEMRRL_BENCH_SECURITY", g_sec_dir.c_str(), 1);
+    setenv("CEMRRL_BENCH_ENCRYPT", g_encrypt ? "1" : "0", 1);
+  } else if (const char* d = std::getenv("CEMRRL_BENCH_SECURITY")) {
+    g_sec_dir = d;
+    const char* e = std::getenv("CEMRRL_BENCH_ENCRYPT");
+    g_encrypt = e != nullptr && std::string(e) == "1";
+  }
   g_writer_opts.batch_writes = g_flush_every > 1;
   g_reader_opts.coalesce = std::chrono::microseconds(coalesce_us);
   if (*inproc) return RunInproc(domain, seconds);

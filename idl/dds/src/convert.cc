@@ -140,6 +140,7 @@ void FromC(const cemrrl_dds_PolicyWeights& c, PolicyWeightsMsg* m) {
     Assign(c.robot_params._buffer[i], &m->robot_params[i]);
   }
   m->checksum = c.checksum;
+  m->instance = c.instance;
 }
 
 void FromC(const cemrrl_dds_EpisodeStats& c, EpisodeStatsMsg* m) {
@@ -169,6 +170,7 @@ void FromC(const cemrrl_dds_Status& c, StatusMsg* m) {
   m->updates_per_s = c.updates_per_s;
   m->episodes = c.episodes;
   m->dropped_episodes = c.dropped_episodes;
+  m->instance = c.instance;
 }
 
 Status Write(dds_entity_t writer, const void* sample, const char* topic) {
@@ -265,6 +267,7 @@ Status WriteSample(dds_entity_t writer, const PolicyWeightsMsg& m) {
   const auto n = static_cast<uint32_t>(params.size());
   c.robot_params = dds_sequence_cemrrl_dds_FloatSeq{n, n, params.data(), false};
   c.checksum = m.checksum;
+  c.instance = m.instance;
   return Write(writer, &c, TopicTraits<PolicyWeightsMsg>::kName);
 }
 
@@ -298,6 +301,7 @@ Status WriteSample(dds_entity_t writer, const StatusMsg& m) {
   c.updates_per_s = m.updates_per_s;
   c.episodes = m.episodes;
   c.dropped_episodes = m.dropped_episodes;
+  c.instance = m.instance;
   return Write(writer, &c, TopicTraits<StatusMsg>::kName);
 }
 

@@ -85,9 +85,30 @@ Result<Participant> Participant::Create(const ParticipantOptions& options) {
   const std::string config = ResolveDdsConfig(options.config);
   CEMRRL_ASSIGN_OR_RETURN(std::shared_ptr<detail::DomainRef> domain,
                           AcquireDomain(options.domain_id, config));
-  const dds_entity_t participant = dds_create_participant(options.domain_id, nullptr, nullptr);
-  CEMRRL_RETURN_IF_ERROR(detail::FromDds(
-      participant, "dds_create_participant(domain " + std::to_string(options.domain_id) + ")"));
+  const std::string where = "dds_create_participant(domain " +
+                            std::to_string(options.domain_id) + ")";
+  std::unique_ptr<dds_qos_t, void (*)(dds_qos_t*)> qos(dds_create_qos(), dds_delete_qos);
+  if (options.security.enabled()) {
+    CEMRRL_ASSIGN_OR_RETURN(auto props, SecurityProperties(options.security));
+    for (const auto& [name, value] : props) dds_qset_prop(qos.get(), name.c_str(), value.c_str());
+  } else if (DdsConfigWantsSecurity(config)) {
+    // Such a configuration names no identity of ours; failing here beats Cyclone's bare
+    // "not allowed by security" on a folder nobody gave.
+    return FailedPrecondition("DDS configuration " + config.substr(0, 80) +
+                              " enables DDS Security: give --security DIR "
+                              "(made by `cemrrl security init --dir DIR`)");
+  }
+  const dds_entity_t participant = dds_create_participant(options.domain_id, qos.get(), nullptr);
+  if (participant == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
+    return FailedPrecondition(where + ": Cyclone refused the DDS Security setup of identity '" +
+                              options.security.identity + "' in '" + options.security.dir +
+                              "' (plugins in " + SecurityLibraryDir() + ")");
+  }
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(participant, where));
+  if (options.security.enabled()) {
+    spdlog::debug("DDS participant secured as '{}' ({}, {})", options.security.identity,
+                  options.security.dir, options.security.encrypt ? "encrypted" : "signed");
+  }
   Participant result;
   result.domain_ = std::move(domain);
   result.participant_ = detail::Entity(participant);

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <regex>
+#include <filesystem>
 #include <sstream>
 #include <string>
 
@@ -264,6 +265,13 @@ void CheckEvalAndDistributed(const proto::RunConfig& c, Checker& k) {
   k.Positive(d.transition_queue_depth(), "distributed.transition_queue_depth");
   k.Positive(d.trajectory_queue_depth(), "distributed.trajectory_queue_depth");
   k.Positive(d.stats_queue_depth(), "distributed.stats_queue_depth");
+  // Only that the folder exists: its files are checked, naming each one, when a
+  // participant loads them (idl/security.h CheckSecurity).
+  const std::string& sec = d.security().dir();
+  std::error_code ec;
+  k.Require(sec.empty() || std::filesystem::is_directory(sec, ec), "distributed.security.dir",
+            "must be an existing folder (make one with `cemrrl security init --dir DIR`)",
+            "'" + sec + "'");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include "cemrrl/actor/rollout_actor.h"
 #include "cemrrl/base/result.h"
+#include "cemrrl/idl/security.h"
 
 namespace cemrrl::actor {
 
@@ -19,6 +20,7 @@ struct ActorProcessOptions {
   std::string run_id;           // DDS partition and the run id of every message
   uint32_t domain_id = 0;
   std::string dds_config;       // participant.h ParticipantOptions::config
+  idl::SecurityOptions security;  // identity "actor"; off when security.dir is empty
   int64_t episodes = 0;         // this actor's episode budget; 0 = until stopped
   // An episode starts only when staged >= learner newest - lag and at most
   // max(1, lag / ac_updates_per_episode) episodes of all actors await the learner.

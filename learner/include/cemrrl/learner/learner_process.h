@@ -6,12 +6,14 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <string_view>
 
 #include "cemrrl/base/result.h"
+#include "cemrrl/idl/security.h"
 #include "cemrrl/learner/ac_learner.h"
 #include "cemrrl/learner/intrinsic_learner.h"
 #include "cemrrl/learner/options.h"
@@ -29,6 +31,15 @@ struct LearnerProcessOptions {
   std::string run_id;           // DDS partition and the expected run id of every sample
   uint32_t domain_id = 0;
   std::string dds_config;       // participant.h ParticipantOptions::config
+  idl::SecurityOptions security;  // identity "learner"; off when security.dir is empty
+  // Random per process (RunLearnerProcess draws it when 0): in its Status and weights, so
+  // actors follow one learner instance at a time.
+  uint64_t instance = 0;
+  // Before publishing anything, listen this long on cemrrl/status for a live learner of the
+  // same run and role(s) and refuse to start if one is there (0: no check). Ends after
+  // `guard_quiet` when no Status writer of the run has been discovered by then.
+  std::chrono::milliseconds guard_window{2500};
+  std::chrono::milliseconds guard_quiet{1000};
   // Faithful (false): a learner that is behind stops taking samples, its reader's keep-all
   // limits fill and the reliable writers upstream block. Throughput (true): it takes
   // everything and drops whole episodes beyond `backlog_episodes`, reporting the ratio.

@@ -64,6 +64,9 @@ struct PolicyWeightsMsg {
   uint64_t architecture = 0;                   // network layout fingerprint
   std::vector<std::vector<float>> robot_params;  // [robot] flat parameters of pi^i
   uint64_t checksum = 0;
+  // Random per learner process, the same in its Status: lets an actor tell a second or
+  // restarted learner from the one it follows (not covered by the checksum).
+  uint64_t instance = 0;
   bool operator==(const PolicyWeightsMsg&) const = default;
 };
 
@@ -116,6 +119,7 @@ struct StatusMsg {
   float updates_per_s = 0.0f;
   uint64_t episodes = 0;          // episodes produced (actor) / ingested (learner)
   uint64_t dropped_episodes = 0;  // dropped whole: a missing / out-of-order step, or backlog
+  uint64_t instance = 0;          // learner processes: as PolicyWeightsMsg::instance; else 0
   bool operator==(const StatusMsg&) const = default;
 };
 

@@ -7,6 +7,7 @@
 
 #include "cemrrl/base/result.h"
 #include "cemrrl/idl/entity.h"
+#include "cemrrl/idl/security.h"
 
 namespace cemrrl::idl {
 
@@ -17,6 +18,9 @@ struct ParticipantOptions {
   // inline XML starting with '<'. The first participant of a domain in a process fixes
   // the domain's configuration; later ones share it.
   std::string config;
+  // DDS Security for this participant (security.h); off when security.dir is empty. A
+  // configuration with a <Security> section refuses participants without it.
+  SecurityOptions security;
 };
 
 // The configuration string Participant::Create would hand to Cyclone for `config`.
@@ -30,7 +34,9 @@ struct DomainRef;  // process-wide refcount of an explicitly created Cyclone dom
 // Destroy readers and writers before their participant (doing otherwise is safe, too).
 class Participant {
  public:
-  // Errors: kInvalidArgument for a bad domain id or configuration, kInternal otherwise.
+  // Errors: kInvalidArgument for a bad domain id or configuration; CheckSecurity's errors
+  // (naming the file) for a bad security folder; kFailedPrecondition when Cyclone refuses
+  // the secured participant; kInternal otherwise.
   static Result<Participant> Create(const ParticipantOptions& options = {});
 
   int32_t handle() const { return participant_.get(); }
