@@ -57,6 +57,8 @@ std::function<int()> SetUp(CLI::App* sub) {
   init->add_option("--days", f->init.days, "Validity of certificates and grants")
       ->capture_default_str();
   init->add_flag("--force", f->init.force, "Replace the CA of an existing folder");
+  init->add_flag("--ddsperf", f->init.ddsperf,
+                 "Also a 'ddsperf' identity (DDSPerf* topics only) for Cyclone's ddsperf");
   CLI::App* check = sub->add_subcommand("check", "Check a security folder as a participant "
                                                  "loads it");
   check->add_option("--dir", f->init.dir, "Security folder")->required();

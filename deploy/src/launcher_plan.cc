@@ -167,6 +167,11 @@ Status PlanResume(const LaunchOptions& o, LaunchPlan* p) {
 Status PlanSecurity(const LaunchOptions& o, LaunchPlan* p) {
   const std::string wanted = !o.security.empty() ? o.security : p->config.distributed().security().dir();
   if (wanted == "auto") {
+    if (o.learners == LearnerLayout::kNone) {
+      // A CA made here is trusted by nobody else: the learners elsewhere need the same one.
+      return InvalidArgument("--security auto makes a CA for this launch only; with --learners "
+                             "none give every host the run's folder (cemrrl security init)");
+    }
     p->security_dir = p->run_dir + "/security";
     std::error_code ec;
     p->make_security = !fs::exists(p->security_dir + "/identity_ca.pem", ec);

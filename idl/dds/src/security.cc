@@ -62,6 +62,13 @@ const std::vector<Grant>& Grants() {
   return grants;
 }
 
+// Opt-in (init --ddsperf): Cyclone's ddsperf measuring the secured transport; its topics
+// only, so the key cannot touch a cemrrl topic.
+const Grant& DdsperfGrant() {
+  static const Grant grant = {"ddsperf", {"DDSPerf*"}, {"DDSPerf*"}};
+  return grant;
+}
+
 std::string SslError() {
   const unsigned long e = ERR_get_error();
   if (e == 0) return "unknown OpenSSL error";
@@ -233,7 +240,8 @@ std::string Subject(const std::string& identity, const std::string& org) {
 }
 
 // identity "" = every grant (the readable overview); else only that identity's grant.
-std::string PermissionsXml(const std::string& org, int days, const std::string& only) {
+std::string PermissionsXml(const std::string& org, int days, const std::string& only,
+                           bool ddsperf) {
   const std::time_t now = std::time(nullptr);
   std::ostringstream x;
   x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -251,7 +259,9 @@ std::string PermissionsXml(const std::string& org, int days, const std::string& 
     x << "          </topics>\n          <partitions><partition>*</partition></partitions>\n"
       << "        </" << what << ">\n";
   };
-  for (const Grant& g : Grants()) {
+  std::vector<Grant> grants = Grants();
+  if (ddsperf) grants.push_back(DdsperfGrant());
+  for (const Grant& g : grants) {
     if (!only.empty() && only != g.identity) continue;
     x << "    <grant name=\"cemrrl_" << g.identity << "\">\n"
       << "      <subject_name>" << Subject(g.identity, org) << "</subject_name>\n"
@@ -312,7 +322,7 @@ bool KnownIdentity(const std::string& id) {
   for (const char* k : kSecurityIdentities) {
     if (id == k) return true;
   }
-  return false;
+  return id == DdsperfGrant().identity;
 }
 
 std::string GovernanceFile(const SecurityOptions& o) {
@@ -350,9 +360,11 @@ Status CreateSecurityDir(const SecurityInitOptions& o) {
                                                    org, o.days, nullptr, nullptr));
   CEMRRL_RETURN_IF_ERROR(
       WriteCertAndKey(o.dir, "permissions_ca", perm_ca.get(), perm_ca_key.get()));
-  for (const char* identity : kSecurityIdentities) {
+  std::vector<std::string> identities(std::begin(kSecurityIdentities), std::end(kSecurityIdentities));
+  if (o.ddsperf) identities.push_back(DdsperfGrant().identity);
+  for (const std::string& identity : identities) {
     CEMRRL_ASSIGN_OR_RETURN(KeyPtr key, NewKey());
-    CEMRRL_ASSIGN_OR_RETURN(CertPtr cert, NewCert(key.get(), std::string("cemrrl-") + identity,
+    CEMRRL_ASSIGN_OR_RETURN(CertPtr cert, NewCert(key.get(), "cemrrl-" + identity,
                                                   org, o.days, id_ca.get(), id_ca_key.get()));
     CEMRRL_RETURN_IF_ERROR(WriteCertAndKey(o.dir, identity, cert.get(), key.get()));
   }
@@ -365,9 +377,9 @@ Status CreateSecurityDir(const SecurityInitOptions& o) {
   // process both got the first's rights; so every process has a single identity.)
   std::vector<Doc> docs = {{"governance_sign", GovernanceXml(false)},
                            {"governance_encrypt", GovernanceXml(true)},
-                           {"permissions", PermissionsXml(org, o.days, "")}};
-  for (const char* identity : kSecurityIdentities) {
-    docs.push_back({std::string("permissions_") + identity, PermissionsXml(org, o.days, identity)});
+                           {"permissions", PermissionsXml(org, o.days, "", o.ddsperf)}};
+  for (const std::string& identity : identities) {
+    docs.push_back({"permissions_" + identity, PermissionsXml(org, o.days, identity, o.ddsperf)});
   }
   for (const Doc& d : docs) {
     CEMRRL_ASSIGN_OR_RETURN(std::string signed_doc, SmimeSign(d.xml, perm_ca.get(), perm_ca_key.get()));

@@ -39,6 +39,9 @@ struct SecurityInitOptions {
   std::string dir;
   int days = 3650;     // validity of the certificates and grants
   bool force = false;  // replace an existing folder's files (new CA: old certs stop working)
+  // Also a "ddsperf" identity allowed only Cyclone ddsperf's DDSPerf* topics, to measure
+  // the secured transport with the same CA and governance (docs/benchmarks.md).
+  bool ddsperf = false;
 };
 
 // Makes a new run CA, permissions CA, the three identities (ECDSA P-256), both governance
