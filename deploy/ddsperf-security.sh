@@ -22,24 +22,24 @@ run_mode() {  # mode: off | sign | encrypt
   fi
   export CYCLONEDDS_URI=file://$PWD/$xml
   # Throughput: the subscriber prints one line per second; the median of its rates counts.
-  ddsperf -i "$DOMAIN" -D "$((DUR + 2))" -Qminmatch:2 -W 10 sub >"$SEC/sub-$mode.txt" 2>&1 &
+  ddsperf -i "$DOMAIN" -D "$((DUR + 2))" -Qminmatch:1 -Qinitwait:10 sub >"$SEC/sub-$mode.txt" 2>&1 &
   local sub=$!
   sleep 1
-  ddsperf -i "$DOMAIN" -D "$DUR" -Qminmatch:2 -W 10 pub size 1500 >"$SEC/pub-$mode.txt" 2>&1 || true
+  ddsperf -i "$DOMAIN" -D "$DUR" -Qminmatch:1 -Qinitwait:10 pub size 1500 >"$SEC/pub-$mode.txt" 2>&1 || true
   wait "$sub" || true
   # Latency: ping-pong round trips of 1.5 KB samples.
-  ddsperf -i "$DOMAIN" -D "$((DUR + 2))" -Qminmatch:2 -W 10 pong >"$SEC/pong-$mode.txt" 2>&1 &
+  ddsperf -i "$DOMAIN" -D "$((DUR + 2))" -Qminmatch:1 -Qinitwait:10 pong >"$SEC/pong-$mode.txt" 2>&1 &
   local pong=$!
   sleep 1
-  ddsperf -i "$DOMAIN" -D "$DUR" -Qminmatch:2 -W 10 ping size 1500 >"$SEC/ping-$mode.txt" 2>&1 || true
+  ddsperf -i "$DOMAIN" -D "$DUR" -Qminmatch:1 -Qinitwait:10 ping size 1500 >"$SEC/ping-$mode.txt" 2>&1 || true
   wait "$pong" || true
   # sub lines: "... size 1500 total ... rate 123.45 kS/s 1.23 Gb/s ..."
   local rate
-  rate=$(grep -o 'rate [0-9.]* kS/s' "$SEC/sub-$mode.txt" | awk '{print $2}' | sort -n |
+  rate=$( (grep -o 'rate [0-9.]* kS/s' "$SEC/sub-$mode.txt" || true) | awk '{print $2}' | sort -n |
          awk '{a[NR]=$1} END {if (NR) print a[int((NR+1)/2)]; else print 0}')
   # ping lines: "... mean 123.4us min 100us 50% 110us 90% ... max ..."
   local rtt
-  rtt=$(grep -o ' 50% [0-9.]*us' "$SEC/ping-$mode.txt" | awk '{print $2}' | tr -d us | sort -n |
+  rtt=$( (grep -o ' 50% [0-9.]*us' "$SEC/ping-$mode.txt" || true) | awk '{print $2}' | tr -d us | sort -n |
         awk '{a[NR]=$1} END {if (NR) print a[int((NR+1)/2)]; else print 0}')
   echo "$mode $rate $rtt"
 }
