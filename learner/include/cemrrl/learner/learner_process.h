@@ -37,8 +37,11 @@ struct LearnerProcessOptions {
   uint64_t instance = 0;
   // Before publishing anything, listen this long on cemrrl/status for a live learner of the
   // same run and role(s) and refuse to start if one is there (0: no check). Ends after
-  // `guard_quiet` when no Status writer of the run has been discovered by then.
-  std::chrono::milliseconds guard_window{2500};
+  // `guard_quiet` when no Status writer of the run has been discovered by then. Longer than
+  // the actors' grace for a silent learner (ActorTransport::kLearnerDeadAfterS, 3 s): when a
+  // replacement publishes its first weights the actors already count its predecessor dead,
+  // so they take them at once (a restart from scratch starts again from v0).
+  std::chrono::milliseconds guard_window{3500};
   std::chrono::milliseconds guard_quiet{1000};
   // Faithful (false): a learner that is behind stops taking samples, its reader's keep-all
   // limits fill and the reliable writers upstream block. Throughput (true): it takes

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "cemrrl/base/result.h"
 #include "cemrrl/idl/entity.h"
@@ -12,6 +13,12 @@
 namespace cemrrl::idl {
 
 struct ParticipantOptions {
+  ParticipantOptions() = default;
+  // Positional, as every call site writes it: {domain, config} or {domain, config, security}
+  // (a constructor, so leaving `security` out is not a missing-initializer warning).
+  ParticipantOptions(uint32_t domain, std::string cfg = "", SecurityOptions sec = {})
+      : domain_id(domain), config(std::move(cfg)), security(std::move(sec)) {}
+
   uint32_t domain_id = 0;  // 0..230 (Cyclone port mapping)
   // Cyclone configuration: "" = the file named by $CEMRRL_DDS_CONFIG if set, else the
   // built-in deploy/cyclonedds/loopback.xml; otherwise a file path, a file:// URI or
