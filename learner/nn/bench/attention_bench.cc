@@ -2,6 +2,9 @@
 // 2 robots + 5/7/9 pedestrians) and batch-256 forward+backward (one learner update).
 // GFLOP/s counts 2 flops per multiply-add of the GEMMs and attention products; backward is
 // counted as 2× forward (dW and dx per projection, four R×R products per head).
+// BM_GemmBaseline runs the encoder's projection GEMMs (embed, QKV, out-proj, FFN1, FFN2;
+// forward, dW and dx) as plain Eigen products on preallocated matrices: the machine's
+// ceiling for these shapes. Run both in one process and compare GFLOP/s.
 #include <benchmark/benchmark.h>
 
 #include "cemrrl/base/rng.h"
@@ -9,6 +12,14 @@
 
 namespace cemrrl::nn {
 namespace {
+
+using MatF = Matrix<float>;
+
+MatF Random(Rng* rng, int rows, int cols) {
+  MatF m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng->Normal());
+  return m;
+}
 
 struct Fixture {
   ParamLayout layout;
@@ -23,10 +34,14 @@ struct Fixture {
     params = ParamBuffer<float>(layout);
     Rng rng(1);
     encoder.Init(&params, &rng);
-    x.resize(10, batch * rows);
-    for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = static_cast<float>(rng.Normal());
+    x = Random(&rng, 10, batch * rows);
   }
 };
+
+void SetFlops(benchmark::State& state, double flops) {
+  state.counters["GFLOP/s"] =
+      benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
 
 void BM_Forward(benchmark::State& state) {
   const int batch = static_cast<int>(state.range(0));
@@ -36,8 +51,7 @@ void BM_Forward(benchmark::State& state) {
     f.encoder.Forward(f.params, f.x, rows, &f.y, &f.cache);
     benchmark::DoNotOptimize(f.y.data());
   }
-  state.counters["GFLOP/s"] = benchmark::Counter(f.encoder.ForwardFlops(batch, rows) * 1e-9,
-                                                 benchmark::Counter::kIsIterationInvariantRate);
+  SetFlops(state, f.encoder.ForwardFlops(batch, rows));
 }
 
 void BM_ForwardBackward(benchmark::State& state) {
@@ -51,12 +65,46 @@ void BM_ForwardBackward(benchmark::State& state) {
     f.encoder.Backward(&f.params, &f.cache, dy, &dx);
     benchmark::DoNotOptimize(f.params.grads().data());
   }
-  state.counters["GFLOP/s"] = benchmark::Counter(
-      3.0 * f.encoder.ForwardFlops(batch, rows) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  SetFlops(state, 3.0 * f.encoder.ForwardFlops(batch, rows));
+}
+
+// One projection y = W x of the encoder with its backward operands, all preallocated.
+struct GemmLayer {
+  MatF w, dw, x, y, dy, dx;
+  GemmLayer(Rng* rng, int in, int out, int n)
+      : w(Random(rng, out, in)), dw(MatF::Zero(out, in)), x(Random(rng, in, n)),
+        y(out, n), dy(Random(rng, out, n)), dx(in, n) {}
+  double ForwardFlops() const { return 2.0 * w.size() * x.cols(); }
+};
+
+void BM_GemmBaseline(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0) * state.range(1));
+  const AttentionShape s;
+  const int d = s.model_dim, f = s.ffn_dim;
+  Rng rng(2);
+  // Same shapes as the encoder: embed, QKV, out-proj, FFN1, FFN2.
+  std::vector<GemmLayer> layers;
+  layers.emplace_back(&rng, s.in_dim, d, n);
+  layers.emplace_back(&rng, d, 3 * d, n);
+  layers.emplace_back(&rng, d, d, n);
+  layers.emplace_back(&rng, d, f, n);
+  layers.emplace_back(&rng, f, d, n);
+  double flops = 0;
+  for (const GemmLayer& l : layers) flops += 3.0 * l.ForwardFlops();
+  for (auto _ : state) {
+    for (GemmLayer& l : layers) l.y.noalias() = l.w * l.x;
+    for (auto it = layers.rbegin(); it != layers.rend(); ++it) {
+      it->dw.noalias() += it->dy * it->x.transpose();
+      it->dx.noalias() = it->w.transpose() * it->dy;
+    }
+    benchmark::ClobberMemory();
+  }
+  SetFlops(state, flops);
 }
 
 BENCHMARK(BM_Forward)->Args({1, 7})->Args({1, 9})->Args({1, 11})->Args({256, 7});
 BENCHMARK(BM_ForwardBackward)->Args({256, 7})->Args({256, 11});
+BENCHMARK(BM_GemmBaseline)->Args({256, 7})->Args({256, 11});
 
 }  // namespace
 }  // namespace cemrrl::nn

@@ -32,10 +32,10 @@ int64_t AttentionCache<T>::allocated_scalars() const {
   const Workspace<T>& w = *ws_;
   int64_t total = static_cast<int64_t>(w.probs.size() + w.dscore.size());
   for (const Matrix<T>* m : {&w.x, &w.e, &w.qkv, &w.o, &w.u, &w.xhat1, &w.h1, &w.f1, &w.xhat2,
-                             &w.h2, &w.dh, &w.du, &w.df1, &w.dqkv, &w.de, &w.dord}) {
+                             &w.dh, &w.du, &w.df1, &w.dqkv, &w.de, &w.dord}) {
     total += m->size();
   }
-  for (const RowVector<T>* v : {&w.rstd1, &w.rstd2, &w.col_a, &w.col_b}) total += v->size();
+  for (const RowVector<T>* v : {&w.rstd1, &w.rstd2}) total += v->size();
   return total;
 }
 

@@ -53,9 +53,8 @@ struct Workspace {
   Matrix<T> x, e, qkv, o, u, xhat1, h1, f1, xhat2;
   RowVector<T> rstd1, rstd2;
   std::vector<T> probs;  // softmax Pᵀ per (sample, head): R×R, column i = query i
-  Matrix<T> h2, dh, du, df1, dqkv, de, dord;  // h2 forward-only; the rest backward scratch
-  RowVector<T> col_a, col_b;  // per-column statistics scratch
-  std::vector<T> dscore;      // R×R scratch reused per (sample, head)
+  Matrix<T> dh, du, df1, dqkv, de, dord;  // backward scratch
+  std::vector<T> dscore;                  // R×R scratch reused per (sample, head)
 };
 
 // Grows ws to hold n = B·R columns of R-row samples; never shrinks.
