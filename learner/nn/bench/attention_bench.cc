@@ -77,8 +77,10 @@ struct GemmLayer {
   double ForwardFlops() const { return 2.0 * w.size() * x.cols(); }
 };
 
+// Args: batch, rows, with_backward (0: the forward products only, against BM_Forward).
 void BM_GemmBaseline(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0) * state.range(1));
+  const bool with_backward = state.range(2) != 0;
   const AttentionShape s;
   const int d = s.model_dim, f = s.ffn_dim;
   Rng rng(2);
@@ -90,9 +92,10 @@ void BM_GemmBaseline(benchmark::State& state) {
   layers.emplace_back(&rng, d, f, n);
   layers.emplace_back(&rng, f, d, n);
   double flops = 0;
-  for (const GemmLayer& l : layers) flops += 3.0 * l.ForwardFlops();
+  for (const GemmLayer& l : layers) flops += (with_backward ? 3.0 : 1.0) * l.ForwardFlops();
   for (auto _ : state) {
     for (GemmLayer& l : layers) l.y.noalias() = l.w * l.x;
+    if (!with_backward) continue;
     for (auto it = layers.rbegin(); it != layers.rend(); ++it) {
       it->dw.noalias() += it->dy * it->x.transpose();
       it->dx.noalias() = it->w.transpose() * it->dy;
@@ -102,9 +105,15 @@ void BM_GemmBaseline(benchmark::State& state) {
   SetFlops(state, flops);
 }
 
-BENCHMARK(BM_Forward)->Args({1, 7})->Args({1, 9})->Args({1, 11})->Args({256, 7});
-BENCHMARK(BM_ForwardBackward)->Args({256, 7})->Args({256, 11});
-BENCHMARK(BM_GemmBaseline)->Args({256, 7})->Args({256, 11});
+// Batch 768 = the critic's one encoder over 3 robots' observations of a 256-batch.
+BENCHMARK(BM_Forward)->Args({1, 7})->Args({1, 9})->Args({1, 11})->Args({256, 7})->Args({768, 7});
+BENCHMARK(BM_ForwardBackward)->Args({256, 7})->Args({256, 11})->Args({768, 7});
+BENCHMARK(BM_GemmBaseline)
+    ->Args({256, 7, 0})
+    ->Args({768, 7, 0})
+    ->Args({256, 7, 1})
+    ->Args({256, 11, 1})
+    ->Args({768, 7, 1});
 
 }  // namespace
 }  // namespace cemrrl::nn

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "cemrrl/base/check.h"
 #include "cemrrl/nn/layer_norm.h"
@@ -194,21 +195,29 @@ void AttendForward(int heads, Workspace<T>* ws) {
   for (int b = 0; b < ws->n / r; ++b) {
     const SampleView<T> s = ViewOf(*ws, b, dh);
     T* pt_sample = ws->probs.data() + static_cast<size_t>(b) * block;
+    // Scores, max-shifted per query column for a stable exp. The R-long loops are plain
+    // loops: Eigen's dynamic-size set-up per 7-element column costs more than the work.
     for (int h = 0; h < heads; ++h) {
       T* pt = pt_sample + h * r * r;
       for (int i = 0; i < r; ++i) {
         const auto qi = Seg<kDh>(s.q(i, h), dh);
-        for (int j = 0; j < r; ++j) pt[i * r + j] = scale * Seg<kDh>(s.k(j, h), dh).dot(qi);
-        // Max shift per query column, for a stable exp.
-        Seg<Eigen::Dynamic>(pt + i * r, r).array() -= Seg<Eigen::Dynamic>(pt + i * r, r).maxCoeff();
+        T* col = pt + i * r;
+        T max_score = -std::numeric_limits<T>::infinity();
+        for (int j = 0; j < r; ++j) {
+          col[j] = scale * Seg<kDh>(s.k(j, h), dh).dot(qi);
+          max_score = std::max(max_score, col[j]);
+        }
+        for (int j = 0; j < r; ++j) col[j] -= max_score;
       }
     }
     // One vectorised exp over all heads' scores of the sample, then normalise per column.
-    auto all = Seg<Eigen::Dynamic>(pt_sample, block);
-    all = all.array().exp().matrix();
+    Seg<Eigen::Dynamic>(pt_sample, block) = Seg<Eigen::Dynamic>(pt_sample, block).array().exp().matrix();
     for (int c = 0; c < heads * r; ++c) {
-      auto col = Seg<Eigen::Dynamic>(pt_sample + c * r, r);
-      col *= T(1) / col.sum();
+      T* col = pt_sample + c * r;
+      T sum = 0;
+      for (int j = 0; j < r; ++j) sum += col[j];
+      const T inv_sum = T(1) / sum;
+      for (int j = 0; j < r; ++j) col[j] *= inv_sum;
     }
     for (int h = 0; h < heads; ++h) {
       const T* pt = pt_sample + h * r * r;
