@@ -183,6 +183,23 @@ SampleView<T> ViewOf(const Workspace<T>& ws, int sample, int dh) {
   return {ws.qkv.data() + static_cast<Eigen::Index>(sample) * ws.rows * 3 * d, 3 * d, d, dh};
 }
 
+// out = Σ_k weight(k) · vec(k) over k < count: the R-term weighted sums of head columns in
+// P·V and in its backward. With a fixed head width the sum stays in registers (the
+// compiler cannot prove out aliases none of the inputs, so summing in place would store
+// every term).
+template <int kDh, typename T, typename Weight, typename Vec>
+void WeightedSum(int count, int dh, const Weight& weight, const Vec& vec, T* out) {
+  if constexpr (kDh == Eigen::Dynamic) {
+    auto acc = Seg<kDh>(out, dh);
+    acc = weight(0) * vec(0);
+    for (int k = 1; k < count; ++k) acc += weight(k) * vec(k);
+  } else {
+    Eigen::Matrix<T, kDh, 1> acc = weight(0) * vec(0);
+    for (int k = 1; k < count; ++k) acc += weight(k) * vec(k);
+    Seg<kDh>(out, dh) = acc;
+  }
+}
+
 // Per (sample, head), keys j × queries i: Pᵀ = softmax_j(K_hᵀ Q_h / sqrt(d_h)), O_h = V_h Pᵀ.
 // Pᵀ of sample b, head h is the r×r block at probs + (b·H + h)·r², column i = query i.
 template <int kDh, typename T>
@@ -222,9 +239,9 @@ void AttendForward(int heads, Workspace<T>* ws) {
     for (int h = 0; h < heads; ++h) {
       const T* pt = pt_sample + h * r * r;
       for (int i = 0; i < r; ++i) {
-        auto oi = Seg<kDh>(ws->o.col(b * r + i).data() + h * dh, dh);
-        oi = pt[i * r] * Seg<kDh>(s.v(0, h), dh);
-        for (int j = 1; j < r; ++j) oi += pt[i * r + j] * Seg<kDh>(s.v(j, h), dh);
+        WeightedSum<kDh>(
+            r, dh, [&](int j) { return pt[i * r + j]; },
+            [&](int j) { return Seg<kDh>(s.v(j, h), dh); }, ws->o.col(b * r + i).data() + h * dh);
       }
     }
   }
@@ -259,20 +276,17 @@ void AttendBackward(int heads, Workspace<T>* ws) {
       }
       for (int j = 0; j < r; ++j) {
         // dV_j = Σ_i Pᵀ(j, i) dO_i;  dK_j = Σ_i dSᵀ(j, i) Q_i.
-        auto dvj = Seg<kDh>(dq + j * ld + 2 * d + h * dh, dh);
-        auto dkj = Seg<kDh>(dq + j * ld + d + h * dh, dh);
-        dvj = pt[j] * d_o_of(0);
-        dkj = ds[j] * Seg<kDh>(s.q(0, h), dh);
-        for (int i = 1; i < r; ++i) {
-          dvj += pt[i * r + j] * d_o_of(i);
-          dkj += ds[i * r + j] * Seg<kDh>(s.q(i, h), dh);
-        }
+        WeightedSum<kDh>(
+            r, dh, [&](int i) { return pt[i * r + j]; }, d_o_of, dq + j * ld + 2 * d + h * dh);
+        WeightedSum<kDh>(
+            r, dh, [&](int i) { return ds[i * r + j]; },
+            [&](int i) { return Seg<kDh>(s.q(i, h), dh); }, dq + j * ld + d + h * dh);
       }
       for (int i = 0; i < r; ++i) {
         // dQ_i = Σ_j dSᵀ(j, i) K_j.
-        auto dqi = Seg<kDh>(dq + i * ld + h * dh, dh);
-        dqi = ds[i * r] * Seg<kDh>(s.k(0, h), dh);
-        for (int j = 1; j < r; ++j) dqi += ds[i * r + j] * Seg<kDh>(s.k(j, h), dh);
+        WeightedSum<kDh>(
+            r, dh, [&](int j) { return ds[i * r + j]; },
+            [&](int j) { return Seg<kDh>(s.k(j, h), dh); }, dq + i * ld + h * dh);
       }
     }
   }
