@@ -6,6 +6,8 @@
 
 #include <vector>
 
+#include "cemrrl/nn/attention.h"
+
 #include "cemrrl/base/rng.h"
 #include "cemrrl/learner/sac.h"
 #include "cemrrl/nn/policy.h"
@@ -50,6 +52,50 @@ Batch RandomBatch(const SacOptions& o, int b, uint64_t seed) {
   return batch;
 }
 
+// 2 flops per multiply-add of one dense net's forward over `batch` samples.
+double DenseFlops(const std::vector<int>& sizes, int batch) {
+  double flops = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) flops += 2.0 * sizes[l] * sizes[l + 1] * batch;
+  return flops;
+}
+
+// Products of one full Update (3 robots, next actions included; Adam, losses and
+// elementwise work not counted). A forward costs F; a backward with parameter gradients
+// 2F less the first layer's input gradient when nothing consumes it (an MLP on the raw
+// observation, or the encoder's embed); the actor loss's dQ/da through the frozen critic
+// (input gradients only) F. With attention, the critic runs its one encoder over all 3
+// robots' observations (3B samples) three times per robot: target, critic loss (with its
+// backward) and actor loss; the actor's encoder runs on its B samples.
+double UpdateFlops(const SacOptions& o, int b) {
+  const bool att = o.attention;
+  const int feature = att ? o.dims.self_dim + o.attention_shape.model_dim : o.dims.obs_dim;
+  std::vector<int> actor = {feature};
+  actor.insert(actor.end(), o.actor_hidden.begin(), o.actor_hidden.end());
+  actor.push_back(2 * kActionDim);
+  std::vector<int> critic = {kRobots * feature + kJointAction};
+  critic.insert(critic.end(), o.critic_hidden.begin(), o.critic_hidden.end());
+  critic.push_back(2);
+  const double first_dx_actor = att ? 0.0 : 2.0 * actor[0] * actor[1] * b;
+  const double first_dx_critic = att ? 0.0 : 2.0 * critic[0] * critic[1] * b;
+  const double actor_fwd = DenseFlops(actor, b), critic_fwd = DenseFlops(critic, b);
+  double per_robot = 3 * critic_fwd + (2 * critic_fwd - first_dx_critic) + critic_fwd +
+                     actor_fwd + (2 * actor_fwd - first_dx_actor);
+  double next_actions = kRobots * actor_fwd;
+  if (att) {
+    nn::ParamLayout layout;
+    const nn::AttentionEncoder<float> enc(&layout, "enc", o.attention_shape);
+    const int rows = o.dims.att_rows;
+    const nn::AttentionShape& s = o.attention_shape;
+    const double embed_dx_per_sample = 2.0 * rows * s.in_dim * s.model_dim;
+    auto train = [&](int samples) {
+      return 3 * enc.ForwardFlops(samples, rows) - embed_dx_per_sample * samples;
+    };
+    per_robot += 2 * enc.ForwardFlops(kRobots * b, rows) + train(kRobots * b) + train(b);
+    next_actions += kRobots * enc.ForwardFlops(b, rows);
+  }
+  return kRobots * per_robot + next_actions;
+}
+
 void BM_SacUpdate(benchmark::State& state) {
   const bool attention = state.range(0) != 0;
   const SacOptions o = BenchOptions(attention);
@@ -61,6 +107,10 @@ void BM_SacUpdate(benchmark::State& state) {
     benchmark::DoNotOptimize(stats);
   }
   state.SetLabel(attention ? "attention" : "mlp");
+  const double flops = UpdateFlops(o, kBatch);
+  state.counters["GFLOP"] = flops * 1e-9;
+  state.counters["GFLOP/s"] =
+      benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 // Time = ms per full Update (3 robots); divide by 3 for one robot's update.
 BENCHMARK(BM_SacUpdate)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
