@@ -13,6 +13,13 @@
 #include "cemrrl/base/check.h"
 #include "cemrrl/nn/layer_norm.h"
 
+// GCC 12 reports its own AVX-512 reduction intrinsics (_mm512_extractf64x4_pd, inlined
+// from Eigen's 64-wide double sums below) as reading an uninitialised value; a false
+// positive like the -Wmaybe-uninitialized one the top-level CMakeLists disables.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
+
 namespace cemrrl::nn::attention_internal {
 namespace {
 
@@ -209,7 +216,8 @@ void AttendForward(int heads, Workspace<T>* ws) {
   const int r = ws->rows;
   const T scale = T(1) / std::sqrt(static_cast<T>(dh));
   const int block = heads * r * r;
-  for (int b = 0; b < ws->n / r; ++b) {
+  const int samples = ws->n / r;
+  for (int b = 0; b < samples; ++b) {
     const SampleView<T> s = ViewOf(*ws, b, dh);
     T* pt_sample = ws->probs.data() + static_cast<size_t>(b) * block;
     // Scores, max-shifted per query column for a stable exp. The R-long loops are plain
@@ -380,9 +388,9 @@ void Reserve(int n, int rows, int in_dim, int d, int f, int heads, Workspace<T>*
   // B·H·R² softmax entries <= capacity·H·max_rows, so any later call with B·R and R within
   // the maxima seen fits without allocating.
   ws->max_rows = std::max(ws->max_rows, rows);
-  const size_t probs = static_cast<size_t>(ws->capacity) * heads * ws->max_rows;
+  const Eigen::Index probs = static_cast<Eigen::Index>(ws->capacity) * heads * ws->max_rows;
   if (probs > ws->probs.size()) ws->probs.resize(probs);
-  const size_t square = static_cast<size_t>(ws->max_rows) * ws->max_rows;
+  const Eigen::Index square = static_cast<Eigen::Index>(ws->max_rows) * ws->max_rows;
   if (square > ws->dscore.size()) ws->dscore.resize(square);
   ws->n = n;
   ws->rows = rows;

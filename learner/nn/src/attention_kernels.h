@@ -4,8 +4,6 @@
 // Parameters arrive as maps into a ParamBuffer, so the kernels do not own storage.
 #pragma once
 
-#include <vector>
-
 #include "cemrrl/nn/types.h"
 
 namespace cemrrl::nn::attention_internal {
@@ -52,9 +50,13 @@ struct Workspace {
   int max_rows = 0;  // largest R seen (sizes the softmax buffers)
   Matrix<T> x, e, qkv, o, u, xhat1, h1, f1, xhat2;
   RowVector<T> rstd1, rstd2;
-  std::vector<T> probs;  // softmax Pᵀ per (sample, head): R×R, column i = query i
+  // Softmax Pᵀ per (sample, head): R×R, column i = query i. Eigen storage for its fixed
+  // alignment: the vectorised exp splits a block into scalar and SIMD parts by address,
+  // and the two round differently in the last bit, so a malloc'd buffer would make runs
+  // differ.
+  Vector<T> probs;
   Matrix<T> dh, du, df1, dqkv, de, dord;  // backward scratch
-  std::vector<T> dscore;                  // R×R scratch reused per (sample, head)
+  Vector<T> dscore;                       // R×R scratch reused per (sample, head)
 };
 
 // Grows ws to hold n = B·R columns of R-row samples; never shrinks.
