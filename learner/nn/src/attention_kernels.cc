@@ -210,14 +210,13 @@ void WeightedSum(int count, int dh, const Weight& weight, const Vec& vec, T* out
 // Per (sample, head), keys j × queries i: Pᵀ = softmax_j(K_hᵀ Q_h / sqrt(d_h)), O_h = V_h Pᵀ.
 // Pᵀ of sample b, head h is the r×r block at probs + (b·H + h)·r², column i = query i.
 template <int kDh, typename T>
-void AttendForward(int heads, Workspace<T>* ws) {
+void AttendForward(int heads, int first_sample, int end_sample, Workspace<T>* ws) {
   const int d = static_cast<int>(ws->o.rows());
   const int dh = d / heads;
   const int r = ws->rows;
   const T scale = T(1) / std::sqrt(static_cast<T>(dh));
   const int block = heads * r * r;
-  const int samples = ws->n / r;
-  for (int b = 0; b < samples; ++b) {
+  for (int b = first_sample; b < end_sample; ++b) {
     const SampleView<T> s = ViewOf(*ws, b, dh);
     T* pt_sample = ws->probs.data() + static_cast<size_t>(b) * block;
     // Scores, max-shifted per query column for a stable exp. The R-long loops are plain
@@ -303,9 +302,9 @@ void AttendBackward(int heads, Workspace<T>* ws) {
 // Compile-time sizes for the default shape (d = 64, 4 heads of 16); any other runs the
 // same code with run-time sizes.
 template <typename T>
-void AttendForwardAnySize(int heads, Workspace<T>* ws) {
-  if (ws->o.rows() == 16 * heads) return AttendForward<16>(heads, ws);
-  AttendForward<Eigen::Dynamic>(heads, ws);
+void AttendForwardAnySize(int heads, int first_sample, int end_sample, Workspace<T>* ws) {
+  if (ws->o.rows() == 16 * heads) return AttendForward<16>(heads, first_sample, end_sample, ws);
+  AttendForward<Eigen::Dynamic>(heads, first_sample, end_sample, ws);
 }
 template <typename T>
 void AttendBackwardAnySize(int heads, Workspace<T>* ws) {
@@ -314,26 +313,38 @@ void AttendBackwardAnySize(int heads, Workspace<T>* ws) {
 }
 
 constexpr int kDefaultWidth = 64;
+// ~450 columns: F1 (256 × 4 B per column) of a chunk is ~460 kB, half the 1 MB L2.
+constexpr int kForwardChunkColumns = 448;
 
 template <int kD, typename T>
 void BlockForwardSized(const BlockMaps<T>& p, int heads, const ConstCols<T>& x, int rows,
                        Workspace<T>* ws, Eigen::Ref<Matrix<T>> y) {
-  const int n = ws->n;
-  Left(ws->x, n) = x;
-  // E = ReLU(We x + be), per row of the set.
-  LinearForward<T>(p.embed, Left(ws->x, n), Left(ws->e, n));
-  Left(ws->e, n) = Left(ws->e, n).cwiseMax(T(0));
-  // [Q; K; V] = Wqkv E + bqkv, then the heads.
-  LinearForward<T>(p.qkv, Left(ws->e, n), Left(ws->qkv, n));
-  AttendForwardAnySize<T>(heads, ws);
-  // U1 = E + Wo O + bo; H1 = LN1(U1).
-  LinearForwardResidual<T>(p.out, Left(ws->o, n), Left(ws->e, n), Left(ws->u, n));
-  NormForward<kD, T>(p.norm1, Left(ws->u, n), Left(ws->xhat1, n), ws->rstd1.head(n), Left(ws->h1, n));
-  // U2 = H1 + W2 ReLU(W1 H1 + b1) + b2; y_b = mean over the sample's rows of LN2(U2).
-  LinearForward<T>(p.ffn1, Left(ws->h1, n), Left(ws->f1, n));
-  Left(ws->f1, n) = Left(ws->f1, n).cwiseMax(T(0));
-  LinearForwardResidual<T>(p.ffn2, Left(ws->f1, n), Left(ws->h1, n), Left(ws->u, n));
-  NormMeanForward<kD, T>(p.norm2, Left(ws->u, n), rows, Left(ws->xhat2, n), ws->rstd2.head(n), y);
+  // The forward runs in chunks of samples small enough that each stage's output is still
+  // in L2 when the next stage reads it (the critic's 768 × 7 columns of QKV alone are 4 MB).
+  const int samples = ws->n / rows;
+  const int chunk = std::max(1, kForwardChunkColumns / rows);
+  for (int b0 = 0; b0 < samples; b0 += chunk) {
+    const int b1 = std::min(samples, b0 + chunk);
+    const int c0 = b0 * rows, nc = (b1 - b0) * rows;
+    auto cols = [&](Matrix<T>& m) -> Cols<T> { return m.middleCols(c0, nc); };
+    cols(ws->x) = x.middleCols(c0, nc);
+    // E = ReLU(We x + be), per row of the set.
+    LinearForward<T>(p.embed, cols(ws->x), cols(ws->e));
+    cols(ws->e) = cols(ws->e).cwiseMax(T(0));
+    // [Q; K; V] = Wqkv E + bqkv, then the heads.
+    LinearForward<T>(p.qkv, cols(ws->e), cols(ws->qkv));
+    AttendForwardAnySize<T>(heads, b0, b1, ws);
+    // U1 = E + Wo O + bo; H1 = LN1(U1).
+    LinearForwardResidual<T>(p.out, cols(ws->o), cols(ws->e), cols(ws->u));
+    NormForward<kD, T>(p.norm1, cols(ws->u), cols(ws->xhat1), ws->rstd1.segment(c0, nc),
+                       cols(ws->h1));
+    // U2 = H1 + W2 ReLU(W1 H1 + b1) + b2; y_b = mean over the sample's rows of LN2(U2).
+    LinearForward<T>(p.ffn1, cols(ws->h1), cols(ws->f1));
+    cols(ws->f1) = cols(ws->f1).cwiseMax(T(0));
+    LinearForwardResidual<T>(p.ffn2, cols(ws->f1), cols(ws->h1), cols(ws->u));
+    NormMeanForward<kD, T>(p.norm2, cols(ws->u), rows, cols(ws->xhat2), ws->rstd2.segment(c0, nc),
+                           y.middleCols(b0, b1 - b0));
+  }
 }
 
 template <int kD, typename T>
