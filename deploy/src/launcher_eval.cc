@@ -120,7 +120,7 @@ Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
   if (const std::string& shipped = config.eval().pretrained_policy(); !shipped.empty()) {
     Result<EvalMethod> m = PolicyFileMethod(shipped);
     if (m.ok()) {
-      m->name = "pretrained " + m->name;
+      m->name = "pretrained " + m->name.substr(0, m->name.find(" (exported)"));
       methods.push_back(std::move(*m));
     } else {
       spdlog::warn("eval.pretrained_policy not evaluated: {}", m.status().message());

@@ -21,7 +21,9 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
   TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
                         "--actors", std::to_string(kActors), "--episodes", std::to_string(kEpisodes),
                         "--run-id", run, "--runs-dir", (dir / "runs").string(), "--domain",
-                        std::to_string(TestDomain(1)), "--eval-episodes", "2", "--max-seconds", "50"},
+                        std::to_string(TestDomain(1)), "--eval-episodes", "2", "--max-seconds", "50",
+                        "--set", "eval.pretrained_policy=" +
+                                     SourcePath("deploy/policies/mr-sac-crowd.policy")},
                        dir / "launcher.log");
   ASSERT_EQ(launcher.Wait(seconds(80)), 0) << ReadText(dir / "launcher.log");
   const fs::path run_dir = dir / "runs" / run;
@@ -60,7 +62,14 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
 
   // Ended with the learner's final checkpoint and the evaluation table.
   EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-latest.ckpt"));
-  EXPECT_NE(ReadText(run_dir / "eval.md").find("| CEMRRL"), std::string::npos);
+  // Its rows: the trained policy, the scripted baseline and the shipped pretrained policy,
+  // on the same test episodes, and the line that says what the columns mean.
+  const std::string table = ReadText(run_dir / "eval.md");
+  EXPECT_NE(table.find("| CEMRRL | 1 | 2 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| ORCA-formation | 1 | 2 |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| pretrained MR-SAC | 1 | 2 |"), std::string::npos) << table;
+  EXPECT_NE(ReadText(dir / "launcher.log").find("AFE: their mean formation error"),
+            std::string::npos);
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
