@@ -1,4 +1,5 @@
 #include "plot_chart.h"
+#include "cemrrl/base/svg_text.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,29 +14,6 @@ constexpr double kPanelW = 470, kPanelH = 250;           // one panel, axes incl
 constexpr double kLeft = 62, kRight = 14, kTop = 26, kBottom = 40;  // plot-area margins
 constexpr double kLegendRowH = 20, kTitleH = 34, kMarginX = 10;
 
-void Appendf(std::string* out, const char* fmt, ...) __attribute__((format(printf, 2, 3)));
-void Appendf(std::string* out, const char* fmt, ...) {
-  char buf[1024];
-  va_list args;
-  va_start(args, fmt);
-  const int n = std::vsnprintf(buf, sizeof(buf), fmt, args);
-  va_end(args);
-  if (n > 0) out->append(buf, std::min<size_t>(static_cast<size_t>(n), sizeof(buf) - 1));
-}
-
-std::string EscapeXml(const std::string& s) {
-  std::string r;
-  for (const char c : s) {
-    switch (c) {
-      case '&': r += "&amp;"; break;
-      case '<': r += "&lt;"; break;
-      case '>': r += "&gt;"; break;
-      case '"': r += "&quot;"; break;
-      default: r += c;
-    }
-  }
-  return r;
-}
 
 struct Range {
   double lo = std::numeric_limits<double>::infinity();

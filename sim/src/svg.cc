@@ -1,6 +1,7 @@
 // Episode → SVG (see svg.h). Outline: bounds → canvas transform → grid → trajectories →
 // agent discs at a few times (fading in) → time numbers → goal star → legend → caption.
 #include "cemrrl/sim/svg.h"
+#include "cemrrl/base/svg_text.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,29 +23,6 @@ constexpr double kLegendPx = 30.0;   // legend row above the plot
 constexpr double kCaptionPx = 28.0;  // caption row below it
 
 // printf-style append (SVG is plain text; this keeps number formatting in one place).
-void Appendf(std::string* out, const char* fmt, ...) __attribute__((format(printf, 2, 3)));
-void Appendf(std::string* out, const char* fmt, ...) {
-  char buf[512];
-  va_list args;
-  va_start(args, fmt);
-  const int n = std::vsnprintf(buf, sizeof(buf), fmt, args);
-  va_end(args);
-  if (n > 0) out->append(buf, std::min<size_t>(static_cast<size_t>(n), sizeof(buf) - 1));
-}
-
-std::string EscapeXml(const std::string& s) {
-  std::string r;
-  for (const char c : s) {
-    switch (c) {
-      case '&': r += "&amp;"; break;
-      case '<': r += "&lt;"; break;
-      case '>': r += "&gt;"; break;
-      case '"': r += "&quot;"; break;
-      default: r += c;
-    }
-  }
-  return r;
-}
 
 // Agent k of a record: robots first (0 .. num_robots−1), then pedestrians.
 struct AgentView {

@@ -117,7 +117,14 @@ TEST(ProcsInstance, ActorIgnoresASecondLiveLearnerAndFollowsItOnceTheFirstIsGone
   stop = true;
   heartbeats.join();
   actor.Signal(SIGTERM);
-  EXPECT_EQ(actor.Wait(milliseconds(5000)), std::optional<int>(0)) << "logs in " << logs;
+  // Keep reading while it stops: in faithful mode a transition write blocked by our full
+  // queue finishes before the actor exits, and nothing else drains the queue here.
+  std::optional<int> exit_code;
+  const auto deadline = Clock::now() + milliseconds(8000);
+  while (!(exit_code = actor.Wait(milliseconds(0))) && Clock::now() < deadline) {
+    (void)transitions->Take(&batch, 512, milliseconds(20));
+  }
+  EXPECT_EQ(exit_code, std::optional<int>(0)) << "logs in " << logs;
   std::ifstream in(logs / "actor.log");
   const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(log.find("is alive (a second learner"), std::string::npos) << log;
