@@ -184,13 +184,26 @@ double CollectedStepsPerSecond(const fs::path& run_dir) {
   std::ifstream in(run_dir / "metrics.csv");
   std::string line;
   std::getline(in, line);
-  std::vector<std::pair<double, long>> rows;  // wall_s, steps
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
+  auto split = [](const std::string& l) {
+    std::stringstream ss(l);
     std::vector<std::string> cells;
     for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
-    if (cells.size() > 6) rows.emplace_back(std::stod(cells[0]), std::stol(cells[6]));
+    return cells;
+  };
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const char* name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t wall = column("wall_seconds"), steps_col = column("steps");
+  std::vector<std::pair<double, long>> rows;  // wall_seconds, steps
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = split(line);
+    if (cells.size() > std::max(wall, steps_col)) {
+      rows.emplace_back(std::stod(cells[wall]), std::stol(cells[steps_col]));
+    }
   }
+  // Joined rows are written as the learner ingests, not quite in wall-time order.
+  std::sort(rows.begin(), rows.end());
   if (rows.size() < 4) return 0;
   const double t_begin = rows.back().first / 3.0;
   long steps = 0;
@@ -315,7 +328,7 @@ E2eRun RunInprocOnce(const DistBenchOptions& o, const fs::path& dir, int pair) {
   const Clock::time_point t0 = Clock::now();
   Result<ChildProcess> inproc = ChildProcess::Spawn(
       {"/proc/self/exe", "train", "--inproc", "--config", fs::absolute(o.config).string(),
-       "--episodes", std::to_string(o.episodes), "--out", out.string()},
+       "--episodes", std::to_string(o.episodes), "--eval-episodes", "0", "--out", out.string()},
       {}, (dir / ("inproc-" + std::to_string(pair) + ".log")).string());
   if (!inproc.ok()) {
     r.note = inproc.status().ToString();

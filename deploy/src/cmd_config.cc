@@ -9,11 +9,10 @@
 #include <vector>
 
 #include "cemrrl/idl/config.h"
-#include "cemrrl/learner/options.h"
-#include "cemrrl/sim/scenario.h"
 #include "cli_util.h"
 #include "command.h"
 #include "run_config.h"
+#include "run_folder.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -25,33 +24,18 @@ struct ConfigFlags {
   bool resolved = false;
 };
 
-// Comment lines: the output stays a loadable config, and k_nearest shows the value the run
-// uses (networks.nearest_pedestrians replaces the scenario's).
-Result<std::string> ResolvedScenario(const proto::RunConfig& config) {
-  CEMRRL_ASSIGN_OR_RETURN(learner::TrainOptions train, learner::MakeTrainOptions(config));
-  std::string out = "\n# scenario \"" + config.scenario() +
-                    "\" resolved (`cemrrl scenarios` explains each parameter):\n";
-  for (const sim::ScenarioParam& p : sim::ScenarioParameters()) {
-    Result<std::string> v = sim::ScenarioParamValue(train.world, p.name);
-    out += "#   " + p.name + "=" + (v.ok() ? *v : "-") + "\n";
-  }
-  return out;
-}
-
 int Run(const ConfigFlags& f) {
   if (f.config.empty()) return ReportError("config", InvalidArgument("--config FILE is required"));
   Result<proto::RunConfig> config = LoadRunConfig(f.config, f.algo, f.sets);
   if (!config.ok()) return ReportError("config", config.status());
-  std::string text = "# " + std::string(f.resolved ? "effective configuration, every field"
-                                                   : "configuration") +
-                     " (--algo " + AlgoFlagOf(*config) + ")\n";
+  // --resolved: the very text a run folder's config.pbtxt holds (run_folder.cc).
+  std::string text;
   if (!f.resolved) {
-    text += idl::ConfigToText(*config);
+    text = "# configuration (--algo " + AlgoFlagOf(*config) + ")\n" + idl::ConfigToText(*config);
   } else {
-    text += idl::ConfigToTextWithDefaults(*config);
-    Result<std::string> scenario = ResolvedScenario(*config);
-    if (!scenario.ok()) return ReportError("config", scenario.status());
-    text += *scenario;
+    Result<std::string> resolved = ResolvedConfigText(*config);
+    if (!resolved.ok()) return ReportError("config", resolved.status());
+    text = *resolved;
   }
   std::fputs(text.c_str(), stdout);
   return 0;

@@ -26,6 +26,7 @@ struct LearnerFlags {
   ProcFlags proc;
   std::string role;
   std::string resume;
+  std::string metrics;  // --metrics: the actor-critic role's per-episode rows
 };
 
 constexpr int kKeepCheckpoints = 3;  // numbered files per prefix besides <prefix>-latest
@@ -76,6 +77,7 @@ Result<learner::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
   o.transition_depth = d.transition_queue_depth();
   o.trajectory_depth = d.trajectory_queue_depth();
   o.episodes = f.proc.episodes.value_or(c.train().episodes());
+  o.metrics_path = f.metrics;
   return o;
 }
 
@@ -139,6 +141,9 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--resume", f->resume,
                   "Restore this role's part from a checkpoint file, or the newest fitting one "
                   "in a folder (checkpoints/ or a run folder)");
+  sub->add_option("--metrics", f->metrics,
+                  "Append a metrics.csv row per ingested episode (losses, temperatures, r_int "
+                  "terms; role actor-critic or both) to this file");
   return [f] { return Run(*f); };
 }
 

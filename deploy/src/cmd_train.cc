@@ -1,9 +1,11 @@
 // `cemrrl train --inproc`: Algorithm 1 in one process (learner::InProcessTrainer) with a
-// live progress line, a per-episode metrics CSV, atomic checkpoints every N episodes and on
-// SIGINT/SIGTERM, and --resume from a checkpoint. The distributed runtime (no --inproc)
-// belongs to the `actor` / `learner` commands.
+// live progress line, atomic checkpoints every N episodes and on SIGINT/SIGTERM, --resume
+// from a checkpoint, and the same run folder as the distributed run (run_folder.h):
+// config.pbtxt, run.txt, metrics.csv, checkpoints/, summary.txt, eval.md. Without --inproc
+// the launcher (launcher.h) runs it over DDS.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <cstdio>
@@ -18,11 +20,14 @@
 #include "cemrrl/idl/config.h"
 #include "cemrrl/learner/checkpointing.h"
 #include "cemrrl/learner/inproc.h"
+#include "cemrrl/learner/metrics_csv.h"
 #include "cli_util.h"
 #include "command.h"
 #include "launcher.h"
 #include "launcher_flags.h"
+#include "launcher_plan.h"
 #include "run_config.h"
+#include "run_folder.h"
 #include "train_metrics.h"
 #include "train_validation.h"
 
@@ -63,12 +68,42 @@ void OnTrainStopSignal(int) {  // internal linkage: no clash with other commands
 }
 
 struct RunPaths {
-  std::string metrics, checkpoint_dir;
+  std::string dir, metrics, checkpoint_dir;
 };
 
+// --out; else, resuming, the checkpoint's own run folder (the run continues there); else a
+// new <runs-dir>/<run id> as the distributed run names it.
 RunPaths PathsFor(const TrainFlags& f, const proto::RunConfig& c) {
-  if (f.out.empty()) return {c.train().metrics_path(), c.train().checkpoint_dir()};
-  return {f.out + "/metrics.csv", f.out + "/checkpoints"};
+  std::string dir = f.out;
+  if (dir.empty() && !f.resume.empty()) dir = RunFolderOf(f.resume);
+  if (dir.empty()) {
+    dir = f.launch.runs_dir + "/" +
+          (f.launch.run_id.empty() ? DefaultRunId(c.run_id()) : f.launch.run_id);
+  }
+  return {dir, dir + "/metrics.csv", dir + "/checkpoints"};
+}
+
+// What summary.txt reports, with the same keys as the distributed run's where they mean
+// the same.
+struct RunTally {
+  int64_t episodes = 0, successes = 0;
+  int64_t first_version = -1, last_version = 0;
+  std::string stop_reason;
+};
+
+Status WriteSummary(const RunPaths& paths, const proto::RunConfig& c,
+                    const learner::InProcessTrainer& t, const RunTally& tally, int exit_code,
+                    double elapsed_s) {
+  std::string o = "run_id=" + c.run_id() + "\nmode=inproc\nstop_reason=" + tally.stop_reason +
+                  "\nexit_code=" + std::to_string(exit_code) +
+                  "\nelapsed_s=" + std::to_string(elapsed_s) +
+                  "\nepisodes=" + std::to_string(tally.episodes) +
+                  "\nepisodes_total=" + std::to_string(t.counters().episodes) +
+                  "\nenv_steps_total=" + std::to_string(t.counters().env_steps) +
+                  "\nsuccesses=" + std::to_string(tally.successes) +
+                  "\nfirst_policy_version=" + std::to_string(std::max<int64_t>(0, tally.first_version)) +
+                  "\nmax_policy_version=" + std::to_string(tally.last_version) + "\n";
+  return WriteTextFile(paths.dir + "/summary.txt", o);
 }
 
 // Deletes all but the newest `keep` ckpt-<episodes>.ckpt files of `dir` (a paper-size
@@ -109,8 +144,9 @@ Result<std::string> SaveCheckpoint(learner::InProcessTrainer& t, const proto::Ru
 // Runs until `total` episodes are done or a stop signal, checkpointing between chunks.
 Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_t total,
                  int64_t every, int keep, const RunPaths& paths,
-                 std::optional<CheckpointValidator>& validator) {
-  CEMRRL_ASSIGN_OR_RETURN(std::unique_ptr<MetricsCsv> csv, MetricsCsv::Open(paths.metrics));
+                 std::optional<CheckpointValidator>& validator, RunTally* tally) {
+  CEMRRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::MetricsCsv> csv,
+                          learner::MetricsCsv::Open(paths.metrics));
   auto checkpoint = [&]() -> Status {
     CEMRRL_ASSIGN_OR_RETURN(std::string file,
                             SaveCheckpoint(t, c, paths.checkpoint_dir, keep));
@@ -120,7 +156,14 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
   ProgressLine progress;
   const int64_t start = t.counters().episodes;
   auto on_episode = [&](const learner::EpisodeReport& r) {
-    csv->Append(r);
+    learner::EpisodeOrigin origin;
+    origin.wall_seconds = progress.elapsed_seconds();
+    origin.actor_episode = static_cast<uint64_t>(r.episode);
+    csv->Append(r, origin);
+    ++tally->episodes;
+    tally->successes += r.outcome == sim::Outcome::kSuccess;
+    if (tally->first_version < 0) tally->first_version = r.policy_version;
+    tally->last_version = std::max(tally->last_version, r.policy_version);
     window.Add(r);
     const double rate = (r.episode + 1 - start) / std::max(progress.elapsed_seconds(), 1e-9);
     progress.Update(window.Line(total, rate));
@@ -131,6 +174,7 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
     t.Run(std::min(chunk, total - done), on_episode);
     if (!t.health().ok()) {
       progress.Finish();
+      tally->stop_reason = "diverged";
       return FailedPrecondition(t.health().message() + "; nothing checkpointed after it (" +
                                 paths.checkpoint_dir + " keeps the last good checkpoint)");
     }
@@ -140,6 +184,8 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
   }
   progress.Finish();
   if (t.stop_requested()) spdlog::info("stop requested: final checkpoint");
+  tally->stop_reason = t.stop_requested() ? "stopped by a signal"
+                                          : "reached " + std::to_string(total) + " episodes";
   return checkpoint();
 }
 
@@ -172,6 +218,11 @@ int Run(const TrainFlags& f) {
                                                 std::to_string(*f.checkpoint_every) +
                                                 ": must be >= 0 (0 = only at the end)"));
   }
+  if (f.launch.eval_episodes && *f.launch.eval_episodes < 0) {
+    return ReportError("train", InvalidArgument("--eval-episodes " +
+                                                std::to_string(*f.launch.eval_episodes) +
+                                                ": must be >= 0 (0 = no evaluation)"));
+  }
   if (f.keep < 0) {
     return ReportError("train", InvalidArgument("--keep-checkpoints " + std::to_string(f.keep) +
                                                 ": must be >= 0 (0 = all)"));
@@ -184,11 +235,17 @@ int Run(const TrainFlags& f) {
   }
   Result<proto::RunConfig> config = BuildConfig(f, resume.get());
   if (!config.ok()) return ReportError("train", config.status());
+  const RunPaths paths = PathsFor(f, *config);
+  if (!resume) {
+    if (Status s = CheckNewRunFolder(paths.dir, "--out"); !s.ok()) return ReportError("train", s);
+  }
+  // The saved config names where this run's files are, as the distributed run's does.
+  config->mutable_train()->set_checkpoint_dir(paths.checkpoint_dir);
+  config->mutable_train()->set_metrics_path(paths.metrics);
   Result<std::unique_ptr<learner::InProcessTrainer>> trainer =
       learner::InProcessTrainer::Create(*config);
   if (!trainer.ok()) return ReportError("train", trainer.status());
   learner::InProcessTrainer& t = **trainer;
-  const RunPaths paths = PathsFor(f, *config);
   // Before restoring (up to ~1 GB): a damaged validation.csv is refused in one line.
   std::optional<CheckpointValidator> validator;
   if (config->train().validation_episodes() > 0) {
@@ -203,14 +260,17 @@ int Run(const TrainFlags& f) {
     Status s = learner::RestoreCheckpoint(*resume, learner::ViewsOf(t));
     if (s.ok()) s = t.AfterRestore();
     if (!s.ok()) return ReportError("train", InvalidArgument("--resume '" + f.resume + "': " + s.message()));
-    spdlog::info("resumed {} at episode {}", f.resume, t.counters().episodes);
+    spdlog::info("resumed {} at episode {} in {}", f.resume, t.counters().episodes, paths.dir);
+    // Rows after the checkpoint were played by a run that is now rewound: dropped, so the
+    // numbering continues from the checkpoint without duplicates.
+    if (Status st = learner::TruncateMetricsFrom(paths.metrics, t.counters().episodes); !st.ok()) {
+      return ReportError("train", st);
+    }
   }
   if (Status s = EnsureWritableDir(paths.checkpoint_dir); !s.ok()) return ReportError("train", s);
-  // As in a launcher's run folder: what the run used, next to its metrics (and `cemrrl plot`
-  // groups seeds of one configuration by it).
-  const std::string config_file =
-      (std::filesystem::path(paths.metrics).parent_path() / "config.pbtxt").string();
-  if (Status s = WriteTextFile(config_file, idl::ConfigToText(*config)); !s.ok()) {
+  // What the run used (`cemrrl plot` groups seeds of one configuration by it) and how.
+  if (Status s = WriteResolvedConfig(paths.dir, *config); !s.ok()) return ReportError("train", s);
+  if (Status s = WriteRunInfo(paths.dir, "inproc", resume != nullptr); !s.ok()) {
     return ReportError("train", s);
   }
   const int64_t total = f.episodes.value_or(config->train().episodes());
@@ -219,11 +279,24 @@ int Run(const TrainFlags& f) {
   g_trainer.store(&t);
   std::signal(SIGINT, OnTrainStopSignal);
   std::signal(SIGTERM, OnTrainStopSignal);
-  const Status s = TrainLoop(t, *config, total, every, f.keep, paths, validator);
+  RunTally tally;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Status s = TrainLoop(t, *config, total, every, f.keep, paths, validator, &tally);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   g_trainer.store(nullptr);
-  return s.ok() ? 0 : ReportError("train", s);
+  const int rc = s.ok() ? 0 : ReportError("train", s);
+  if (tally.stop_reason.empty()) tally.stop_reason = s.message();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (Status st = WriteSummary(paths, *config, t, tally, rc, elapsed); !st.ok()) {
+    spdlog::warn("summary not written: {}", st.message());
+  }
+  if (rc != 0 || t.stop_requested()) return rc;
+  // As the distributed run ends: the final policy on config.eval's seeds.
+  return EvaluateIntoRunFolder(*config, paths.checkpoint_dir, std::nullopt,
+                               f.launch.eval_episodes.value_or(config->eval().episodes()),
+                               paths.dir, "train");
 }
 
 std::function<int()> SetUp(CLI::App* sub) {
@@ -242,7 +315,9 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--resume", f->resume,
                   "Continue from this checkpoint (--inproc), or a distributed run's folder / "
                   "checkpoints folder (the learners resume; --episodes counts from there)");
-  sub->add_option("--out", f->out, "Run directory: metrics.csv, checkpoints/ (default: config)");
+  sub->add_option("--out", f->out,
+                  "--inproc run folder (default: <runs-dir>/<run id>; with --resume, the "
+                  "checkpoint's run folder); refused if it holds a run, unless resuming");
   AddLaunchFlags(sub, &f->launch, /*with_config_and_set=*/false);
   return [f] { return Run(*f); };
 }

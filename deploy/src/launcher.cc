@@ -20,6 +20,7 @@
 #include "launcher_plan.h"
 #include "launcher_process.h"
 #include "launcher_summary.h"
+#include "run_folder.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -365,22 +366,8 @@ Status Summarize(const RunState& s) {
 }
 
 int FinalEvaluation(const RunState& s) {
-  if (s.plan.eval_episodes <= 0) return 0;
-  std::string source;
-  Result<std::vector<sim::EvalRow>> rows =
-      EvaluateFinalPolicy(s.plan.config, s.plan.checkpoint_dir, s.monitor->latest_weights(),
-                          s.plan.eval_episodes, &source);
-  if (!rows.ok()) {
-    Event("evaluation skipped: " + rows.status().message());
-    return 0;
-  }
-  const std::string table = sim::MarkdownTable(*rows);
-  std::fprintf(stdout, "\nEvaluation (%s, %d episodes per pedestrian count):\n\n%s",
-               source.c_str(), s.plan.eval_episodes, table.c_str());
-  std::fflush(stdout);
-  Status st = WriteTextFile(s.plan.run_dir + "/eval.md", "<!-- " + source + " -->\n\n" + table);
-  if (st.ok()) st = WriteTextFile(s.plan.run_dir + "/eval.csv", sim::CsvTable(*rows));
-  return st.ok() ? 0 : ReportError(s.command, st);
+  return EvaluateIntoRunFolder(s.plan.config, s.plan.checkpoint_dir, s.monitor->latest_weights(),
+                               s.plan.eval_episodes, s.plan.run_dir, s.command);
 }
 
 }  // namespace
@@ -394,8 +381,12 @@ int RunDistributedTrain(const LaunchOptions& options) {
   s.max_restarts = options.max_restarts;
   s.max_seconds = options.max_seconds;
   if (Status st = PrepareRunDir(s.plan); !st.ok()) return ReportError(s.command, st);
+  // The actor-critic learner's rows are joined when it runs here (not --learners none).
+  const std::string learner_metrics =
+      s.plan.learners.empty() ? "" : s.plan.run_dir + "/learner_metrics.csv";
   Result<std::unique_ptr<RunMonitor>> monitor = RunMonitor::Create(
-      {s.plan.run_id, s.plan.domain_id, s.plan.dds_config, s.plan.run_dir, MonitorLayout(s.plan)});
+      {s.plan.run_id, s.plan.domain_id, s.plan.dds_config, s.plan.run_dir, learner_metrics,
+       s.plan.episodes_restored, MonitorLayout(s.plan)});
   if (!monitor.ok()) return ReportError(s.command, monitor.status());
   s.monitor = std::move(*monitor);
   Event("run " + s.plan.run_id + ": " + std::to_string(s.plan.learners.size()) + " learner and " +
@@ -406,6 +397,7 @@ int RunDistributedTrain(const LaunchOptions& options) {
   if (Status st = StartAll(s); !st.ok()) StopRun(s, 1, "starting processes: " + st.message());
   MainLoop(s);
   Event("run " + s.plan.run_id + " ended: " + s.stop_reason);
+  s.monitor->FinishMetrics();
   if (Status st = Summarize(s); !st.ok()) Event("summary not written: " + st.message());
   const int eval_rc = s.exit_code == 0 ? FinalEvaluation(s) : 0;
   return s.exit_code != 0 ? s.exit_code : eval_rc;

@@ -4,10 +4,14 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <tuple>
 
 #include "cemrrl/idl/endpoints.h"
 #include "cemrrl/idl/participant.h"
 #include "cemrrl/idl/topic.h"
+#include "cemrrl/learner/metrics_csv.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -31,12 +35,84 @@ struct FileCloser {
 };
 using File = std::unique_ptr<std::FILE, FileCloser>;
 
+// Appends (a resumed run continues its files); the header only into a new file.
 Result<File> OpenCsv(const std::string& path, const char* header) {
-  File f(std::fopen(path.c_str(), "w"));
+  std::error_code ec;
+  const bool fresh = !std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0;
+  File f(std::fopen(path.c_str(), "a"));
   if (!f) return Internal("cannot write '" + path + "'");
-  std::fputs(header, f.get());
+  if (fresh) std::fputs(header, f.get());
   std::fflush(f.get());
   return f;
+}
+
+using StreamKey = std::tuple<uint32_t, uint32_t, uint64_t>;  // actor, env, actor's episode id
+
+// An accepted EpisodeStats waiting for the learner's row of the same episode.
+struct ActorRow {
+  idl::EpisodeStatsMsg stats;
+  double wall_s = 0;
+  uint64_t lag = 0;
+};
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string cell; std::getline(ss, cell, ',');) out.push_back(cell);
+  return out;
+}
+
+std::string Fmt(const char* fmt, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, v);
+  return buf;
+}
+
+// The learner's row with the actor's side of the episode in: its number in the run, what
+// the env measured (nav_time, afe, outcome, steps) and when the launcher saw it.
+std::string JoinedRow(const ActorRow& a, std::vector<std::string> f, int64_t episode) {
+  static const int kEpisode = learner::MetricsColumn("episode"),
+                   kSteps = learner::MetricsColumn("steps"),
+                   kOutcome = learner::MetricsColumn("outcome"),
+                   kNavTime = learner::MetricsColumn("nav_time"),
+                   kAfe = learner::MetricsColumn("afe"),
+                   kWall = learner::MetricsColumn("wall_seconds");
+  f[kEpisode] = std::to_string(episode);
+  f[kSteps] = std::to_string(a.stats.steps);
+  f[kOutcome] = OutcomeName(a.stats.outcome);
+  f[kNavTime] = Fmt("%.4f", a.stats.nav_time);
+  f[kAfe] = Fmt("%.6g", a.stats.afe);
+  f[kWall] = Fmt("%.3f", a.wall_s);
+  std::string line;
+  for (size_t i = 0; i < f.size(); ++i) line += (i ? "," : "") + f[i];
+  return line + "\n";
+}
+
+// No learner row (a learner on another host, or the episode dropped by it): what the
+// actor's EpisodeStats tells, the learner's columns 0.
+std::string StatsOnlyRow(const ActorRow& a, int64_t episode) {
+  learner::EpisodeReport r;
+  r.episode = episode;
+  r.steps = static_cast<int>(a.stats.steps);
+  switch (a.stats.outcome) {
+    case idl::Outcome::kSuccess: r.outcome = sim::Outcome::kSuccess; break;
+    case idl::Outcome::kCollision: r.outcome = sim::Outcome::kCollision; break;
+    case idl::Outcome::kTimeout: r.outcome = sim::Outcome::kTimeout; break;
+    default: r.outcome = sim::Outcome::kRunning; break;
+  }
+  r.nav_time = a.stats.nav_time;
+  r.afe = a.stats.afe;
+  // return_ext is the robot mean summed over steps: the sum over robots is kRobots times it.
+  r.ext_return_sum = static_cast<double>(a.stats.return_ext) * learner::kRobots;
+  r.mean_r_int = a.stats.steps > 0 ? a.stats.return_int / a.stats.steps : 0.0;
+  r.policy_version = static_cast<int64_t>(a.stats.policy_version);
+  learner::EpisodeOrigin o;
+  o.wall_seconds = a.wall_s;
+  o.actor = a.stats.actor_id;
+  o.env = a.stats.env_id;
+  o.actor_episode = a.stats.episode_id;
+  o.version_lag = static_cast<int64_t>(a.lag);
+  return learner::MetricsRow(r, o);
 }
 
 }  // namespace
@@ -50,13 +126,23 @@ struct RunMonitor::Impl {
   idl::Reader<idl::StatusMsg> status;
   idl::Reader<idl::PolicyWeightsMsg> weights;
   idl::Validator validator;
-  File metrics_csv, status_csv;
+  std::unique_ptr<learner::MetricsCsv> metrics_csv;
+  File status_csv;
   Clock::time_point start = Clock::now();
   // (time, episodes, env steps) samples for the rolling rates.
   std::deque<std::tuple<Clock::time_point, int64_t, int64_t>> rate_window;
   std::vector<idl::EpisodeStatsMsg> stats_buf;
   std::vector<idl::StatusMsg> status_buf;
   std::vector<idl::PolicyWeightsMsg> weights_buf;
+  std::string learner_path;  // "" = no join
+  uint64_t learner_offset = 0;
+  std::string learner_partial;  // a row the learner is still writing
+  int64_t next_episode = 0;
+  // Both sides of the join, FIFO per stream: a restarted actor numbers its episodes from 0
+  // again, and every stream's rows arrive in play order on both sides.
+  std::map<StreamKey, std::deque<ActorRow>> actor_rows;
+  std::map<StreamKey, std::deque<std::vector<std::string>>> learner_rows;
+  bool warned_bad_row = false;
 };
 
 RunMonitor::RunMonitor(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -74,9 +160,8 @@ Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) 
   CEMRRL_ASSIGN_OR_RETURN(auto sr, idl::Reader<idl::EpisodeStatsMsg>::Create(p, st, o.run_id, deep));
   CEMRRL_ASSIGN_OR_RETURN(auto str, idl::Reader<idl::StatusMsg>::Create(p, stt, o.run_id));
   CEMRRL_ASSIGN_OR_RETURN(auto wr, idl::Reader<idl::PolicyWeightsMsg>::Create(p, wt, o.run_id));
-  CEMRRL_ASSIGN_OR_RETURN(File metrics, OpenCsv(o.run_dir + "/metrics.csv",
-      "wall_s,episode,actor,env,actor_episode,outcome,steps,nav_time,afe,return_ext,"
-      "return_int,policy_version,version_lag\n"));
+  CEMRRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::MetricsCsv> metrics,
+                          learner::MetricsCsv::Open(o.run_dir + "/metrics.csv"));
   CEMRRL_ASSIGN_OR_RETURN(File status, OpenCsv(o.run_dir + "/status.csv",
       "wall_s,process_id,role,pid,steps,updates,policy_version,episodes,dropped_episodes,"
       "rejects_total,rejects_run_id,"
@@ -86,7 +171,15 @@ Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) 
                                              std::move(wt), std::move(sr), std::move(str),
                                              std::move(wr), idl::Validator(o.layout),
                                              std::move(metrics), std::move(status), Clock::now(),
-                                             {}, {}, {}, {}});
+                                             {}, {}, {}, {}, {}, 0, {}, 0, {}, {}, false});
+  impl->next_episode = o.first_episode;
+  impl->learner_path = o.learner_metrics;
+  if (!o.learner_metrics.empty()) {
+    // Rows already there are an earlier launch's (a resumed run): joined back then.
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(o.learner_metrics, ec);
+    impl->learner_offset = ec ? 0 : static_cast<uint64_t>(size);
+  }
   return std::unique_ptr<RunMonitor>(new RunMonitor(std::move(impl)));
 }
 
@@ -106,8 +199,8 @@ Status RunMonitor::Poll(std::chrono::milliseconds wait) {
   for (idl::PolicyWeightsMsg& w : m.weights_buf) OnWeights(std::move(w));
   m.weights_buf.clear();  // moved-from: do not reuse their buffers
   for (const idl::EpisodeStatsMsg& e : m.stats_buf) OnEpisode(e);
+  ReadLearnerRows();
   totals_.own_rejects = m.validator.counters();
-  if (!m.stats_buf.empty()) std::fflush(m.metrics_csv.get());
   if (!m.status_buf.empty()) std::fflush(m.status_csv.get());
   const Clock::time_point now = Clock::now();
   m.rate_window.emplace_back(now, totals_.episodes, totals_.env_steps);
@@ -134,12 +227,88 @@ void RunMonitor::OnEpisode(const idl::EpisodeStatsMsg& e) {
   t.last_lag.push_back(lag);
   if (t.last_success.size() > kWindow) t.last_success.pop_front();
   if (t.last_lag.size() > kWindow) t.last_lag.pop_front();
-  std::fprintf(impl_->metrics_csv.get(), "%.3f,%lld,%u,%u,%llu,%s,%u,%.4f,%.5f,%.5f,%.5f,%llu,%llu\n",
-               elapsed_seconds(), static_cast<long long>(t.episodes - 1), e.actor_id, e.env_id,
-               static_cast<unsigned long long>(e.episode_id), OutcomeName(e.outcome), e.steps,
-               e.nav_time, e.afe, e.return_ext, e.return_int,
-               static_cast<unsigned long long>(e.policy_version),
-               static_cast<unsigned long long>(lag));
+  Impl& m = *impl_;
+  ActorRow row{e, elapsed_seconds(), lag};
+  if (m.learner_path.empty()) {
+    m.metrics_csv->AppendLine(StatsOnlyRow(row, m.next_episode++));
+    return;
+  }
+  const StreamKey key{e.actor_id, e.env_id, e.episode_id};
+  auto it = m.learner_rows.find(key);
+  if (it == m.learner_rows.end()) {
+    m.actor_rows[key].push_back(std::move(row));
+    return;
+  }
+  m.metrics_csv->AppendLine(JoinedRow(row, std::move(it->second.front()), m.next_episode++));
+  it->second.pop_front();
+  if (it->second.empty()) m.learner_rows.erase(it);
+}
+
+void RunMonitor::ReadLearnerRows() {
+  Impl& m = *impl_;
+  if (m.learner_path.empty()) return;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(m.learner_path, ec);
+  if (ec || static_cast<uint64_t>(size) <= m.learner_offset) return;
+  File f(std::fopen(m.learner_path.c_str(), "r"));
+  if (!f || std::fseek(f.get(), static_cast<long>(m.learner_offset), SEEK_SET) != 0) return;
+  std::string chunk(static_cast<size_t>(size - m.learner_offset), '\0');
+  chunk.resize(std::fread(chunk.data(), 1, chunk.size(), f.get()));
+  m.learner_offset += chunk.size();
+  std::string text = std::move(m.learner_partial) + chunk;
+  m.learner_partial.clear();
+  static const int kActor = learner::MetricsColumn("actor"), kEnv = learner::MetricsColumn("env"),
+                   kActorEpisode = learner::MetricsColumn("actor_episode");
+  const size_t columns = learner::MetricsColumns().size();
+  size_t at = 0;
+  for (size_t nl; (nl = text.find('\n', at)) != std::string::npos; at = nl + 1) {
+    const std::string line = text.substr(at, nl - at);
+    if (line.rfind("episode,", 0) == 0) continue;  // the header of a new file
+    std::vector<std::string> f = SplitCsv(line);
+    if (f.size() != columns) {
+      if (!m.warned_bad_row) {
+        m.warned_bad_row = true;
+        spdlog::warn("monitor: {}: a row of {} fields, the header has {} (not joined)",
+                     m.learner_path, f.size(), columns);
+      }
+      continue;
+    }
+    const StreamKey key{static_cast<uint32_t>(std::stoul(f[kActor])),
+                        static_cast<uint32_t>(std::stoul(f[kEnv])),
+                        static_cast<uint64_t>(std::stoull(f[kActorEpisode]))};
+    auto it = m.actor_rows.find(key);
+    if (it == m.actor_rows.end()) {
+      m.learner_rows[key].push_back(std::move(f));
+      continue;
+    }
+    m.metrics_csv->AppendLine(JoinedRow(it->second.front(), std::move(f), m.next_episode++));
+    it->second.pop_front();
+    if (it->second.empty()) m.actor_rows.erase(it);
+  }
+  m.learner_partial = text.substr(at);
+}
+
+void RunMonitor::FinishMetrics() {
+  Impl& m = *impl_;
+  ReadLearnerRows();
+  std::vector<ActorRow> left;
+  for (auto& [key, rows] : m.actor_rows) {
+    for (ActorRow& r : rows) left.push_back(std::move(r));
+  }
+  m.actor_rows.clear();
+  std::sort(left.begin(), left.end(),
+            [](const ActorRow& a, const ActorRow& b) { return a.wall_s < b.wall_s; });
+  for (const ActorRow& r : left) m.metrics_csv->AppendLine(StatsOnlyRow(r, m.next_episode++));
+  size_t unmatched = 0;
+  for (const auto& [key, rows] : m.learner_rows) unmatched += rows.size();
+  if (!left.empty() && !m.learner_path.empty()) {
+    spdlog::warn("metrics.csv: {} episode(s) without the learner's row (dropped by it), "
+                 "their loss columns are 0", left.size());
+  }
+  if (unmatched > 0) {
+    spdlog::warn("metrics.csv: {} learner row(s) without the actor's EpisodeStats left out",
+                 unmatched);
+  }
 }
 
 void RunMonitor::OnStatus(const idl::StatusMsg& s) {

@@ -1,6 +1,9 @@
 // The launcher's view of a run over DDS: it subscribes to EpisodeStats, Status and
 // PolicyWeights of one run id, validates them, keeps the totals behind the progress line
-// and the summary, and appends every episode to metrics.csv and every status to status.csv.
+// and the summary, and appends every status to status.csv and every episode to metrics.csv:
+// the actor-critic learner's row of it (learner_metrics.csv: losses, r_int terms, β, α)
+// joined with the actor's EpisodeStats (nav_time, afe), so a distributed metrics.csv has
+// the columns of `train --inproc`'s (learner/metrics_csv.h).
 #pragma once
 
 #include <sys/types.h>
@@ -25,7 +28,11 @@ struct MonitorOptions {
   std::string run_id;
   uint32_t domain_id = 0;
   std::string dds_config;  // as idl::ParticipantOptions::config
-  std::string run_dir;     // metrics.csv and status.csv go here
+  std::string run_dir;     // metrics.csv and status.csv go here (appended: a resumed run)
+  // The actor-critic learner's per-episode rows, read as they are appended from its size at
+  // Create on; "" (no local learner): metrics.csv rows from EpisodeStats alone.
+  std::string learner_metrics;
+  int64_t first_episode = 0;  // metrics.csv numbering (a resumed run continues it)
   idl::ExpectedLayout layout;  // run id, accepted architectures, parameter counts
 };
 
@@ -52,6 +59,9 @@ class RunMonitor {
 
   // Waits up to `wait` for EpisodeStats, then takes whatever Status / PolicyWeights arrived.
   Status Poll(std::chrono::milliseconds wait);
+  // Once the learners stopped: joins their last rows, then writes the episodes still without
+  // one (dropped by a learner, or a learner on another host) from EpisodeStats alone.
+  void FinishMetrics();
 
   const MonitorTotals& totals() const { return totals_; }
   // Last status of every process incarnation, keyed by (process_id, pid).
@@ -73,6 +83,7 @@ class RunMonitor {
   void OnEpisode(const idl::EpisodeStatsMsg& msg);
   void OnStatus(const idl::StatusMsg& msg);
   void OnWeights(idl::PolicyWeightsMsg&& msg);
+  void ReadLearnerRows();
 
   // Process incarnations whose last status is kept (statuses()).
   static constexpr size_t kMaxIncarnations = 4096;

@@ -11,9 +11,11 @@
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/idl/config.h"
 #include "cemrrl/learner/learner_checkpoint.h"
+#include "cemrrl/learner/metrics_csv.h"
 #include "cemrrl/idl/participant.h"
 #include "cli_util.h"
 #include "run_config.h"
+#include "run_folder.h"
 
 namespace cemrrl::deploy {
 namespace fs = std::filesystem;
@@ -178,6 +180,10 @@ void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
         "--set", "distributed.num_actors=" + std::to_string(p->cluster_actors),
         "--role", role, "--episodes", "0"};
     if (!resume.empty()) extra.insert(extra.end(), {"--resume", resume});
+    // The actor-critic side writes the learner half of metrics.csv (RunMonitor joins it).
+    if (std::string(role) != "intrinsic") {
+      extra.insert(extra.end(), {"--metrics", p->run_dir + "/learner_metrics.csv"});
+    }
     return make("learner", extra);
   };
   if (o.learners == LearnerLayout::kBoth) {
@@ -222,9 +228,23 @@ Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& o) {
   if (o.num_actors.has_value() || id_end > p.config.distributed().num_actors()) {
     p.config.mutable_distributed()->set_num_actors(id_end);
   }
-  p.run_id = o.run_id.empty() ? DefaultRunId(p.config.run_id()) : o.run_id;
+  // A resumed run folder is continued in place (same files, episode numbering going on);
+  // any other existing run folder is refused, never mixed with this launch's files.
+  const std::string resume_dir = o.resume.empty() ? "" : RunFolderOf(o.resume);
+  if (!resume_dir.empty()) {
+    p.run_id = fs::path(resume_dir).filename().string();
+    if (!o.run_id.empty() && o.run_id != p.run_id) {
+      return InvalidArgument("--run-id " + o.run_id + ": --resume continues run " + p.run_id +
+                             " in " + resume_dir);
+    }
+    p.run_dir = resume_dir;
+  } else {
+    p.run_id = o.run_id.empty() ? DefaultRunId(p.config.run_id()) : o.run_id;
+    p.run_dir = Absolute(o.runs_dir + "/" + p.run_id);
+    CEMRRL_RETURN_IF_ERROR(CheckNewRunFolder(p.run_dir, "--run-id"));
+  }
+  p.resumed_in_place = !resume_dir.empty();
   p.config.set_run_id(p.run_id);
-  p.run_dir = Absolute(o.runs_dir + "/" + p.run_id);
   p.log_dir = p.run_dir + "/logs";
   p.checkpoint_dir = p.run_dir + "/checkpoints";
   p.domain_id = static_cast<uint32_t>(o.domain_id.value_or(p.config.distributed().domain_id()));
@@ -254,7 +274,13 @@ Status PrepareRunDir(const LaunchPlan& p) {
     // $CEMRRL_DDS_CONFIG is unset on this path, so "" resolves to the built-in loopback XML.
     CEMRRL_RETURN_IF_ERROR(WriteTextFile(p.dds_config, idl::ResolveDdsConfig("")));
   }
-  return WriteTextFile(p.run_dir + "/config.pbtxt", idl::ConfigToText(p.config));
+  if (p.resumed_in_place) {
+    // The learners restart from their checkpoint: rows of later episodes are rewound.
+    CEMRRL_RETURN_IF_ERROR(
+        learner::TruncateMetricsFrom(p.run_dir + "/metrics.csv", p.episodes_restored));
+  }
+  CEMRRL_RETURN_IF_ERROR(WriteResolvedConfig(p.run_dir, p.config));
+  return WriteRunInfo(p.run_dir, "distributed", p.resumed_in_place);
 }
 
 }  // namespace cemrrl::deploy

@@ -34,6 +34,7 @@ struct LaunchPlan {
   int64_t episodes = 0;           // to play in this launch (the total minus the restored)
   int64_t episodes_restored = 0;  // --resume: episodes in the actor-critic's checkpoint
   std::string resume_intrinsic, resume_ac;  // --resume: the learners' checkpoint files
+  bool resumed_in_place = false;  // --resume of a run folder: run_dir is that folder
   int eval_episodes = 0;
   std::vector<std::string> child_env;  // "CYCLONEDDS_URI=file://...", "CEMRRL_DDS_CONFIG=..."
   std::vector<ChildSpec> learners, actors;
@@ -47,7 +48,8 @@ std::string DefaultRunId(const std::string& base);
 // missing DDS configuration file.
 Result<LaunchPlan> MakeLaunchPlan(const LaunchOptions& options);
 
-// Creates run_dir/logs and writes run_dir/config.pbtxt (the effective configuration).
+// Creates run_dir/logs and writes run_dir/config.pbtxt (the resolved configuration) and
+// run.txt (run_folder.h); a run resumed in place drops metrics rows past its checkpoint.
 Status PrepareRunDir(const LaunchPlan& plan);
 
 }  // namespace cemrrl::deploy

@@ -5,6 +5,7 @@
 
 #include "command.h"
 #include "cemrrl/base/logging.h"
+#include "run_folder.h"
 #include "version.h"
 
 namespace cemrrl::deploy {
@@ -16,6 +17,7 @@ std::vector<CommandInfo>& Commands() {
 
 int main(int argc, char** argv) {
   using namespace cemrrl::deploy;
+  SetCommandLine(argc, argv);  // run.txt records how a run was started
   CLI::App app{"CEMRRL: multi-robot social formation navigation, distributed over DDS"};
   app.require_subcommand(1);
   const std::string git = *kGitDescribe ? std::string(" (git ") + kGitDescribe + ")" : "";

@@ -1,53 +1,8 @@
 #include "train_metrics.h"
 
-#include <filesystem>
-
 #include "cli_util.h"
 
 namespace cemrrl::deploy {
-namespace {
-
-constexpr const char* kHeader =
-    "episode,steps,outcome,nav_time,afe,ext_return_0,ext_return_1,ext_return_2,ext_return_sum,"
-    "mean_r_int,policy_version,ac_updates,intrinsic_updates,ac_updates_episode,ac_lr,"
-    "critic_loss_0,critic_loss_1,critic_loss_2,actor_loss_0,actor_loss_1,actor_loss_2,"
-    "alpha_loss_0,alpha_loss_1,alpha_loss_2,alpha_0,alpha_1,alpha_2,mean_log_prob_0,"
-    "mean_log_prob_1,mean_log_prob_2,mean_q_0,mean_q_1,mean_q_2,rnd_loss,inverse_loss,"
-    "beta_loss,beta,fast_lr,env_seconds,score_seconds,intrinsic_update_seconds,ac_seconds,"
-    "hit_pedestrian,hit_robot,novelty,bonus,entropy_term,clone_weight,clone_loss\n";  // bit i = robot i collided with a pedestrian / a robot
-
-}  // namespace
-
-Result<std::unique_ptr<MetricsCsv>> MetricsCsv::Open(const std::string& path) {
-  CEMRRL_ASSIGN_OR_RETURN(std::FILE* f, OpenCsvForAppend(path, kHeader, "metrics file"));
-  return std::make_unique<MetricsCsv>(f);
-}
-
-MetricsCsv::~MetricsCsv() { std::fclose(f_); }
-
-void MetricsCsv::Append(const learner::EpisodeReport& r) {
-  std::fprintf(f_, "%lld,%d,%s,%.4f,%.6g", static_cast<long long>(r.episode), r.steps,
-               sim::OutcomeName(r.outcome), r.nav_time, r.afe);
-  for (double v : r.ext_return) std::fprintf(f_, ",%.6g", v);
-  std::fprintf(f_, ",%.6g,%.6g,%lld,%lld,%lld,%d,%.6g", r.ext_return_sum, r.mean_r_int,
-               static_cast<long long>(r.policy_version), static_cast<long long>(r.ac_updates),
-               static_cast<long long>(r.intrinsic_updates), r.ac.updates, r.ac.lr);
-  for (const auto& s : r.ac.last) std::fprintf(f_, ",%.6g", s.critic_loss);
-  for (const auto& s : r.ac.last) std::fprintf(f_, ",%.6g", s.actor_loss);
-  for (const auto& s : r.ac.last) std::fprintf(f_, ",%.6g", s.alpha_loss);
-  for (double a : r.alpha) std::fprintf(f_, ",%.6g", a);
-  for (const auto& s : r.ac.last) std::fprintf(f_, ",%.6g", s.mean_log_prob);
-  for (const auto& s : r.ac.last) std::fprintf(f_, ",%.6g", s.mean_q);
-  std::fprintf(f_, ",%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d", r.intrinsic.rnd_loss,
-               r.intrinsic.inverse_loss, r.intrinsic.beta_loss, r.beta, r.fast_lr, r.env_seconds,
-               r.score_seconds, r.intrinsic_update_seconds, r.ac_seconds, r.hit_pedestrian,
-               r.hit_robot);
-  double clone_loss = 0;
-  for (const auto& s : r.ac.last) clone_loss += s.clone_loss / 3;
-  std::fprintf(f_, ",%.6g,%.6g,%.6g,%.6g,%.6g\n", r.mean_novelty, r.mean_bonus, r.mean_entropy,
-               r.ac.clone_weight, clone_loss);
-  std::fflush(f_);
-}
 
 void TrainWindow::Add(const learner::EpisodeReport& r) {
   last_.push_back(r);

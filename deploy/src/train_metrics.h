@@ -1,30 +1,13 @@
-// Per-episode training output of `cemrrl train`: the metrics CSV (one row per episode with
-// every EpisodeReport field) and the text of the live progress line (windowed averages).
+// The live progress line of `cemrrl train --inproc` (windowed averages); the metrics CSV
+// itself is learner::MetricsCsv (cemrrl/learner/metrics_csv.h), shared with the learners.
 #pragma once
 
-#include <cstdio>
 #include <deque>
-#include <memory>
 #include <string>
 
-#include "cemrrl/base/result.h"
 #include "cemrrl/learner/inproc.h"
 
 namespace cemrrl::deploy {
-
-// Appends rows to `path` (a new file gets the header first); flushed after every row.
-class MetricsCsv {
- public:
-  static Result<std::unique_ptr<MetricsCsv>> Open(const std::string& path);
-  explicit MetricsCsv(std::FILE* f) : f_(f) {}  // takes ownership
-  ~MetricsCsv();
-  MetricsCsv(const MetricsCsv&) = delete;
-  MetricsCsv& operator=(const MetricsCsv&) = delete;
-  void Append(const learner::EpisodeReport& r);
-
- private:
-  std::FILE* f_;
-};
 
 // Success rate, mean returns and r_int over the last `window` episodes.
 class TrainWindow {

@@ -19,8 +19,12 @@ Result<std::unique_ptr<AcRole>> AcRole::Create(const idl::Participant& p,
   CEMRRL_ASSIGN_OR_RETURN(auto reader, idl::Reader<idl::TrajectoryMsg>::Create(p, jt, o.run_id, rx));
   CEMRRL_ASSIGN_OR_RETURN(auto weights, idl::Writer<idl::PolicyWeightsMsg>::Create(p, wt, o.run_id));
   CEMRRL_ASSIGN_OR_RETURN(auto status, idl::Writer<idl::StatusMsg>::Create(p, st, o.run_id));
-  return std::unique_ptr<AcRole>(
+  auto role = std::unique_ptr<AcRole>(
       new AcRole(o, streams, std::move(reader), std::move(weights), std::move(status)));
+  if (!o.metrics_path.empty()) {
+    CEMRRL_ASSIGN_OR_RETURN(role->metrics_, MetricsCsv::Open(o.metrics_path));
+  }
+  return role;
 }
 
 AcRole::AcRole(const LearnerProcessOptions& o, const StreamRange& streams,
@@ -48,6 +52,7 @@ void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   const int64_t lag = learner_.updates() - episode_.first.policy_version;
   lag_sum_ += lag;
   lag_max_ = std::max(lag_max_, lag);
+  const auto t0 = std::chrono::steady_clock::now();
   const AcReport report = learner_.IngestEpisode(episode_);
   ++ingested_;
   // New weights leave the training thread at once (WeightsPublisher's own thread).
@@ -58,6 +63,58 @@ void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   } else {
     ingested_unannounced_ = true;
   }
+  if (metrics_) {
+    WriteMetrics(msg, report, lag,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+}
+
+// The in-process row's learner side: nav_time, afe, the collision bits and env_seconds are
+// the actor's (the launcher joins its EpisodeStats by stream and episode id).
+void AcRole::WriteMetrics(const idl::TrajectoryMsg& msg, const AcReport& report, int64_t lag,
+                          double ac_seconds) {
+  EpisodeReport r;
+  r.episode = learner_.counters().episodes - 1;  // restored ones included: a resume continues
+  r.steps = static_cast<int>(msg.steps.size());
+  switch (msg.steps.back().outcome) {
+    case idl::Outcome::kSuccess: r.outcome = sim::Outcome::kSuccess; break;
+    case idl::Outcome::kCollision: r.outcome = sim::Outcome::kCollision; break;
+    case idl::Outcome::kTimeout: r.outcome = sim::Outcome::kTimeout; break;
+    default: r.outcome = sim::Outcome::kRunning; break;
+  }
+  for (const idl::StepMsg& step : msg.steps) {
+    for (int i = 0; i < kRobots && i < static_cast<int>(step.reward_ext.size()); ++i) {
+      r.ext_return[i] += step.reward_ext[i];
+    }
+  }
+  for (int i = 0; i < kRobots; ++i) {
+    r.ext_return_sum += r.ext_return[i];
+    r.alpha[i] = learner_.sac().agent(i).alpha();
+  }
+  r.mean_r_int = episode_.mean_r_int;
+  r.mean_novelty = msg.novelty;
+  r.mean_bonus = msg.bonus;
+  r.mean_entropy = msg.entropy_term;
+  r.policy_version = episode_.first.policy_version;
+  r.ac_updates = learner_.updates();
+  r.intrinsic_updates = episode_.intrinsic_updates;
+  r.ac = report;
+  r.intrinsic.rnd_loss = msg.rnd_loss;
+  r.intrinsic.inverse_loss = msg.inverse_loss;
+  r.intrinsic.beta_loss = msg.beta_loss;
+  r.intrinsic.beta = msg.beta;
+  r.beta = msg.beta;
+  r.fast_lr = options_.train.fast.LearningRate(learner_.updates());
+  r.score_seconds = msg.score_seconds;
+  r.intrinsic_update_seconds = msg.update_seconds;
+  r.ac_seconds = ac_seconds;
+  EpisodeOrigin o;
+  o.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  o.actor = msg.actor_id;
+  o.env = msg.env_id;
+  o.actor_episode = msg.episode_id;
+  o.version_lag = lag;
+  metrics_->Append(r, o);
 }
 
 void AcRole::Report(bool force, bool status_now) {

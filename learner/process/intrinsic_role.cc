@@ -53,6 +53,7 @@ idl::RejectCounters IntrinsicRole::Rejects() const {
 // Feeds one whole episode, in step order, to the IntrinsicLearner and publishes the result.
 Status IntrinsicRole::Score(AssembledEpisode* ep, const StopFn& stop) {
   bool finished = false;
+  const IntrinsicCounters before = learner_.counters();
   for (size_t t = 0; t < ep->steps.size(); ++t) {
     newest_version_ = std::max(newest_version_, ep->infos[t].policy_version);
     finished = learner_.Ingest(ep->infos[t], ep->steps[t], &scored_);
@@ -60,6 +61,16 @@ Status IntrinsicRole::Score(AssembledEpisode* ep, const StopFn& stop) {
   if (!finished) return Internal("intrinsic learner did not finish an assembled episode");
   idl::ToTrajectoryMsg(options_.run_id, scored_.first, scored_.steps, scored_.beta,
                        static_cast<uint64_t>(scored_.intrinsic_updates), &out_);
+  // The figures only this learner knows, for the actor-critic learner's per-episode metrics.
+  const IntrinsicCounters& after = learner_.counters();
+  out_.novelty = scored_.mean_novelty;
+  out_.bonus = scored_.mean_bonus;
+  out_.entropy_term = scored_.mean_entropy;
+  out_.rnd_loss = after.last.rnd_loss;
+  out_.inverse_loss = after.last.inverse_loss;
+  out_.beta_loss = after.last.beta_loss;
+  out_.score_seconds = after.score_seconds - before.score_seconds;
+  out_.update_seconds = after.update_seconds - before.update_seconds;
   // Reliable keep-all: a full actor-critic reader blocks us, and so, upstream, the actors.
   const Clock::time_point w0 = Clock::now();
   Status st = writer_.Write(out_);

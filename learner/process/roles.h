@@ -17,6 +17,7 @@
 #include "cemrrl/idl/validate.h"
 #include "cemrrl/learner/learner_process.h"
 #include "cemrrl/learner/learner_streams.h"
+#include "cemrrl/learner/metrics_csv.h"
 #include "episode_assembler.h"
 
 namespace cemrrl::learner {
@@ -134,10 +135,14 @@ class AcRole {
          idl::Reader<idl::TrajectoryMsg> reader, idl::Writer<idl::PolicyWeightsMsg> weights,
          idl::Writer<idl::StatusMsg> status);
   void Ingest(const idl::TrajectoryMsg& msg);
+  void WriteMetrics(const idl::TrajectoryMsg& msg, const AcReport& report, int64_t lag,
+                    double ac_seconds);
   void Report(bool force, bool status_now = false);
 
   const LearnerProcessOptions& options_;
   ActorCriticLearner learner_;
+  std::unique_ptr<MetricsCsv> metrics_;  // null: options.metrics_path ""
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   idl::Reader<idl::TrajectoryMsg> reader_;
   WeightsPublisher publisher_;
   RoleReporter reporter_;

@@ -58,10 +58,10 @@ std::vector<std::string> Lines(const std::string& text) {
   return out;
 }
 
-TEST(DistributedResume, StoppedRunContinuesVersionsAndEpisodes) {
+TEST(DistributedResume, StoppedRunContinuesVersionsAndEpisodesInTheSameFolder) {
   const fs::path dir = FreshDir("resume");
-  const std::string run1 = UniqueRunId("resume1"), run2 = UniqueRunId("resume2");
-  const fs::path dir1 = dir / "runs" / run1, dir2 = dir / "runs" / run2;
+  const std::string run1 = UniqueRunId("resume1");
+  const fs::path dir1 = dir / "runs" / run1;
   {
     TestProcess launcher(LaunchArgs(dir, run1, 11, 3000), dir / "launcher1.log");
     ASSERT_TRUE(WaitUntil([&] {
@@ -77,25 +77,39 @@ TEST(DistributedResume, StoppedRunContinuesVersionsAndEpisodes) {
   ASSERT_GT(version1, 0);
   ASSERT_GE(episodes1, 5) << "the final checkpoint holds the ingested episodes";
 
-  // The total budget is the restored episodes + 4: this launch plays exactly 4 more.
-  std::vector<std::string> args = LaunchArgs(dir, run2, 12, episodes1 + 4);
+  // Another --run-id than the folder's is refused: a resume continues that run.
+  std::vector<std::string> other = LaunchArgs(dir, run1 + "x", 12, episodes1 + 4);
+  other.insert(other.end(), {"--resume", dir1.string()});
+  TestProcess refused(other, dir / "refused.log");
+  EXPECT_EQ(refused.Wait(seconds(20)), 2) << ReadText(dir / "refused.log");
+
+  // The total budget is the restored episodes + 4: this launch plays exactly 4 more, into
+  // the same folder, numbering its episodes on from the checkpoint's.
+  std::vector<std::string> args = LaunchArgs(dir, run1, 12, episodes1 + 4);
   args.insert(args.end(), {"--resume", dir1.string()});
   TestProcess launcher(args, dir / "launcher2.log");
   ASSERT_EQ(launcher.Wait(seconds(45)), 0) << ReadText(dir / "launcher2.log");
-  const auto summary2 = ReadKeyValues(dir2 / "summary.txt");
+  EXPECT_FALSE(fs::exists(dir / "runs" / (run1 + "x")));
+  const auto summary2 = ReadKeyValues(dir1 / "summary.txt");
   EXPECT_EQ(summary2.at("stop_reason"), "reached 4 episodes");
   EXPECT_EQ(Int(summary2, "episodes"), 4);
   // Versions continue: the actors play the restored weights first, then newer ones.
   EXPECT_GE(Int(summary2, "first_policy_version"), version1);
   EXPECT_GT(Int(summary2, "newest_policy_version"), version1) << "training proceeds";
-  const std::vector<long long> v2 = Versions(dir2 / "metrics.csv");
-  ASSERT_FALSE(v2.empty());
-  EXPECT_GE(*std::min_element(v2.begin(), v2.end()), version1);
+  const auto rows = ReadCsv(dir1 / "metrics.csv");
+  ASSERT_EQ(rows.size(), static_cast<size_t>(episodes1 + 4));
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(std::atoll(rows[i].at("episode").c_str()), static_cast<long long>(i)) << "row " << i;
+  }
+  for (size_t i = static_cast<size_t>(episodes1); i < rows.size(); ++i) {
+    EXPECT_GE(std::atoll(rows[i].at("policy_version").c_str()), version1) << "row " << i;
+  }
   // The episode counter continues: the final checkpoint counts the restored ones too.
-  EXPECT_EQ(LatestNumber(dir2 / "checkpoints", "learner"), episodes1 + 4)
-      << ReadText(dir2 / "logs" / "learner-both.log");
-  EXPECT_NE(ReadText(dir2 / "logs" / "learner-both.log").find("resumed " + (dir1 / "checkpoints").string()),
+  EXPECT_EQ(LatestNumber(dir1 / "checkpoints", "learner"), episodes1 + 4)
+      << ReadText(dir1 / "logs" / "learner-both.log");
+  EXPECT_NE(ReadText(dir1 / "logs" / "learner-both.log").find("resumed " + (dir1 / "checkpoints").string()),
             std::string::npos);
+  EXPECT_EQ(ReadKeyValues(dir1 / "run.txt").count("resume1.start_time"), 1u);
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
@@ -103,8 +117,8 @@ TEST(DistributedResume, StoppedRunContinuesVersionsAndEpisodes) {
 // the other role with one line.
 TEST(DistributedResume, SplitLearnersResumeTheirOwnParts) {
   const fs::path dir = FreshDir("resume_split");
-  const std::string run1 = UniqueRunId("split1"), run2 = UniqueRunId("split2");
-  const fs::path dir1 = dir / "runs" / run1, dir2 = dir / "runs" / run2;
+  const std::string run1 = UniqueRunId("split1");
+  const fs::path dir1 = dir / "runs" / run1, dir2 = dir1;  // a resume continues the folder
   std::vector<std::string> args = LaunchArgs(dir, run1, 16, 4);
   args.insert(args.end(), {"--learners", "split"});
   {
@@ -130,7 +144,7 @@ TEST(DistributedResume, SplitLearnersResumeTheirOwnParts) {
   refused("actor-critic", ck1 / "learner-intrinsic-latest.ckpt", "lacks the part of --role actor-critic");
   refused("both", ck1, "no checkpoint with the intrinsic and actor-critic parts");
 
-  args = LaunchArgs(dir, run2, 18, 8);
+  args = LaunchArgs(dir, run1, 18, 8);
   args.insert(args.end(), {"--learners", "split", "--resume", dir1.string()});
   TestProcess launcher(args, dir / "launcher2.log");
   ASSERT_EQ(launcher.Wait(seconds(45)), 0) << ReadText(dir / "launcher2.log");

@@ -129,6 +129,14 @@ void FromC(const cemrrl_dds_Trajectory& c, TrajectoryMsg* m) {
   for (uint32_t i = 0; i < c.steps._length; ++i) FromC(c.steps._buffer[i], &m->steps[i]);
   Assign(c.r_int, &m->r_int);
   m->beta = c.beta;
+  m->novelty = c.novelty;
+  m->bonus = c.bonus;
+  m->entropy_term = c.entropy_term;
+  m->rnd_loss = c.rnd_loss;
+  m->inverse_loss = c.inverse_loss;
+  m->beta_loss = c.beta_loss;
+  m->score_seconds = c.score_seconds;
+  m->update_seconds = c.update_seconds;
 }
 
 void FromC(const cemrrl_dds_PolicyWeights& c, PolicyWeightsMsg* m) {
@@ -251,6 +259,14 @@ Status WriteSample(dds_entity_t writer, const TrajectoryMsg& m) {
   c.steps = dds_sequence_cemrrl_dds_Step{n, n, steps.data(), false};
   c.r_int = View(m.r_int);
   c.beta = m.beta;
+  c.novelty = m.novelty;
+  c.bonus = m.bonus;
+  c.entropy_term = m.entropy_term;
+  c.rnd_loss = m.rnd_loss;
+  c.inverse_loss = m.inverse_loss;
+  c.beta_loss = m.beta_loss;
+  c.score_seconds = m.score_seconds;
+  c.update_seconds = m.update_seconds;
   return Write(writer, &c, TopicTraits<TrajectoryMsg>::kName);
 }
 

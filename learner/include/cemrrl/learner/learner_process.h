@@ -37,6 +37,10 @@ struct LearnerProcessOptions {
   int32_t transition_depth = 0;  // reader keep-all limits; 0 = topic default
   int32_t trajectory_depth = 0;
   int64_t episodes = 0;          // each role stops after ingesting this many; 0 = never
+  // The actor-critic role appends a metrics row (cemrrl/learner/metrics_csv.h) per ingested
+  // episode here: its losses, temperatures and the intrinsic learner's r_int terms, which
+  // the actors never see. "" = none.
+  std::string metrics_path;
   double status_period_s = 1.0;  // cemrrl/status
   double log_period_s = 5.0;     // spdlog progress line
   // Called once on the way out with the live learners (null for a role not run), e.g. to

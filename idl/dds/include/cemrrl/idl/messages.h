@@ -54,6 +54,11 @@ struct TrajectoryMsg {
   std::vector<StepMsg> steps;
   std::vector<float> r_int;  // [step], aligned with steps
   double beta = 0.0;         // beta after the episode's last fast update (CEMRRL actor loss)
+  // Metrics only (learner_metrics.csv): r_int's per-step mean terms, the last fast update's
+  // losses and the episode's scoring / fast-update seconds; never used for learning.
+  double novelty = 0.0, bonus = 0.0, entropy_term = 0.0;
+  double rnd_loss = 0.0, inverse_loss = 0.0, beta_loss = 0.0;
+  double score_seconds = 0.0, update_seconds = 0.0;
   bool operator==(const TrajectoryMsg&) const = default;
 };
 

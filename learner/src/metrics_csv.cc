@@ -1,0 +1,150 @@
+#include "cemrrl/learner/metrics_csv.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace cemrrl::learner {
+namespace {
+
+// hit_pedestrian / hit_robot: bit i = robot i collided with a pedestrian / a robot.
+constexpr const char* kHeader =
+    "episode,steps,outcome,nav_time,afe,ext_return_0,ext_return_1,ext_return_2,ext_return_sum,"
+    "mean_r_int,policy_version,ac_updates,intrinsic_updates,ac_updates_episode,ac_lr,"
+    "critic_loss_0,critic_loss_1,critic_loss_2,actor_loss_0,actor_loss_1,actor_loss_2,"
+    "alpha_loss_0,alpha_loss_1,alpha_loss_2,alpha_0,alpha_1,alpha_2,mean_log_prob_0,"
+    "mean_log_prob_1,mean_log_prob_2,mean_q_0,mean_q_1,mean_q_2,rnd_loss,inverse_loss,"
+    "beta_loss,beta,fast_lr,env_seconds,score_seconds,intrinsic_update_seconds,ac_seconds,"
+    "hit_pedestrian,hit_robot,novelty,bonus,entropy_term,clone_weight,clone_loss,"
+    "wall_seconds,actor,env,actor_episode,version_lag\n";
+
+void Add(std::string* out, const char* fmt, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, v);
+  *out += buf;
+}
+
+}  // namespace
+
+const std::string& MetricsHeader() {
+  static const std::string h = kHeader;
+  return h;
+}
+
+const std::vector<std::string>& MetricsColumns() {
+  static const std::vector<std::string> cols = [] {
+    std::vector<std::string> c;
+    std::stringstream ss(std::string(kHeader, std::strlen(kHeader) - 1));
+    for (std::string name; std::getline(ss, name, ',');) c.push_back(name);
+    return c;
+  }();
+  return cols;
+}
+
+int MetricsColumn(const std::string& name) {
+  const std::vector<std::string>& c = MetricsColumns();
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (c[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::string MetricsRow(const EpisodeReport& r, const EpisodeOrigin& o) {
+  std::string s = std::to_string(r.episode) + "," + std::to_string(r.steps) + "," +
+                  sim::OutcomeName(r.outcome);
+  Add(&s, ",%.4f", r.nav_time);
+  Add(&s, ",%.6g", r.afe);
+  for (double v : r.ext_return) Add(&s, ",%.6g", v);
+  Add(&s, ",%.6g", r.ext_return_sum);
+  Add(&s, ",%.6g", r.mean_r_int);
+  s += "," + std::to_string(r.policy_version) + "," + std::to_string(r.ac_updates) + "," +
+       std::to_string(r.intrinsic_updates) + "," + std::to_string(r.ac.updates);
+  Add(&s, ",%.6g", r.ac.lr);
+  for (const auto& x : r.ac.last) Add(&s, ",%.6g", x.critic_loss);
+  for (const auto& x : r.ac.last) Add(&s, ",%.6g", x.actor_loss);
+  for (const auto& x : r.ac.last) Add(&s, ",%.6g", x.alpha_loss);
+  for (double a : r.alpha) Add(&s, ",%.6g", a);
+  for (const auto& x : r.ac.last) Add(&s, ",%.6g", x.mean_log_prob);
+  for (const auto& x : r.ac.last) Add(&s, ",%.6g", x.mean_q);
+  for (double v : {r.intrinsic.rnd_loss, r.intrinsic.inverse_loss, r.intrinsic.beta_loss, r.beta,
+                   r.fast_lr, r.env_seconds, r.score_seconds, r.intrinsic_update_seconds,
+                   r.ac_seconds}) {
+    Add(&s, ",%.6g", v);
+  }
+  s += "," + std::to_string(r.hit_pedestrian) + "," + std::to_string(r.hit_robot);
+  double clone_loss = 0;
+  for (const auto& x : r.ac.last) clone_loss += x.clone_loss / kRobots;
+  for (double v : {r.mean_novelty, r.mean_bonus, r.mean_entropy, r.ac.clone_weight, clone_loss}) {
+    Add(&s, ",%.6g", v);
+  }
+  Add(&s, ",%.3f", o.wall_seconds);
+  s += "," + std::to_string(o.actor) + "," + std::to_string(o.env) + "," +
+       std::to_string(o.actor_episode) + "," + std::to_string(o.version_lag) + "\n";
+  return s;
+}
+
+Result<std::unique_ptr<MetricsCsv>> MetricsCsv::Open(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path p(path);
+  if (p.has_parent_path()) fs::create_directories(p.parent_path(), ec);
+  std::string first;
+  {
+    std::ifstream in(path);
+    std::getline(in, first);
+  }
+  if (!first.empty() && first + "\n" != MetricsHeader()) {
+    return FailedPrecondition("metrics file '" + path + "' has another header (an older "
+                              "schema?); give the run a new folder");
+  }
+  std::FILE* f = std::fopen(path.c_str(), "a");
+  if (!f) return InvalidArgument("metrics file '" + path + "': " + std::strerror(errno));
+  if (first.empty()) std::fputs(kHeader, f);
+  std::fflush(f);
+  return std::make_unique<MetricsCsv>(f);
+}
+
+MetricsCsv::~MetricsCsv() { std::fclose(f_); }
+
+void MetricsCsv::Append(const EpisodeReport& r, const EpisodeOrigin& o) {
+  AppendLine(MetricsRow(r, o));
+}
+
+void MetricsCsv::AppendLine(const std::string& row) {
+  std::fputs(row.c_str(), f_);
+  std::fflush(f_);
+}
+
+Status TruncateMetricsFrom(const std::string& path, int64_t episode) {
+  std::ifstream in(path);
+  if (!in) return OkStatus();
+  std::string kept, line;
+  bool header = true, dropped = false;
+  while (std::getline(in, line)) {
+    // A last line without its newline is a row cut short by a crash: never kept.
+    const bool complete = !in.eof();
+    if (header || (complete && std::atoll(line.c_str()) < episode)) {
+      kept += line + "\n";
+    } else {
+      dropped = true;
+    }
+    header = false;
+  }
+  in.close();
+  if (!dropped) return OkStatus();
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << kept;
+    if (!out) return Internal("cannot write '" + tmp + "'");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return Internal("cannot replace '" + path + "': " + ec.message());
+  return OkStatus();
+}
+
+}  // namespace cemrrl::learner
