@@ -229,7 +229,15 @@ int Run(const TrainFlags& f) {
   }
   std::unique_ptr<proto::Checkpoint> resume;
   if (!f.resume.empty()) {
-    Result<proto::Checkpoint> ck = idl::ReadCheckpoint(f.resume);
+    // A run folder or its checkpoints/ stands for its latest.ckpt, as the distributed
+    // --resume takes a folder.
+    std::string file = f.resume;
+    std::error_code ec;
+    if (std::filesystem::is_directory(file, ec)) {
+      const std::filesystem::path d(file);
+      file = (std::filesystem::exists(d / "latest.ckpt", ec) ? d : d / "checkpoints") / "latest.ckpt";
+    }
+    Result<proto::Checkpoint> ck = idl::ReadCheckpoint(file);
     if (!ck.ok()) return ReportError("train", ck.status());
     resume = std::make_unique<proto::Checkpoint>(std::move(ck).value());
   }

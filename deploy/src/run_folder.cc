@@ -101,7 +101,10 @@ Result<std::string> ResolvedScenario(const proto::RunConfig& config) {
 
 void SetCommandLine(int argc, char** argv) {
   std::string line;
-  for (int i = 0; i < argc; ++i) line += (i ? " " : "") + ShellWord(argv[i]);
+  for (int i = 0; i < argc; ++i) {
+    if (i) line += ' ';
+    line += ShellWord(argv[i]);
+  }
   CommandLineStore() = line;
 }
 

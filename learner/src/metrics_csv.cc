@@ -27,6 +27,12 @@ void Add(std::string* out, const char* fmt, double v) {
   *out += buf;
 }
 
+// Appended piecewise: GCC 12 warns falsely (-Wrestrict) on "," + std::to_string(...).
+void AddInt(std::string* out, int64_t v) {
+  *out += ',';
+  *out += std::to_string(v);
+}
+
 }  // namespace
 
 const std::string& MetricsHeader() {
@@ -53,15 +59,19 @@ int MetricsColumn(const std::string& name) {
 }
 
 std::string MetricsRow(const EpisodeReport& r, const EpisodeOrigin& o) {
-  std::string s = std::to_string(r.episode) + "," + std::to_string(r.steps) + "," +
-                  sim::OutcomeName(r.outcome);
+  std::string s = std::to_string(r.episode);
+  AddInt(&s, r.steps);
+  s += ',';
+  s += sim::OutcomeName(r.outcome);
   Add(&s, ",%.4f", r.nav_time);
   Add(&s, ",%.6g", r.afe);
   for (double v : r.ext_return) Add(&s, ",%.6g", v);
   Add(&s, ",%.6g", r.ext_return_sum);
   Add(&s, ",%.6g", r.mean_r_int);
-  s += "," + std::to_string(r.policy_version) + "," + std::to_string(r.ac_updates) + "," +
-       std::to_string(r.intrinsic_updates) + "," + std::to_string(r.ac.updates);
+  for (int64_t v : {r.policy_version, r.ac_updates, r.intrinsic_updates,
+                    static_cast<int64_t>(r.ac.updates)}) {
+    AddInt(&s, v);
+  }
   Add(&s, ",%.6g", r.ac.lr);
   for (const auto& x : r.ac.last) Add(&s, ",%.6g", x.critic_loss);
   for (const auto& x : r.ac.last) Add(&s, ",%.6g", x.actor_loss);
@@ -74,15 +84,19 @@ std::string MetricsRow(const EpisodeReport& r, const EpisodeOrigin& o) {
                    r.ac_seconds}) {
     Add(&s, ",%.6g", v);
   }
-  s += "," + std::to_string(r.hit_pedestrian) + "," + std::to_string(r.hit_robot);
+  AddInt(&s, r.hit_pedestrian);
+  AddInt(&s, r.hit_robot);
   double clone_loss = 0;
   for (const auto& x : r.ac.last) clone_loss += x.clone_loss / kRobots;
   for (double v : {r.mean_novelty, r.mean_bonus, r.mean_entropy, r.ac.clone_weight, clone_loss}) {
     Add(&s, ",%.6g", v);
   }
   Add(&s, ",%.3f", o.wall_seconds);
-  s += "," + std::to_string(o.actor) + "," + std::to_string(o.env) + "," +
-       std::to_string(o.actor_episode) + "," + std::to_string(o.version_lag) + "\n";
+  for (int64_t v : {static_cast<int64_t>(o.actor), static_cast<int64_t>(o.env),
+                    static_cast<int64_t>(o.actor_episode), o.version_lag}) {
+    AddInt(&s, v);
+  }
+  s += '\n';
   return s;
 }
 

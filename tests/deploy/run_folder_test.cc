@@ -52,7 +52,7 @@ void ExpectRunFolder(const fs::path& run) {
     any_checkpoint |= e.path().extension() == ".ckpt";
   }
   EXPECT_TRUE(any_checkpoint) << run / "checkpoints";
-  const auto info = ReadKeyValues(run / "run.txt");
+  auto info = ReadKeyValues(run / "run.txt");
   for (const char* key : {"command", "git_describe", "version", "host", "cpu_model",
                           "cpu_cores", "eigen", "protobuf", "cyclonedds", "spdlog", "compiler",
                           "start_time"}) {
