@@ -21,6 +21,7 @@
 #include "launcher_plan.h"
 #include "launcher_process.h"
 #include "launcher_summary.h"
+#include "run_folder.h"
 
 namespace cemrrl::deploy {
 namespace {
@@ -366,22 +367,8 @@ Status Summarize(const RunState& s) {
 }
 
 int FinalEvaluation(const RunState& s) {
-  if (s.plan.eval_episodes <= 0) return 0;
-  std::string source;
-  Result<std::vector<sim::EvalRow>> rows =
-      EvaluateFinalPolicy(s.plan.config, s.plan.checkpoint_dir, s.monitor->latest_weights(),
-                          s.plan.eval_episodes, &source);
-  if (!rows.ok()) {
-    Event("evaluation skipped: " + rows.status().message());
-    return 0;
-  }
-  const std::string table = sim::MarkdownTable(*rows) + "\n" + EvalLegend(false);
-  std::fprintf(stdout, "\nEvaluation (%s, %d episodes per pedestrian count):\n\n%s",
-               source.c_str(), s.plan.eval_episodes, table.c_str());
-  std::fflush(stdout);
-  Status st = WriteTextFile(s.plan.run_dir + "/eval.md", "<!-- " + source + " -->\n\n" + table);
-  if (st.ok()) st = WriteTextFile(s.plan.run_dir + "/eval.csv", sim::CsvTable(*rows));
-  return st.ok() ? 0 : ReportError(s.command, st);
+  return EvaluateIntoRunFolder(s.plan.config, s.plan.checkpoint_dir, s.monitor->latest_weights(),
+                               s.plan.eval_episodes, s.plan.run_dir, s.command);
 }
 
 }  // namespace
@@ -395,8 +382,15 @@ int RunDistributedTrain(const LaunchOptions& options) {
   s.max_restarts = options.max_restarts;
   s.max_seconds = options.max_seconds;
   if (Status st = PrepareRunDir(s.plan); !st.ok()) return ReportError(s.command, st);
-  MonitorOptions mo{s.plan.run_id, s.plan.domain_id, s.plan.dds_config, s.plan.run_dir,
-                    MonitorLayout(s.plan)};
+  MonitorOptions mo;
+  mo.run_id = s.plan.run_id;
+  mo.domain_id = s.plan.domain_id;
+  mo.dds_config = s.plan.dds_config;
+  mo.run_dir = s.plan.run_dir;
+  // The actor-critic learner's rows are joined when it runs here (not --learners none).
+  if (!s.plan.learners.empty()) mo.learner_metrics = s.plan.run_dir + "/learner_metrics.csv";
+  mo.first_episode = s.plan.episodes_restored;
+  mo.layout = MonitorLayout(s.plan);
   mo.security = {s.plan.security_dir, "monitor", s.plan.config.distributed().security().encrypt()};
   mo.conflicts = [&s](const idl::StatusMsg& st) {
     if (!s.plan.learners.empty() && st.role.rfind("learner", 0) == 0) return true;
@@ -418,6 +412,7 @@ int RunDistributedTrain(const LaunchOptions& options) {
   if (Status st = StartAll(s); !st.ok()) StopRun(s, 1, "starting processes: " + st.message());
   MainLoop(s);
   Event("run " + s.plan.run_id + " ended: " + s.stop_reason);
+  s.monitor->FinishMetrics();
   if (Status st = Summarize(s); !st.ok()) Event("summary not written: " + st.message());
   const int eval_rc = s.exit_code == 0 ? FinalEvaluation(s) : 0;
   return s.exit_code != 0 ? s.exit_code : eval_rc;

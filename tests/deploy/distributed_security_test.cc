@@ -142,7 +142,12 @@ TEST(DistributedSecurity, SecondLauncherWithTheSameRunIdIsRefused) {
   TestProcess first(launch, dir / "launcher1.log");
   ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 3; }, seconds(30)))
       << ReadText(dir / "launcher1.log");
-  TestProcess second(launch, dir / "launcher2.log");
+  // Another host (here: another runs folder, so the run-folder check cannot refuse it)
+  // joining the same run id on the domain.
+  std::vector<std::string> elsewhere = launch;
+  *std::find(elsewhere.begin(), elsewhere.end(), (dir / "runs").string()) =
+      (dir / "runs-elsewhere").string();
+  TestProcess second(elsewhere, dir / "launcher2.log");
   EXPECT_EQ(second.Wait(seconds(20)), 2) << ReadText(dir / "launcher2.log");
   EXPECT_NE(ReadText(dir / "launcher2.log").find("refusing to start a second launcher"),
             std::string::npos)
