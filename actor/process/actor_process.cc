@@ -21,11 +21,14 @@ using std::chrono::milliseconds;
 constexpr double kInflightGiveUpS = 3.0;
 // Longest wait at the first gate for a first learner status.
 constexpr double kFirstStatusWaitS = 2.0;
-// Longest stay at exit once stopped (below the launcher's 5 s SIGTERM grace), and in all.
-constexpr double kLingerS = 4.0;
-constexpr double kLingerMaxS = 15.0;
+// Longest stay at exit once stopped (below the launcher's 30 s SIGTERM grace for actors),
+// and in all: a loaded learner may need many seconds for the queue it still holds, and
+// whatever is unacknowledged when we exit is lost.
+constexpr double kLingerS = 25.0;
+constexpr double kLingerMaxS = 40.0;
 // Without any learner status (~1 Hz), how long to wait for one at exit.
 constexpr double kLingerUnknownS = 2.5;
+constexpr double kLearnerSilentS = 5.0;
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -190,7 +193,8 @@ Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
   const idl::Outcome outcome = ended_now ? ToIdl(ended.metrics.outcome) : idl::Outcome::kRunning;
   idl::ToTransitionMsg(options.run_id, info, step, outcome, &msg);
   const Clock::time_point w0 = Clock::now();
-  CEMRRL_RETURN_IF_ERROR(tx.WriteTransition(msg, stop, &counters.backpressure_stalls));
+  CEMRRL_RETURN_IF_ERROR(tx.WriteTransition(msg, stop, &counters.backpressure_stalls,
+                                            /*hold_without_reader=*/!options.throughput));
   write_s += Since(w0);
   ++counters.steps;
   if (!ended_now) return OkStatus();
@@ -209,11 +213,12 @@ Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
 // and a faithful learner's full queue can hold them back longer under load: the finished
 // episodes would be counted by the launcher (EpisodeStats) but never reach the learner,
 // and the other actors' in-flight gates would wait on them. So stay up until the learner
-// reports nothing in flight (no status yet: wait for one, briefly): at most kLingerS once
-// stopped (the launcher SIGKILLs after 5 s), kLingerMaxS in all.
+// acknowledged all we wrote (a sample in its reader's queue outlives us; the learner's
+// in-flight count does not do: it is built from other actors' ~1 Hz, possibly stale,
+// counts), or the learner is gone: at most kLingerS once stopped (the launcher SIGKILLs
+// after 30 s), kLingerMaxS in all.
 void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
   tx.transitions.Flush();
-  const std::string id = "actor-" + std::to_string(options.actor.actor_id);
   const Clock::time_point since = Clock::now();
   std::optional<Clock::time_point> stopped;
   while (Since(since) < kLingerMaxS && !(stopped && Since(*stopped) >= kLingerS)) {
@@ -225,7 +230,9 @@ void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
     Result<int> readers = tx.transitions.MatchedReaders();
     const bool no_reader = readers.ok() && *readers == 0;
     if (ingested < 0 && no_reader && Since(since) > kLingerUnknownS) break;  // nobody to wait for
-    if (ingested >= 0 && tx.EpisodesInFlight(id, counters.episodes, ingested) == 0) break;
+    // The learner is gone or silent (a live one reports ~1 Hz, even when loaded): waiting
+    // longer delivers nothing.
+    if (stopped && (no_reader || tx.LearnerStatusAge() > kLearnerSilentS)) break;
     Periodic(false);
   }
 }

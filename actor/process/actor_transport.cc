@@ -164,9 +164,25 @@ double ActorTransport::LearnerStatusAge() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - learner_seen).count();
 }
 
+void ActorTransport::HoldForReader(const std::atomic<bool>& stop) {
+  Result<int> readers = transitions.MatchedReaders();
+  if (!readers.ok() || *readers > 0) return;
+  spdlog::warn("no transition reader (the learner is down, restarting or stalled): holding "
+               "the episode until one is back");
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!stop.load() && !transitions.WaitForReaders(1, std::chrono::milliseconds(100)).ok()) {
+  }
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  held_s += waited;
+  if (!stop.load()) spdlog::info("a transition reader is back after {:.1f} s", waited);
+}
+
 Status ActorTransport::WriteTransition(const idl::TransitionMsg& msg,
-                                       const std::atomic<bool>& stop, int64_t* stalls) {
+                                       const std::atomic<bool>& stop, int64_t* stalls,
+                                       bool hold_without_reader) {
   for (;;) {
+    if (hold_without_reader) HoldForReader(stop);
     Status st = transitions.Write(msg);
     if (st.ok() || st.code() != ErrorCode::kUnavailable) return st;
     // The learner's reader is full: faithful back-pressure. Keep the sample, retry.

@@ -45,9 +45,12 @@ struct ActorTransport {
   // Status is best effort: an old one says nothing about what the learner holds now.
   double LearnerStatusAge() const;
   // Writes, retrying while the reliable writer is blocked by a full reader (back-pressure
-  // from a faithful learner) until `stop`; *stalls counts the retries.
+  // from a faithful learner) until `stop`; *stalls counts the retries. With
+  // `hold_without_reader` (faithful mode) it first waits while no learner reads
+  // transitions: a write to nobody succeeds and is lost, so a dead, restarting or stalled
+  // (past its lease) learner pauses the actors instead of letting them play on.
   Status WriteTransition(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,
-                         int64_t* stalls);
+                         int64_t* stalls, bool hold_without_reader);
 
   idl::Participant participant;
   idl::Topic<idl::TransitionMsg> transition_topic;
@@ -80,6 +83,8 @@ struct ActorTransport {
   std::optional<idl::PolicyWeightsMsg> held;
   std::set<uint64_t> warned_instances;
   bool FollowedAlive() const;
+  void HoldForReader(const std::atomic<bool>& stop);
+  double held_s = 0;  // seconds HoldForReader waited
 };
 
 }  // namespace cemrrl::actor

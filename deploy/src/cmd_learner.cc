@@ -115,6 +115,7 @@ int Run(const LearnerFlags& f) {
   options->at_safe_point = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
     if (ac) periodic.OnActorCritic(ac);
     if (in) periodic.OnIntrinsic(in);
+    if (!periodic.status().ok()) RequestStop();  // a full disk does not heal: say so, stop
   };
   Status checkpoint_status;
   options->on_exit = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
@@ -128,6 +129,7 @@ int Run(const LearnerFlags& f) {
       static_cast<uint32_t>(config->distributed().envs_per_actor())};
   const Status st = learner::RunLearnerProcess(*options, streams, stop);
   if (!st.ok()) return ReportError("learner", st);
+  if (!periodic.status().ok()) return ReportError("learner", periodic.status());
   return checkpoint_status.ok() ? 0 : ReportError("learner", checkpoint_status);
 }
 

@@ -160,6 +160,7 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
     origin.wall_seconds = progress.elapsed_seconds();
     origin.actor_episode = static_cast<uint64_t>(r.episode);
     csv->Append(r, origin);
+    if (!csv->status().ok()) t.RequestStop();  // its record is lost from here: stop, say so
     ++tally->episodes;
     tally->successes += r.outcome == sim::Outcome::kSuccess;
     if (tally->first_version < 0) tally->first_version = r.policy_version;
@@ -183,6 +184,12 @@ Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_
     }
   }
   progress.Finish();
+  if (!csv->status().ok()) {
+    tally->stop_reason = "metrics not written";
+    // Training itself is still good: keep it if the disk takes it, then fail on the metrics.
+    if (Status st = checkpoint(); !st.ok()) spdlog::error("{}", st.message());
+    return csv->status();
+  }
   if (t.stop_requested()) spdlog::info("stop requested: final checkpoint");
   tally->stop_reason = t.stop_requested() ? "stopped by a signal"
                                           : "reached " + std::to_string(total) + " episodes";

@@ -12,6 +12,9 @@
 #include <thread>
 
 #include "cemrrl/base/logging.h"
+#include "cemrrl/idl/checkpoint.h"
+#include "cemrrl/learner/checkpointing.h"
+#include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
 #include "cli_util.h"
@@ -66,6 +69,11 @@ struct Slot {
   bool restart_pending = false;
   Clock::time_point restart_at;
   std::vector<pid_t> pids;        // every incarnation
+  // Learners: the episodes the live incarnation started from (its --resume checkpoint), and
+  // those its predecessors had ingested but no checkpoint kept (lost by their crashes).
+  int64_t restored_episodes = 0;
+  int64_t rolled_back = 0;
+  int64_t rows_at_start = 0;  // the learner metrics rows read when it started
 };
 
 struct RunState {
@@ -100,6 +108,7 @@ Status WriteProcessTable(const RunState& s) {
 }
 
 Status Start(RunState& s, Slot& slot) {
+  if (!slot.spec.actor && s.monitor) slot.rows_at_start = s.monitor->totals().learner_rows;
   CEMRRL_ASSIGN_OR_RETURN(slot.proc, ChildProcess::Spawn(slot.spec.argv, s.plan.child_env,
                                                          LogPath(s, slot.spec)));
   slot.pids.push_back(slot.proc.pid());
@@ -144,21 +153,82 @@ void OnActorExit(RunState& s, Slot& slot, const ExitInfo& info) {
         std::to_string(s.max_restarts) + ")");
 }
 
-// Learners hold the replay and the networks: a crash ends the run; exit 0 = done.
+// The episodes the dead incarnation of `slot` had ingested: exactly, from the rows it
+// appended to the learner metrics (flushed per episode), else from its last Status (~1 Hz,
+// so an under-estimate).
+int64_t EpisodesAtExit(RunState& s, const Slot& slot) {
+  if (slot.spec.name != "learner-intrinsic" && !s.plan.learners.empty()) {
+    (void)s.monitor->Poll(milliseconds(0));  // reads the rows it wrote last
+    return slot.restored_episodes + s.monitor->totals().learner_rows - slot.rows_at_start;
+  }
+  const std::string role = "learner-intrinsic";
+  for (const auto& [key, st] : s.monitor->statuses()) {
+    if (st.role == role && st.pid == static_cast<uint32_t>(slot.pids.back())) {
+      return slot.restored_episodes + static_cast<int64_t>(st.episodes);
+    }
+  }
+  return slot.restored_episodes;
+}
+
+// The restart resumes from the newest checkpoint of the learner's parts in this run's
+// folder (none yet: it starts afresh, and the actors take its version 0 as a new
+// instance's). What the dead one ingested after that checkpoint is lost and counted.
+void PlanLearnerRestart(RunState& s, Slot& slot) {
+  const bool intrinsic = slot.spec.name != "learner-ac";
+  const bool actor_critic = slot.spec.name != "learner-intrinsic";
+  const int64_t at_exit = EpisodesAtExit(s, slot);
+  std::vector<std::string>& argv = slot.spec.argv;
+  if (auto it = std::find(argv.begin(), argv.end(), "--resume"); it != argv.end()) {
+    argv.erase(it, std::min(it + 2, argv.end()));
+  }
+  slot.restored_episodes = 0;
+  Result<std::string> file =
+      learner::FindLearnerCheckpoint(s.plan.checkpoint_dir, intrinsic, actor_critic);
+  Result<proto::Checkpoint> ck = file.ok() ? idl::ReadCheckpoint(*file)
+                                           : Result<proto::Checkpoint>(file.status());
+  if (ck.ok()) {
+    argv.insert(argv.end(), {"--resume", *file});
+    slot.restored_episodes = std::max<int64_t>(0, learner::CheckpointCounter(*ck, "episodes"));
+  } else if (file.ok()) {
+    Event(slot.spec.name + ": " + ck.status().message() + "; restarting it afresh");
+  }
+  const int64_t lost = std::max<int64_t>(0, at_exit - slot.restored_episodes);
+  slot.rolled_back += lost;
+  Event(slot.spec.name + ": restarting from " +
+        (ck.ok() ? *file + " (" + std::to_string(slot.restored_episodes) + " episodes)"
+                 : std::string("scratch (no checkpoint yet)")) +
+        "; " + std::to_string(lost) + " ingested episode(s) since are lost (restart " +
+        std::to_string(slot.restarts) + "/" + std::to_string(s.max_restarts) + ")");
+}
+
+// Learners hold the replay and the networks and run until the launcher stops them, so any
+// other end (a crash, kill -9, or a SIGTERM from someone else) restarts them from their
+// newest checkpoint, within --max-restarts; exit 2 (bad configuration, a diverged update)
+// would only repeat and ends the run.
 void OnLearnerExit(RunState& s, Slot& slot, const ExitInfo& info) {
   if (s.stopping) return;
-  const std::string what = Describe(slot, info);
-  if (info.clean()) {
-    slot.finished = true;
-    return StopRun(s, 0, slot.spec.name + " finished");
-  }
+  const std::string what = Describe(slot, info) + (info.clean() ? " before the run ended" : "");
   Event(what + "\n" + TailOfFile(LogPath(s, slot.spec), 8));
-  StopRun(s, !info.signaled && info.code == 2 ? 2 : 1, what);
+  if (!info.signaled && info.code == 2) return StopRun(s, 2, what);
+  if (slot.restarts >= s.max_restarts) {
+    return StopRun(s, 1, what + " after " + std::to_string(slot.restarts) +
+                             " restarts: restart limit reached");
+  }
+  ++slot.restarts;
+  ++s.total_restarts;
+  PlanLearnerRestart(s, slot);
+  slot.restart_pending = true;
+  // Its DDS peers notice the dead participant only when its lease ends: wait that out, so
+  // the new instance's run-id guard and the actors see one learner at a time.
+  slot.restart_at = Clock::now() + milliseconds(500);
 }
 
 void Supervise(RunState& s) {
   for (Slot& l : s.learners) {
     if (std::optional<ExitInfo> info = l.proc.Poll()) OnLearnerExit(s, l, *info);
+    if (l.restart_pending && !s.stopping && Clock::now() >= l.restart_at) {
+      if (Status st = Start(s, l); !st.ok()) StopRun(s, 1, l.spec.name + ": " + st.message());
+    }
   }
   bool all_done = !s.actors.empty();
   for (Slot& a : s.actors) {
@@ -258,6 +328,8 @@ void DrainLearners(RunState& s, milliseconds limit) {
     if (now != last) last_change = Clock::now();
     last = now;
     if (now.first + now.second >= produced && Clock::now() - last_change > milliseconds(2000)) break;
+    // Nothing moved for 5 s (its status is ~1 Hz): what is missing is not coming.
+    if (Clock::now() - last_change > milliseconds(5000)) break;
     bool running = s.learners.empty();
     for (Slot& l : s.learners) running |= !l.proc.Poll().has_value() && l.proc.running();
     if (!running) break;
@@ -267,8 +339,10 @@ void DrainLearners(RunState& s, milliseconds limit) {
 // Actors first (no new experience), then the learners (they write their final checkpoint).
 // The monitor keeps draining meanwhile so late EpisodeStats / Status still count.
 void StopChildren(RunState& s) {
-  StopGroup(s.actors, milliseconds(5000));
-  DrainLearners(s, milliseconds(10000));
+  // Actors linger until the learner acknowledged what they wrote (actor_process.cc), which
+  // a loaded learner may take seconds for: a SIGKILL then would lose those episodes.
+  StopGroup(s.actors, milliseconds(30000));
+  DrainLearners(s, milliseconds(30000));
   StopGroup(s.learners, milliseconds(30000));
   // The learners' last Status (sent as they stop) can arrive late on a loaded machine: keep
   // polling until their counters have been still for 0.5 s (3 s at most), so the summary's
@@ -323,7 +397,11 @@ void WaitForRoles(RunState& s, Slot& slot, const std::vector<std::string>& roles
 // with unicast discovery a late-bound participant may otherwise only be found at Cyclone's
 // next periodic SPDP, 30 s by default). Costs ~1 s per learner process.
 Status StartAll(RunState& s) {
-  for (const ChildSpec& c : s.plan.learners) s.learners.emplace_back().spec = c;
+  for (const ChildSpec& c : s.plan.learners) {
+    Slot& l = s.learners.emplace_back();
+    l.spec = c;
+    l.restored_episodes = s.plan.episodes_restored;
+  }
   for (const ChildSpec& c : s.plan.actors) s.actors.emplace_back().spec = c;
   // Downstream first: the actor-critic reader exists before the intrinsic writer.
   std::sort(s.learners.begin(), s.learners.end(), [](const Slot& a, const Slot& b) {
@@ -345,7 +423,7 @@ void MainLoop(RunState& s) {
   ProgressLine progress;
   while (!s.stopping) {
     if (Status st = s.monitor->Poll(milliseconds(100)); !st.ok()) {
-      StopRun(s, 1, "DDS monitor: " + st.message());
+      StopRun(s, 1, "monitor: " + st.message());
       break;
     }
     Supervise(s);
@@ -358,12 +436,33 @@ void MainLoop(RunState& s) {
   progress.Finish();
 }
 
-Status Summarize(const RunState& s) {
+std::vector<ProcessRecord> Processes(const RunState& s) {
   std::vector<ProcessRecord> processes;
   for (const std::vector<Slot>* group : {&s.learners, &s.actors}) {
-    for (const Slot& x : *group) processes.push_back({x.spec.name, x.pids, x.restarts});
+    for (const Slot& x : *group) processes.push_back({x.spec.name, x.pids, x.restarts, x.rolled_back});
   }
-  return WriteRunSummary(s.plan, *s.monitor, processes, s.stop_reason, s.exit_code);
+  return processes;
+}
+
+// Faithful mode promises that every finished episode is learned from: a run that lost
+// any, even one that reached its budget, ends with exit 3 and says how many and where.
+// Throughput mode drops a learner's backlog by design: counted in the summary, no error.
+void CheckNothingLost(RunState& s) {
+  const std::string loss = DescribeLoss(AccountEpisodes(s.monitor->totals(), Processes(s)));
+  if (loss.empty()) return;
+  if (s.plan.config.distributed().mode() == proto::DistributedConfig::THROUGHPUT) {
+    Event("throughput mode: " + loss);
+    return;
+  }
+  Event("data lost: " + loss + " (summary.txt: stream.*)");
+  if (s.exit_code == 0) {
+    s.exit_code = 3;
+    s.stop_reason += "; data lost";
+  }
+}
+
+Status Summarize(const RunState& s) {
+  return WriteRunSummary(s.plan, *s.monitor, Processes(s), s.stop_reason, s.exit_code);
 }
 
 int FinalEvaluation(const RunState& s) {
@@ -413,7 +512,11 @@ int RunDistributedTrain(const LaunchOptions& options) {
   MainLoop(s);
   Event("run " + s.plan.run_id + " ended: " + s.stop_reason);
   s.monitor->FinishMetrics();
-  if (Status st = Summarize(s); !st.ok()) Event("summary not written: " + st.message());
+  CheckNothingLost(s);
+  if (Status st = Summarize(s); !st.ok()) {
+    Event("summary not written: " + st.message());
+    if (s.exit_code == 0) s.exit_code = 1;
+  }
   const int eval_rc = s.exit_code == 0 ? FinalEvaluation(s) : 0;
   return s.exit_code != 0 ? s.exit_code : eval_rc;
 }

@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -144,6 +146,7 @@ struct RunMonitor::Impl {
   std::map<StreamKey, std::deque<ActorRow>> actor_rows;
   std::map<StreamKey, std::deque<std::vector<std::string>>> learner_rows;
   bool warned_bad_row = false;
+  std::string status_path;
 };
 
 RunMonitor::RunMonitor(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -183,8 +186,9 @@ Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) 
                                              std::move(wt), std::move(sr), std::move(str),
                                              std::move(wr), idl::Validator(o.layout),
                                              std::move(metrics), std::move(status), Clock::now(),
-                                             {}, {}, {}, {}, {}, 0, {}, 0, {}, {}, false});
+                                             {}, {}, {}, {}, {}, 0, {}, 0, {}, {}, false, {}});
   impl->next_episode = o.first_episode;
+  impl->status_path = o.run_dir + "/status.csv";
   impl->learner_path = o.learner_metrics;
   if (!o.learner_metrics.empty()) {
     // Rows already there are an earlier launch's (a resumed run): joined back then.
@@ -213,7 +217,10 @@ Status RunMonitor::Poll(std::chrono::milliseconds wait) {
   for (const idl::EpisodeStatsMsg& e : m.stats_buf) OnEpisode(e);
   ReadLearnerRows();
   totals_.own_rejects = m.validator.counters();
-  if (!m.status_buf.empty()) std::fflush(m.status_csv.get());
+  if (!m.status_buf.empty() && std::fflush(m.status_csv.get()) != 0) {
+    return DataLoss("'" + m.status_path + "': write failed: " + std::strerror(errno));
+  }
+  CEMRRL_RETURN_IF_ERROR(m.metrics_csv->status());
   const Clock::time_point now = Clock::now();
   m.rate_window.emplace_back(now, totals_.episodes, totals_.env_steps);
   while (m.rate_window.size() > 2 &&
@@ -252,6 +259,7 @@ void RunMonitor::OnEpisode(const idl::EpisodeStatsMsg& e) {
     return;
   }
   m.metrics_csv->AppendLine(JoinedRow(row, std::move(it->second.front()), m.next_episode++));
+  ++t.ingested_by_actor[e.actor_id];
   it->second.pop_front();
   if (it->second.empty()) m.learner_rows.erase(it);
 }
@@ -285,6 +293,7 @@ void RunMonitor::ReadLearnerRows() {
       }
       continue;
     }
+    ++totals_.learner_rows;
     const StreamKey key{static_cast<uint32_t>(std::stoul(f[kActor])),
                         static_cast<uint32_t>(std::stoul(f[kEnv])),
                         static_cast<uint64_t>(std::stoull(f[kActorEpisode]))};
@@ -294,6 +303,7 @@ void RunMonitor::ReadLearnerRows() {
       continue;
     }
     m.metrics_csv->AppendLine(JoinedRow(it->second.front(), std::move(f), m.next_episode++));
+    ++totals_.ingested_by_actor[std::get<0>(key)];
     it->second.pop_front();
     if (it->second.empty()) m.actor_rows.erase(it);
   }
@@ -313,6 +323,8 @@ void RunMonitor::FinishMetrics() {
   for (const ActorRow& r : left) m.metrics_csv->AppendLine(StatsOnlyRow(r, m.next_episode++));
   size_t unmatched = 0;
   for (const auto& [key, rows] : m.learner_rows) unmatched += rows.size();
+  totals_.learner_rows_unmatched = static_cast<int64_t>(unmatched);
+  totals_.joined = !m.learner_path.empty();
   if (!left.empty() && !m.learner_path.empty()) {
     spdlog::warn("metrics.csv: {} episode(s) without the learner's row (dropped by it), "
                  "their loss columns are 0", left.size());

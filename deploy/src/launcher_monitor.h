@@ -49,6 +49,12 @@ struct MonitorTotals {
   int64_t env_steps = 0;  // sum of their steps
   int64_t successes = 0;
   std::map<uint32_t, int64_t> episodes_by_actor;
+  // With the learner's rows joined (MonitorOptions::learner_metrics): episodes of each actor
+  // the actor-critic learner ingested, and its rows without an EpisodeStats (FinishMetrics).
+  bool joined = false;
+  std::map<uint32_t, int64_t> ingested_by_actor;
+  int64_t learner_rows_unmatched = 0;
+  int64_t learner_rows = 0;  // complete rows read from the learner's file so far
   std::map<uint32_t, uint64_t> max_version_by_actor;  // newest version an actor acted with
   uint64_t first_version = 0, max_stats_version = 0;  // over EpisodeStats
   uint64_t newest_version = 0;  // newest known published version (weights or learner status)

@@ -24,6 +24,8 @@ const std::atomic<bool>& InstallStopSignals() {
   return g_stop;
 }
 
+void RequestStop() { g_stop.store(true); }
+
 Result<proto::RunConfig> LoadProcConfig(const ProcFlags& f) {
   if (f.episodes && *f.episodes < 0) {
     return InvalidArgument("--episodes " + std::to_string(*f.episodes) +

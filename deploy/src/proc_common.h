@@ -17,6 +17,9 @@ namespace cemrrl::deploy {
 // Installs SIGINT/SIGTERM handlers that only set the returned flag (async-signal-safe); the
 // process loops poll it at least every ~100 ms and shut down cleanly.
 const std::atomic<bool>& InstallStopSignals();
+// Sets that flag as a signal would: the process stops for a reason of its own (e.g. it can
+// no longer write its checkpoints) through the same clean shutdown.
+void RequestStop();
 
 // What the distributed processes read from flags.
 struct ProcFlags {

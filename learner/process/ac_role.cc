@@ -168,6 +168,12 @@ Status AcRole::Run(const StopFn& stop) {
       Report(true);
       return learner_.health();
     }
+    if (metrics_ && !metrics_->status().ok()) {
+      // Its record would be lost from here on (a full disk): stop, the launcher says why.
+      publisher_.Stop();
+      Report(true);
+      return metrics_->status();
+    }
     Report(false, ingested_unannounced_);
     ingested_unannounced_ = false;
     if (options_.at_safe_point) options_.at_safe_point(&learner_, nullptr);

@@ -213,12 +213,20 @@ bool PeriodicCheckpointer::Due(int64_t episodes) {
 void PeriodicCheckpointer::Write(const proto::Checkpoint& ck, int64_t episodes) {
   const Status st = WriteLearnerCheckpoint(dir_, prefix_, episodes, ck, keep_);
   if (!st.ok()) {
-    spdlog::warn("periodic checkpoint not written: {}", st.message());
+    spdlog::error("periodic checkpoint not written: {}", st.message());
+    if (status_.ok()) status_ = DataLoss("periodic checkpoint not written: " + st.message());
+    failed_.store(true);
     return;
   }
   ++written_;
   spdlog::info("checkpoint {}/{}-{}.ckpt ({} episodes, policy version {})", dir_, prefix_,
                episodes, episodes, CheckpointCounter(ck, "ac_updates"));
+}
+
+Status PeriodicCheckpointer::status() const {
+  if (!failed_.load()) return OkStatus();  // never waits for a write in progress
+  std::lock_guard<std::mutex> lock(mu_);
+  return status_;
 }
 
 void PeriodicCheckpointer::OnActorCritic(ActorCriticLearner* ac) {

@@ -116,9 +116,12 @@ Result<std::unique_ptr<MetricsCsv>> MetricsCsv::Open(const std::string& path) {
   }
   std::FILE* f = std::fopen(path.c_str(), "a");
   if (!f) return InvalidArgument("metrics file '" + path + "': " + std::strerror(errno));
-  if (first.empty()) std::fputs(kHeader, f);
-  std::fflush(f);
-  return std::make_unique<MetricsCsv>(f);
+  if ((first.empty() && std::fputs(kHeader, f) < 0) || std::fflush(f) != 0) {
+    const std::string why = std::strerror(errno);
+    std::fclose(f);
+    return Internal("metrics file '" + path + "': cannot write: " + why);
+  }
+  return std::make_unique<MetricsCsv>(f, path);
 }
 
 MetricsCsv::~MetricsCsv() { std::fclose(f_); }
@@ -128,8 +131,11 @@ void MetricsCsv::Append(const EpisodeReport& r, const EpisodeOrigin& o) {
 }
 
 void MetricsCsv::AppendLine(const std::string& row) {
-  std::fputs(row.c_str(), f_);
-  std::fflush(f_);
+  if (!status_.ok()) return;
+  if (std::fputs(row.c_str(), f_) < 0 || std::fflush(f_) != 0) {
+    status_ = DataLoss("metrics file '" + path_ + "': write failed: " + std::strerror(errno) +
+                       " (rows from here on are lost)");
+  }
 }
 
 Status TruncateMetricsFrom(const std::string& path, int64_t episode) {

@@ -63,28 +63,88 @@ TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
   ASSERT_TRUE(WaitUntil([&] { return EpisodesOfActor(run_dir, 1) >= after + 4; }, seconds(30)))
       << ReadText(dir / "launcher.log");
   launcher.Signal(SIGTERM);
-  ASSERT_EQ(launcher.Wait(seconds(45)), 0) << ReadText(dir / "launcher.log");
+  const int rc = launcher.Wait(seconds(45));
 
   const auto summary = ReadKeyValues(run_dir / "summary.txt");
-  EXPECT_EQ(summary.at("stop_reason"), "stopped by SIGTERM");
+  // An episode whose EpisodeStats left just before a kill may miss its last transition:
+  // then it is lost, counted, and the run says so with exit 3 (never 0 after a loss).
+  EXPECT_EQ(rc, Int(summary, "episodes_lost") > 0 ? 3 : 0) << ReadText(dir / "launcher.log");
+  EXPECT_EQ(Int(summary, "episodes_produced") - Int(summary, "episodes_ingested"),
+            Int(summary, "episodes_lost"));
+  EXPECT_EQ(summary.at("stop_reason").rfind("stopped by SIGTERM", 0), 0u);
   EXPECT_EQ(Int(summary, "restarts.actor-1"), 2);
   EXPECT_EQ(Int(summary, "restarts_total"), 2);
   EXPECT_EQ(std::count(summary.at("pids.actor-1").begin(), summary.at("pids.actor-1").end(), ','), 2)
       << "three incarnations";
-  // Accounting. The partial episode of a killed actor is dropped by the learner and counted.
-  // An episode whose EpisodeStats left just before the kill may still miss its last
-  // (batched) transition: then it is dropped and counted too. So with 2 kills:
-  //   produced <= ingested + dropped <= produced + 2, and at least one drop.
+  // Accounting. The partial episode of a killed actor is dropped by the learner and counted
+  // (it was never finished, so never produced). Finished episodes that did not arrive (one
+  // whose EpisodeStats left just before the kill, or, on a loaded machine, the first of a
+  // restarted actor's before the learner's side of discovery completed) are lost: counted
+  // per stream, and the exit code above says so.
   const long long ingested = SumStatus(summary, "learner-intrinsic", "episodes");
   const long long dropped = SumStatus(summary, "learner-intrinsic", "dropped_episodes");
   const long long produced = Int(summary, "episodes");
-  EXPECT_GE(dropped, 1);
-  EXPECT_GE(ingested + dropped, produced);
-  EXPECT_LE(ingested + dropped, produced + 2);
+  EXPECT_LE(dropped, 2) << "at most the two partial episodes";
   EXPECT_LE(ingested, produced);
+  EXPECT_EQ(Int(summary, "episodes_ingested"), ingested) << "the AC rows and the intrinsic count agree";
+  EXPECT_EQ(Int(summary, "stream.actor1.produced") - Int(summary, "stream.actor1.ingested"),
+            Int(summary, "stream.actor1.lost"));
   EXPECT_GT(Int(summary, "max_version.actor1"), 0);
   EXPECT_TRUE(fs::exists(run_dir / "checkpoints" / "learner-latest.ckpt"));
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
+}
+
+// Recovery: a learner killed with SIGKILL mid-run is restarted by the launcher from its
+// newest checkpoint; the actors hold while no learner reads their transitions and go on
+// with the new instance; the episodes the dead one had ingested since that checkpoint are
+// counted (rolled back), and the run ends with exit 3 when anything was lost.
+TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
+  const fs::path dir = FreshDir("learner-restart");
+  const std::string run = UniqueRunId("lrestart");
+  const fs::path run_dir = dir / "runs" / run;
+  constexpr int kEvery = 2;  // smoke.pbtxt's checkpoint_every_episodes
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--actors", "2", "--episodes", "3000", "--run-id", run, "--runs-dir",
+                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(3)),
+                        "--eval-episodes", "0", "--max-seconds", "90", "--set",
+                        "train.checkpoint_every_episodes=" + std::to_string(kEvery)},
+                       dir / "launcher.log");
+  const fs::path latest = run_dir / "checkpoints" / "learner-latest.ckpt";
+  ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 8 && fs::exists(latest); },
+                        seconds(40)))
+      << ReadText(dir / "launcher.log");
+  const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(restarts_before, 0);
+  ASSERT_EQ(::kill(victim, SIGKILL), 0);
+  ASSERT_TRUE(WaitUntil([&, victim = victim] {
+                const auto p = LiveProcess(run_dir, "learner-both");
+                return p.first > 0 && p.first != victim && p.second == 1;
+              }, seconds(15)))
+      << ReadText(dir / "launcher.log");
+  // Training goes on with the new instance: more episodes reach it.
+  const size_t after = ReadCsv(run_dir / "metrics.csv").size();
+  ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= after + 6; }, seconds(40)))
+      << ReadText(dir / "launcher.log");
+  launcher.Signal(SIGTERM);
+  const int rc = launcher.Wait(seconds(60));
+  const std::string log = ReadText(dir / "launcher.log");
+  EXPECT_NE(log.find("learner-both: restarting from"), std::string::npos) << log;
+  EXPECT_NE(ReadText(run_dir / "logs" / "learner-both.log").find("resumed"), std::string::npos);
+
+  const auto summary = ReadKeyValues(run_dir / "summary.txt");
+  EXPECT_EQ(Int(summary, "restarts.learner-both"), 1);
+  const long long lost = Int(summary, "episodes_lost"), rolled = Int(summary, "episodes_rolled_back");
+  // Rolled back: at most the checkpoint interval (a kill during a checkpoint write falls
+  // back to the one before). Lost: what sat in the dead learner's queues, bounded by the
+  // queue depths, not by the checkpoints; counted either way.
+  EXPECT_LE(rolled, 3 * kEvery) << log;
+  EXPECT_EQ(Int(summary, "episodes_produced") - Int(summary, "episodes_ingested"), lost);
+  EXPECT_EQ(rc, lost + rolled > 0 ? 3 : 0) << log;
+  if (lost + rolled > 0) EXPECT_NE(log.find("data lost: "), std::string::npos) << log;
+  // The restarted learner went on from the checkpoint's policy version, not from 0.
+  EXPECT_GT(Int(summary, "newest_policy_version"), 0);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
 }  // namespace

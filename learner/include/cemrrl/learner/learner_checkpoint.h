@@ -4,6 +4,7 @@
 // blocks are absent. Restore goes through RestoreCheckpoint, so the checks are the same.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <mutex>
 #include <string>
@@ -65,6 +66,9 @@ class PeriodicCheckpointer {
   void OnActorCritic(ActorCriticLearner* ac);
   void OnIntrinsic(IntrinsicLearner* intrinsic);
   int64_t written() const;  // checkpoints written so far
+  // The first periodic write that failed (kDataLoss, naming the file), else OK: the
+  // process must stop, as its crash-recovery window would grow without a bound.
+  Status status() const;
 
  private:
   bool Due(int64_t episodes);  // needs mu_
@@ -81,6 +85,8 @@ class PeriodicCheckpointer {
   int64_t pending_episodes_ = 0;
   proto::Checkpoint pending_ck_;
   int64_t written_ = 0;
+  Status status_;  // under mu_
+  std::atomic<bool> failed_{false};
 };
 
 }  // namespace cemrrl::learner

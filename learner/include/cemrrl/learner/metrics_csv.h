@@ -34,18 +34,24 @@ std::string MetricsRow(const EpisodeReport& r, const EpisodeOrigin& o);
 
 // Appends rows to `path` (a new or empty file gets the header first; an existing one must
 // have this header: a file of another schema is refused, never mixed); flushed every row.
+// A failed write (e.g. a full disk) is kept in status(): the caller ends the run with it
+// rather than train on while its record is lost.
 class MetricsCsv {
  public:
   static Result<std::unique_ptr<MetricsCsv>> Open(const std::string& path);
-  explicit MetricsCsv(std::FILE* f) : f_(f) {}  // takes ownership
+  MetricsCsv(std::FILE* f, std::string path) : f_(f), path_(std::move(path)) {}  // owns f
   ~MetricsCsv();
   MetricsCsv(const MetricsCsv&) = delete;
   MetricsCsv& operator=(const MetricsCsv&) = delete;
   void Append(const EpisodeReport& r, const EpisodeOrigin& o);
   void AppendLine(const std::string& row);  // an already formatted row (the launcher's join)
+  // The first write that failed, naming the file; later rows are not written.
+  const Status& status() const { return status_; }
 
  private:
   std::FILE* f_;
+  std::string path_;
+  Status status_;
 };
 
 // A resumed run restarts from its checkpoint: rows of episodes >= `episode` (played after
