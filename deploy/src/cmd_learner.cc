@@ -9,6 +9,10 @@
 #include <memory>
 #include <string>
 
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/learner/checkpointing.h"
 #include "cemrrl/learner/learner_checkpoint.h"
@@ -44,6 +48,19 @@ Status SaveFinalCheckpoint(learner::ActorCriticLearner* ac, learner::IntrinsicLe
   spdlog::info("checkpoint {}/{}-latest.ckpt ({} episodes, policy version {})", dir, prefix,
                episodes, learner::CheckpointCounter(ck, "ac_updates"));
   return OkStatus();
+}
+
+// Past the final checkpoint only DDS teardown is left, and Cyclone 0.10's dds_delete of a
+// writer can wait forever for a pin when actors still write to us (a learner stopped by
+// someone else mid-run). The launcher restarts a learner once it has exited, so it must
+// exit: after `limit`, leave without the teardown, with the exit code it would have had.
+void ExitWithin(std::chrono::seconds limit, const Status& checkpoint_status) {
+  std::thread([limit, &checkpoint_status] {
+    std::this_thread::sleep_for(limit);
+    spdlog::warn("DDS teardown still running after {} s: exiting without it", limit.count());
+    spdlog::default_logger()->flush();
+    std::_Exit(checkpoint_status.ok() ? 0 : 1);
+  }).detach();
 }
 
 // --resume FILE|DIR: the checkpoint for this role, read and checked before DDS starts.
@@ -119,9 +136,11 @@ int Run(const LearnerFlags& f) {
   };
   Status checkpoint_status;
   options->on_exit = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
-    if (!stop.load()) return;  // budget reached: the launcher decides what to keep
-    if (ac != nullptr && !ac->health().ok()) return;  // keep the last good checkpoint
-    checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
+    // Budget reached: the launcher decides what to keep; diverged: keep the last good one.
+    if (stop.load() && (ac == nullptr || ac->health().ok())) {
+      checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
+    }
+    ExitWithin(std::chrono::seconds(10), checkpoint_status);
   };
   // The whole cluster's ids (a multi-host run sets distributed.num_actors for every host).
   const learner::StreamRange streams{

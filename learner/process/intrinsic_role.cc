@@ -140,6 +140,10 @@ Status IntrinsicRole::Run(const StopFn& stop) {
     Report(false);
     if (options_.at_safe_point) options_.at_safe_point(nullptr, &learner_);
   }
+  // Stopped: leave the transition topic at once, so the actors see no reader and hold
+  // (faithful mode) rather than fill a queue that nobody takes while this process shuts
+  // down; what is queued here now is lost and the launcher counts it.
+  reader_.Close();
   Report(true);
   return OkStatus();
 }
