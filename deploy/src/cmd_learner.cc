@@ -50,9 +50,9 @@ Status SaveFinalCheckpoint(learner::ActorCriticLearner* ac, learner::IntrinsicLe
   return OkStatus();
 }
 
-// Past the final checkpoint only DDS teardown is left, and Cyclone 0.10's dds_delete of a
-// writer can wait forever for a pin when actors still write to us (a learner stopped by
-// someone else mid-run). The launcher restarts a learner once it has exited, so it must
+// Past the final checkpoint only DDS teardown is left, and Cyclone 0.10's dds_delete waits
+// for its receive thread, which keeps retrying the delivery to our full transition reader
+// for as long as actors still write to us (a learner stopped by someone else mid-run). The launcher restarts a learner once it has exited, so it must
 // exit: after `limit`, leave without the teardown, with the exit code it would have had.
 void ExitWithin(std::chrono::seconds limit, const Status& checkpoint_status) {
   std::thread([limit, &checkpoint_status] {
@@ -140,7 +140,7 @@ int Run(const LearnerFlags& f) {
     if (stop.load() && (ac == nullptr || ac->health().ok())) {
       checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
     }
-    ExitWithin(std::chrono::seconds(10), checkpoint_status);
+    ExitWithin(std::chrono::seconds(2), checkpoint_status);
   };
   // The whole cluster's ids (a multi-host run sets distributed.num_actors for every host).
   const learner::StreamRange streams{

@@ -140,10 +140,9 @@ Status IntrinsicRole::Run(const StopFn& stop) {
     Report(false);
     if (options_.at_safe_point) options_.at_safe_point(nullptr, &learner_);
   }
-  // Stopped: leave the transition topic at once, so the actors see no reader and hold
-  // (faithful mode) rather than fill a queue that nobody takes while this process shuts
-  // down; what is queued here now is lost and the launcher counts it.
-  reader_.Close();
+  // The reader stays until the process ends: deleting a full keep-all reader while actors
+  // still write waits on Cyclone's receive thread, which holds the reader while it retries
+  // the delivery (cmd_learner's exit watchdog covers the same wait in the teardown).
   Report(true);
   return OkStatus();
 }

@@ -179,13 +179,6 @@ template <typename T>
 Reader<T>::~Reader() = default;
 
 template <typename T>
-void Reader<T>::Close() {
-  waitset_.Reset();
-  reader_.Reset();
-  subscriber_.Reset();
-}
-
-template <typename T>
 Result<size_t> Reader<T>::Take(std::vector<T>* out, size_t max,
                                std::chrono::milliseconds timeout) {
   CEMRRL_CHECK(out != nullptr && max >= 1);

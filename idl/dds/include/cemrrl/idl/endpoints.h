@@ -76,9 +76,6 @@ class Reader {
   Result<int> MatchedWriters() const;
   // Waits until at least n writers matched; kUnavailable on timeout.
   Status WaitForWriters(int n, std::chrono::milliseconds timeout) const;
-  // Leaves the topic now, before the destructor: writers stop seeing this reader, and what
-  // is still queued here is discarded. Only the destructor may follow.
-  void Close();
 
  private:
   Reader() = default;
