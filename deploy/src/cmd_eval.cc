@@ -9,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/scenario.h"
@@ -43,23 +42,12 @@ std::string CommandLine(const EvalOptions& o) {
   return s;
 }
 
-// A run folder's policy: the checkpoint chosen on validation seeds when the run validated
-// (checkpoints/best.ckpt), else its newest checkpoint with the actors.
-Result<std::string> RunCheckpoint(const std::string& run) {
-  const std::string best = run + "/checkpoints/best.ckpt";
-  std::error_code ec;
-  if (std::filesystem::is_regular_file(best, ec)) return best;
-  Result<std::string> newest = learner::FindLearnerCheckpoint(run, false, true);
-  if (!newest.ok()) return NotFound("--runs '" + run + "': no checkpoint with a policy in it");
-  return newest;
-}
-
 // The methods to play and, per method, where it came from (the per-seed table's labels).
 Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
                                                std::vector<std::string>* sources) {
   std::vector<std::string> checkpoints = o.checkpoints;
   for (const std::string& run : o.runs) {
-    CEMRRL_ASSIGN_OR_RETURN(std::string c, RunCheckpoint(run));
+    CEMRRL_ASSIGN_OR_RETURN(std::string c, RunFolderPolicy(run));
     checkpoints.push_back(std::move(c));
   }
   std::vector<EvalMethod> methods;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <vector>
 
@@ -10,12 +11,22 @@
 
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/learner/checkpointing.h"
+#include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
 #include "cemrrl/sim/observation.h"
 #include "eval_methods.h"
 
 namespace cemrrl::deploy {
+
+Result<std::string> RunFolderPolicy(const std::string& run_dir) {
+  const std::string best = run_dir + "/checkpoints/best.ckpt";
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(best, ec)) return best;
+  Result<std::string> newest = learner::FindLearnerCheckpoint(run_dir, false, true);
+  if (!newest.ok()) return NotFound("run folder '" + run_dir + "': no checkpoint with a policy in it");
+  return newest;
+}
 
 const char* MethodName(const proto::RunConfig& c) {
   if (c.ablation() == proto::RunConfig::EB_PE) return "EB-PE";

@@ -29,6 +29,11 @@ EvalMethod BaselineMethod();
 // Errors (exit 2): missing, truncated or corrupt file; architecture mismatch.
 Result<EvalMethod> CheckpointMethod(const std::string& path);
 
+// A run folder's policy: the checkpoint chosen on validation seeds when the run validated
+// (checkpoints/best.ckpt), else its newest checkpoint with the actors. NotFound naming the
+// folder when it has neither.
+Result<std::string> RunFolderPolicy(const std::string& run_dir);
+
 // An exported team policy (`cemrrl export`), run through the deployable library exactly as a
 // robot would run it. Errors (exit 2): missing, truncated or damaged file; a view mismatch.
 Result<EvalMethod> PolicyFileMethod(const std::string& path);

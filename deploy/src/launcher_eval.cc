@@ -100,10 +100,7 @@ Result<EvalMethod> ChooseMethod(const proto::RunConfig& config, const std::strin
 
 }  // namespace
 
-Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
-    const proto::RunConfig& config, const std::string& checkpoint_dir,
-    const std::optional<idl::PolicyWeightsMsg>& weights, int episodes, std::string* source) {
-  CEMRRL_ASSIGN_OR_RETURN(EvalMethod trained, ChooseMethod(config, checkpoint_dir, weights, source));
+EvalSpec FinalEvalSpec(const proto::RunConfig& config, int episodes) {
   EvalSpec spec;
   spec.scenario = ScenarioName(config.scenario());
   if (config.eval().humans_size() > 0) {
@@ -112,11 +109,18 @@ Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
   spec.episodes = episodes;
   spec.profile = config.profile() == proto::RunConfig::REFERENCE ? "reference" : "paper";
   spec.seed = config.eval().seed_offset();
+  return spec;
+}
+
+Result<std::vector<sim::WorldModel>> FinalEvalModels(const proto::RunConfig& config,
+                                                     const EvalSpec& spec) {
   CEMRRL_ASSIGN_OR_RETURN(std::vector<sim::WorldModel> models, BuildEvalModels(spec));
   for (sim::WorldModel& m : models) m.k_nearest = config.networks().nearest_pedestrians();
-  // Next to the trained policy, on the same test episodes: the scripted baseline, and the
-  // shipped pretrained policy that a full training run gives, so a short run can be read.
-  std::vector<EvalMethod> methods{std::move(trained), BaselineMethod()};
+  return models;
+}
+
+std::vector<EvalMethod> ReferenceMethods(const proto::RunConfig& config) {
+  std::vector<EvalMethod> methods{BaselineMethod()};
   if (const std::string& shipped = config.eval().pretrained_policy(); !shipped.empty()) {
     Result<EvalMethod> m = PolicyFileMethod(shipped);
     if (m.ok()) {
@@ -126,12 +130,29 @@ Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
       spdlog::warn("eval.pretrained_policy not evaluated: {}", m.status().message());
     }
   }
+  return methods;
+}
+
+void SortByPedestrians(std::vector<sim::EvalRow>* rows) {
+  std::stable_sort(rows->begin(), rows->end(), [](const sim::EvalRow& a, const sim::EvalRow& b) {
+    return a.humans < b.humans;
+  });
+}
+
+Result<std::vector<sim::EvalRow>> EvaluateFinalPolicy(
+    const proto::RunConfig& config, const std::string& checkpoint_dir,
+    const std::optional<idl::PolicyWeightsMsg>& weights, int episodes, std::string* source) {
+  CEMRRL_ASSIGN_OR_RETURN(EvalMethod trained, ChooseMethod(config, checkpoint_dir, weights, source));
+  const EvalSpec spec = FinalEvalSpec(config, episodes);
+  CEMRRL_ASSIGN_OR_RETURN(std::vector<sim::WorldModel> models, FinalEvalModels(config, spec));
+  // Next to the trained policy, on the same test episodes: the scripted baseline, and the
+  // shipped pretrained policy that a full training run gives, so a short run can be read.
+  std::vector<EvalMethod> methods{std::move(trained)};
+  for (EvalMethod& m : ReferenceMethods(config)) methods.push_back(std::move(m));
   CEMRRL_ASSIGN_OR_RETURN(std::vector<sim::EvalRow> rows,
                           PlayMethods(spec, models, methods, false, /*skip_unplayable=*/true));
   if (rows.empty()) return Unavailable("no pedestrian count of config.eval could be evaluated");
-  std::stable_sort(rows.begin(), rows.end(), [](const sim::EvalRow& a, const sim::EvalRow& b) {
-    return a.humans < b.humans;
-  });
+  SortByPedestrians(&rows);
   return rows;
 }
 

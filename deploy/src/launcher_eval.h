@@ -11,11 +11,26 @@
 #include "cemrrl/idl/messages.h"
 #include "cemrrl/proto/config.pb.h"
 #include "cemrrl/sim/evaluation.h"
+#include "eval_methods.h"
+#include "eval_table.h"
 
 namespace cemrrl::deploy {
 
 // The newest regular file in `dir` ("" if none): the learners' final checkpoint.
 std::string NewestFileIn(const std::string& dir);
+
+// config.eval's test episodes, `episodes` per pedestrian count, on the training scenario's
+// name (open_field, circle_crossing, ...) with its default parameters: the episodes every
+// end-of-training table plays, so the tables of one configuration compare.
+EvalSpec FinalEvalSpec(const proto::RunConfig& config, int episodes);
+// The spec's scenarios with the run's observation view (networks.nearest_pedestrians).
+Result<std::vector<sim::WorldModel>> FinalEvalModels(const proto::RunConfig& config,
+                                                     const EvalSpec& spec);
+// What shares the table with the trained policy, on the same episodes: the ORCA baseline
+// and, when eval.pretrained_policy is set and loads, that shipped policy.
+std::vector<EvalMethod> ReferenceMethods(const proto::RunConfig& config);
+// Stable: rows grouped by pedestrian count, methods in their order within a count.
+void SortByPedestrians(std::vector<sim::EvalRow>* rows);
 
 // Plays config.eval (humans list, seeds seed_offset + h·10⁶ + k) with `episodes` per
 // pedestrian count, on the training scenario's name (open_field, circle_crossing, ...) with
