@@ -2,7 +2,8 @@
 // live progress line, atomic checkpoints every N episodes and on SIGINT/SIGTERM, --resume
 // from a checkpoint, and the same run folder as the distributed run (run_folder.h):
 // config.pbtxt, run.txt, metrics.csv, checkpoints/, summary.txt, eval.md. Without --inproc
-// the launcher (launcher.h) runs it over DDS.
+// the launcher (launcher.h) runs it over DDS. --seeds runs one child `train` per seed
+// (train_seeds.h).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,7 @@
 #include "run_config.h"
 #include "run_folder.h"
 #include "train_metrics.h"
+#include "train_seeds.h"
 #include "train_validation.h"
 
 namespace cemrrl::deploy {
@@ -45,6 +48,8 @@ struct TrainFlags {
   std::string out;
   std::optional<int64_t> checkpoint_every;  // unset: config train.checkpoint_every_episodes
   int keep = 5;                   // numbered checkpoints kept (latest.ckpt always)
+  std::string seeds;              // "1,2,3": one run per seed (train_seeds.h)
+  int parallel = 1;               // seeds trained at once
 };
 
 // The run's config: the file (or, with --resume and no --config, the checkpoint's) with
@@ -307,6 +312,109 @@ int Run(const TrainFlags& f) {
                                paths.dir, "train");
 }
 
+// A seed's child `cemrrl train`: every flag given here except those --seeds sets per seed.
+std::vector<std::string> ForwardedFlags(const CLI::App& sub) {
+  static const std::set<std::string> kPerSeed = {"--seeds", "--parallel", "--out", "--run-id",
+                                                 "--eval-episodes", "--help"};
+  std::vector<std::string> args;
+  for (const CLI::Option* o : sub.get_options()) {
+    if (o->count() == 0 || o->get_lnames().empty()) continue;
+    const std::string name = "--" + o->get_lnames().front();
+    if (kPerSeed.count(name)) continue;
+    if (o->get_expected_max() == 0) {  // a flag: takes no value
+      for (size_t i = 0; i < o->count(); ++i) args.push_back(name);
+      continue;
+    }
+    for (const std::string& value : o->results()) {
+      args.push_back(name);
+      args.push_back(value);
+    }
+  }
+  return args;
+}
+
+bool SetsSeed(const std::vector<std::string>& sets) {
+  for (const std::string& s : sets) {
+    std::string key = s.substr(0, s.find('='));
+    key.erase(0, key.find_first_not_of(" \t"));
+    key.erase(key.find_last_not_of(" \t") + 1);
+    if (key == "seed") return true;
+  }
+  return false;
+}
+
+std::string SelfExe() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? "/proc/self/exe" : self.string();  // a real path reads better in run.txt
+}
+
+// --seeds: checks what every seed would refuse (before any starts), then one child per
+// seed, each into its own folder <base>-s<seed> with its own run id.
+int RunSeedsCommand(const TrainFlags& f, const CLI::App& sub) {
+  Result<std::vector<uint64_t>> seeds = ParseSeedList(f.seeds);
+  if (!seeds.ok()) return ReportError("train", seeds.status());
+  if (f.parallel < 1) {
+    return ReportError("train", InvalidArgument("--parallel " + std::to_string(f.parallel) +
+                                                ": must be >= 1 (seeds trained at once)"));
+  }
+  if (!f.resume.empty()) {
+    return ReportError("train", InvalidArgument("--seeds cannot --resume: continue each seed's "
+                                                "run with its own train --resume <run folder>"));
+  }
+  if (SetsSeed(f.sets)) {
+    return ReportError("train", InvalidArgument("--seeds and --set seed=... conflict: --seeds "
+                                                "sets each run's seed"));
+  }
+  if (f.config.empty()) return ReportError("train", InvalidArgument("--config is required"));
+  if (!f.inproc && (!f.out.empty() || f.checkpoint_every.has_value())) {
+    return ReportError("train", InvalidArgument("--out and --checkpoint-every are --inproc "
+                                                "flags; the distributed seeds write "
+                                                "<runs-dir>/<run id>-s<seed>/"));
+  }
+  if (f.launch.eval_episodes && *f.launch.eval_episodes < 0) {
+    return ReportError("train", InvalidArgument("--eval-episodes " +
+                                                std::to_string(*f.launch.eval_episodes) +
+                                                ": must be >= 0 (0 = no evaluation)"));
+  }
+  Result<proto::RunConfig> config = LoadRunConfig(f.config, f.algo, f.sets);
+  if (!config.ok()) return ReportError("train", config.status());
+  // One run id for all seeds (one timestamp): the seeds' folders sort together.
+  const std::string run_id =
+      f.launch.run_id.empty() ? DefaultRunId(config->run_id()) : f.launch.run_id;
+  const std::string base =
+      f.inproc && !f.out.empty() ? f.out : f.launch.runs_dir + "/" + run_id;
+  SeedsPlan plan;
+  plan.parallel = f.parallel;
+  plan.config = *config;
+  plan.eval_episodes = f.launch.eval_episodes.value_or(config->eval().episodes());
+  plan.table_prefix = base + "-seeds";
+  const std::vector<std::string> forwarded = ForwardedFlags(sub);
+  const std::string self = SelfExe();
+  for (uint64_t seed : *seeds) {
+    SeedRun run;
+    run.seed = seed;
+    run.dir = SeedRunFolder(base, seed);
+    if (Status s = CheckNewRunFolder(run.dir, f.inproc ? "--out" : "--run-id"); !s.ok()) {
+      return ReportError("train", s);
+    }
+    run.argv = {self, "train"};
+    run.argv.insert(run.argv.end(), forwarded.begin(), forwarded.end());
+    // The table is made once over all seeds, not once per seed.
+    for (const std::string& a : {std::string("--set"), "seed=" + std::to_string(seed),
+                                 std::string("--eval-episodes"), std::string("0")}) {
+      run.argv.push_back(a);
+    }
+    if (f.inproc) {
+      run.argv.insert(run.argv.end(), {"--out", run.dir});
+    } else {  // the run id is the DDS partition: side by side, seeds never see each other
+      run.argv.insert(run.argv.end(), {"--run-id", SeedRunFolder(run_id, seed)});
+    }
+    plan.runs.push_back(std::move(run));
+  }
+  return RunSeeds(plan);
+}
+
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<TrainFlags>();
   sub->add_flag("--inproc", f->inproc,
@@ -326,8 +434,20 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--out", f->out,
                   "--inproc run folder (default: <runs-dir>/<run id>; with --resume, the "
                   "checkpoint's run folder); refused if it holds a run, unless resuming");
+  sub->add_option("--seeds", f->seeds,
+                  "Comma-separated seeds: one run per seed into <run folder>-s<seed> (with "
+                  "--out DIR: DIR-s<seed>), then one table over the seeds (mean ± CI across "
+                  "them; <run folder>-seeds.md)");
+  sub->add_option("--parallel", f->parallel, "With --seeds: seeds trained at once")
+      ->capture_default_str();
   AddLaunchFlags(sub, &f->launch, /*with_config_and_set=*/false);
-  return [f] { return Run(*f); };
+  return [f, sub] {
+    if (!f->seeds.empty() || sub->count("--seeds") > 0) return RunSeedsCommand(*f, *sub);
+    if (sub->count("--parallel") > 0) {
+      return ReportError("train", InvalidArgument("--parallel needs --seeds"));
+    }
+    return Run(*f);
+  };
 }
 
 const CommandRegistrar kReg{"train",

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -298,6 +299,92 @@ TEST(TrainCli, TruncatedOrCorruptCheckpointIsRefused) {
     const RunResult t = Cemrrl("train --inproc --resume " + bad.string() + " --episodes 4", dir);
     EXPECT_EQ(t.exit_code, 2) << bad;
   }
+  fs::remove_all(dir);
+}
+
+// --seeds: one run folder per seed (differing only in the seed), every seed's lines marked
+// with it, then one table whose trained rows are the mean over the seeds.
+TEST(TrainSeedsCli, OneFolderPerSeedAndOneTableOverThem) {
+  const fs::path dir = TempDir("train_seeds");
+  const std::string out = (dir / "run").string();
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke +
+                                 " --seeds 1,2 --episodes 2 --eval-episodes 2 --out " + out,
+                             dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const std::string c1 = ReadFile(dir / "run-s1" / "config.pbtxt");
+  const std::string c2 = ReadFile(dir / "run-s2" / "config.pbtxt");
+  EXPECT_NE(c1.find("\nseed: 1\n"), std::string::npos) << c1.substr(0, 300);
+  EXPECT_NE(c2.find("\nseed: 2\n"), std::string::npos) << c2.substr(0, 300);
+  EXPECT_EQ(Lines(ReadFile(dir / "run-s2" / "metrics.csv")).size(), 3u);
+  EXPECT_NE(t.err.find("[seed 1] "), std::string::npos) << t.err;
+  EXPECT_NE(t.err.find("[seed 2] "), std::string::npos) << t.err;
+  EXPECT_NE(t.out.find("| CEMRRL, 2 seeds | 1 | 2 |"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("| CEMRRL [seed 2] | 1 | 2 |"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("| ORCA-formation | 1 | 2 |"), std::string::npos) << t.out;
+  // The table's CSV: the trained row has seeds = 2 (its last column).
+  const std::vector<std::string> rows = Lines(ReadFile(dir / "run-seeds.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(Split(rows[0]).back(), "seeds");
+  EXPECT_EQ(Split(rows[1]).front(), "CEMRRL");
+  EXPECT_EQ(Split(rows[1]).back(), "2");
+  // Each folder also has its own table, as a single run's.
+  EXPECT_NE(ReadFile(dir / "run-s1" / "eval.md").find("| CEMRRL | 1 | 2 |"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// Side by side: each seed's output goes to its own train.log; a seed that fails does not stop
+// the other, and the last line names it with a non-zero exit.
+TEST(TrainSeedsCli, ParallelSeedsAndAFailedSeedIsNamed) {
+  const fs::path dir = TempDir("seeds_parallel");
+  const std::string out = (dir / "run").string();
+  // A damaged validation.csv is only found once seed 4's run opens it.
+  fs::create_directories(dir / "run-s4");
+  std::ofstream(dir / "run-s4" / "validation.csv") << "not,a,validation,file\n1,2\n";
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke +
+                                 " --seeds 3,4 --parallel 2 --episodes 2 --checkpoint-every 2"
+                                 " --set train.validation_episodes=2 --eval-episodes 0 --out " +
+                                 out, dir);
+  EXPECT_EQ(t.exit_code, 1) << t.err;
+  EXPECT_TRUE(fs::exists(dir / "run-s3" / "checkpoints" / "latest.ckpt"));
+  EXPECT_NE(ReadFile(dir / "run-s3" / "train.log").find("ep 2/2"), std::string::npos);
+  EXPECT_EQ(t.err.find("[seed 3] "), std::string::npos) << "side by side, logs stay in files";
+  const std::vector<std::string> err = Lines(t.err);
+  ASSERT_FALSE(err.empty());
+  EXPECT_NE(err.back().find("seeds failed: 4"), std::string::npos) << t.err;
+  EXPECT_EQ(t.out.find("| CEMRRL"), std::string::npos) << "--eval-episodes 0: no table";
+  fs::remove_all(dir);
+}
+
+TEST(TrainSeedsCli, BadSeedListsAndConflictsAreRefused) {
+  const fs::path dir = TempDir("seeds_bad");
+  const std::string train = "train --inproc --config " + kSmoke + " --out " +
+                            (dir / "run").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {" --seeds 1,1", "seed 1 is given twice"},
+      {" --seeds 0,2", "--seeds '0'"},
+      {" --seeds 1,x", "--seeds 'x'"},
+      {" --seeds 1,,2", "--seeds ''"},
+      {" --seeds -3", "--seeds '-3'"},
+      {" --seeds 1,1000000000", "stay below 1000000000"},
+      {" --seeds ''", "empty list"},
+      {" --seeds 1,2 --set seed=3", "--set seed"},
+      {" --seeds 1,2 --resume " + (dir / "run").string(), "--resume"},
+      {" --seeds 1,2 --parallel 0", "--parallel 0"},
+      {" --parallel 2", "--parallel needs --seeds"},
+  };
+  for (const auto& [flags, message] : cases) {
+    const RunResult r = Cemrrl(train + flags, dir);
+    EXPECT_EQ(r.exit_code, 2) << flags << "\n" << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << flags << "\n" << r.err;
+    EXPECT_EQ(Lines(r.err).size(), 1u) << flags << "\n" << r.err;
+  }
+  // A seed's folder already holding a run: refused before any seed starts.
+  fs::create_directories(dir / "run-s2");
+  std::ofstream(dir / "run-s2" / "config.pbtxt") << "seed: 2\n";
+  const RunResult held = Cemrrl(train + " --seeds 1,2", dir);
+  EXPECT_EQ(held.exit_code, 2) << held.err;
+  EXPECT_NE(held.err.find("run-s2"), std::string::npos) << held.err;
+  EXPECT_FALSE(fs::exists(dir / "run-s1"));
   fs::remove_all(dir);
 }
 
