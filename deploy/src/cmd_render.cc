@@ -46,12 +46,6 @@ std::string FullSpec(const RenderOptions& o) {
   return spec;
 }
 
-std::string Title(const std::string& method, const std::string& spec, const sim::Env& env) {
-  const sim::EpisodeMetrics& m = env.metrics();
-  char buf[96];
-  std::snprintf(buf, sizeof(buf), "AFE %.3f m", m.afe);
-  return method + " · " + spec + " · " + sim::OutcomeName(m.outcome) + " · " + buf;
-}
 
 int Run(const RenderOptions& o) {
   const std::string spec = FullSpec(o);
@@ -72,11 +66,18 @@ int Run(const RenderOptions& o) {
   sim::Env env(*model, o.seed);  // seeds the Rng and resets: the episode depends on o.seed only
   sim::EpisodeRecord record;
   sim::AppendFrame(env.state(), &record);
+  sim::AddScriptedEvents(*model, &record);
   while (!env.done()) {
-    env.Step((*policy)(env));
-    sim::AppendFrame(env.state(), &record);
+    const sim::StepResult step = env.Step((*policy)(env));
+    sim::AppendStep(env.state(), step, &record);
   }
-  record.title = Title(method->name, spec, env);
+  record.title = method->name;
+  record.scenario = spec;
+  record.seed = o.seed;
+  record.outcome = env.metrics().outcome;
+  char afe[48];
+  std::snprintf(afe, sizeof(afe), "AFE %.3f m", env.metrics().afe);
+  record.note = afe;
   if (Status s = WriteTextFile(o.out, sim::RenderEpisodeSvg(record)); !s.ok()) {
     return ReportError("render", InvalidArgument("--out '" + o.out + "': " + s.message()));
   }

@@ -1,5 +1,6 @@
-// Episode → SVG (see svg.h). Outline: bounds → canvas transform → grid → trajectories →
-// agent discs at a few times (fading in) → time numbers → goal star → legend → caption.
+// Episode → SVG (see svg.h). Outline: bounds → header (title, legend rows) → canvas
+// transform → grid → trajectories → agent discs at a few times (fading in) → time numbers
+// and pedestrian numbers → goal star → scripted-pedestrian and collision markers → header.
 #include "cemrrl/sim/svg.h"
 #include "cemrrl/base/svg_text.h"
 
@@ -19,10 +20,16 @@ constexpr const char* kHumanColors[] = {"#1f77b4", "#7f7f7f", "#4a6fa5", "#9467b
                                         "#17becf", "#5a5a8c", "#8c564b", "#e377c2",
                                         "#2f4f6f", "#a0a0b4"};
 constexpr const char* kGoalColor = "#d62728";
-constexpr double kLegendPx = 30.0;   // legend row above the plot
-constexpr double kCaptionPx = 28.0;  // caption row below it
-
-// printf-style append (SVG is plain text; this keeps number formatting in one place).
+// Darker than the goal star and outlined in white, so it reads on top of discs and lines.
+constexpr const char* kCollisionColor = "#b00020";
+constexpr const char* kEventColor = "#222222";
+constexpr double kTitleLinePx = 18.0;
+constexpr double kLegendRowPx = 22.0;
+constexpr double kHeaderPadPx = 6.0;
+constexpr double kBottomPx = 6.0;
+// Sans-serif advance per character, for laying out text without a font engine.
+constexpr double kCharPx12 = 6.8;
+constexpr double kCharPx13 = 7.4;
 
 // Agent k of a record: robots first (0 .. num_robots−1), then pedestrians.
 struct AgentView {
@@ -45,15 +52,60 @@ struct AgentView {
     return kHumanColors[(k - num_robots()) % std::size(kHumanColors)];
   }
   double Radius(size_t k) const { return is_robot(k) ? rec.robot_radius : rec.human_radius; }
+  bool EverDrawn(size_t k) const {
+    Vec2 p;
+    for (size_t f = 0; f < rec.frames.size(); ++f) {
+      if (Position(f, k, &p)) return true;
+    }
+    return false;
+  }
 };
 
-// World metres → SVG pixels (y up in the world, down in SVG).
+const char* RobotName(int i) {
+  static constexpr const char* kNames[] = {"leader", "follower 1", "follower 2"};
+  return i >= 0 && i < 3 ? kNames[i] : "robot";
+}
+
+// Where a scripted pedestrian was when its behaviour took effect (at the start of the first
+// step at or after its time); false when the episode ended before such a step.
+bool EventPosition(const AgentView& av, const PedestrianEvent& e, Vec2* p) {
+  const size_t k = av.num_robots() + static_cast<size_t>(e.pedestrian);
+  if (e.pedestrian < 0 || k >= av.count()) return false;
+  for (size_t f = 0; f + 1 < av.rec.frames.size(); ++f) {
+    if (av.rec.frames[f].time + 1e-6 >= e.time) return av.Position(f, k, p);
+  }
+  return false;
+}
+
+// What the figure draws beyond trajectories: the legend lists exactly these.
+struct Drawn {
+  std::vector<const Contact*> contacts;
+  std::vector<std::pair<const PedestrianEvent*, Vec2>> events;
+  bool any_stop = false, any_reversal = false;
+};
+
+Drawn WhatIsDrawn(const AgentView& av) {
+  Drawn d;
+  for (const Contact& c : av.rec.contacts) {
+    if (IsFinite(c.point)) d.contacts.push_back(&c);
+  }
+  for (const PedestrianEvent& e : av.rec.events) {
+    Vec2 p;
+    if (!EventPosition(av, e, &p)) continue;
+    d.events.emplace_back(&e, p);
+    (e.kind == PedestrianEvent::Kind::kStop ? d.any_stop : d.any_reversal) = true;
+  }
+  return d;
+}
+
+// World metres → SVG pixels (y up in the world, down in SVG), below the header.
 struct Canvas {
   double min_x = 0, max_x = 0, min_y = 0, max_y = 0, ppm = 60;
+  double top = 0;  // header height, px
   double X(double x) const { return (x - min_x) * ppm; }
-  double Y(double y) const { return kLegendPx + (max_y - y) * ppm; }
+  double Y(double y) const { return top + (max_y - y) * ppm; }
   double width() const { return (max_x - min_x) * ppm; }
-  double height() const { return kLegendPx + (max_y - min_y) * ppm + kCaptionPx; }
+  double height() const { return top + (max_y - min_y) * ppm + kBottomPx; }
 };
 
 Canvas MakeCanvas(const AgentView& av, const SvgOptions& opt) {
@@ -148,7 +200,9 @@ void DrawDiscs(const AgentView& av, const Canvas& c, const SvgOptions& opt, std:
   }
 }
 
-// Small numbers (seconds) next to each agent every label_every seconds, t > 0.
+// Small numbers (seconds) next to each agent every label_every seconds, t > 0. An agent
+// that has not moved since its last number (a stopped pedestrian, a waiting robot) gets no
+// new one: it would be printed over the last.
 void DrawTimeLabels(const AgentView& av, const Canvas& c, const SvgOptions& opt,
                     std::string* out) {
   if (opt.label_every <= 0.0) return;
@@ -156,11 +210,14 @@ void DrawTimeLabels(const AgentView& av, const Canvas& c, const SvgOptions& opt,
   Vec2 p;
   for (size_t k = 0; k < av.count(); ++k) {
     double next = opt.label_every;
+    std::optional<Vec2> last;
     for (size_t f = 0; f < av.rec.frames.size(); ++f) {
       const double t = av.rec.frames[f].time;
       if (t + 1e-9 < next) continue;
       while (next <= t + 1e-9) next += opt.label_every;
       if (!av.Position(f, k, &p)) continue;
+      if (last && Norm(p - *last) * c.ppm < 8.0) continue;
+      last = p;
       const double off = av.Radius(k) * c.ppm * 0.75 + 2.0;
       Appendf(out, "<text x=\"%.2f\" y=\"%.2f\" fill=\"%s\">%g</text>\n", c.X(p.x) + off,
               c.Y(p.y) - off, av.Color(k), next - opt.label_every);
@@ -170,7 +227,7 @@ void DrawTimeLabels(const AgentView& av, const Canvas& c, const SvgOptions& opt,
 }
 
 // A five-pointed star of outer radius `r` px centred at (cx, cy).
-void DrawStar(double cx, double cy, double r, std::string* out) {
+void DrawStarAt(double cx, double cy, double r, std::string* out) {
   Appendf(out, "<polygon class=\"goal\" fill=\"%s\" stroke=\"#7a1010\" stroke-width=\"0.8\" "
           "points=\"", kGoalColor);
   for (int i = 0; i < 10; ++i) {
@@ -181,37 +238,210 @@ void DrawStar(double cx, double cy, double r, std::string* out) {
   Appendf(out, "\"/>\n");
 }
 
-void DrawLegend(std::string* out) {
-  struct Item { const char* label; const char* fill; const char* stroke; };
-  const Item items[] = {{"leader", kRobotColors[0], "#333333"},
-                        {"follower 1", kRobotColors[1], "#333333"},
-                        {"follower 2", kRobotColors[2], "#333333"},
-                        {"pedestrians", "white", kHumanColors[1]}};
-  Appendf(out, "<g font-size=\"12\" font-family=\"sans-serif\" fill=\"#222222\">\n");
-  double x = 12.0;
-  for (const Item& it : items) {
-    Appendf(out, "<circle cx=\"%.1f\" cy=\"15\" r=\"6\" fill=\"%s\" stroke=\"%s\" "
-            "stroke-width=\"1.2\"/>\n<text x=\"%.1f\" y=\"19\">%s</text>\n", x, it.fill,
-            it.stroke, x + 10, it.label);
-    x += 22.0 + 7.0 * static_cast<double>(std::char_traits<char>::length(it.label));
+// The title's parts, joined by " · "; wrapped between parts to fit the width.
+std::vector<std::string> TitleLines(const EpisodeRecord& rec, double width) {
+  std::vector<std::string> parts;
+  if (!rec.title.empty()) parts.push_back(rec.title);
+  if (!rec.scenario.empty()) parts.push_back(rec.scenario);
+  if (rec.seed) parts.push_back("seed " + std::to_string(*rec.seed));
+  if (rec.outcome != Outcome::kRunning) parts.push_back(OutcomeName(rec.outcome));
+  if (!rec.note.empty()) parts.push_back(rec.note);
+  char t[48];
+  std::snprintf(t, sizeof(t), "t = %.2f s", rec.frames.empty() ? 0.0 : rec.frames.back().time);
+  parts.push_back(t);
+  std::vector<std::string> lines{""};
+  for (const std::string& part : parts) {
+    const std::string joined = lines.back().empty() ? part : lines.back() + " \xc2\xb7 " + part;
+    if (!lines.back().empty() && static_cast<double>(joined.size()) * kCharPx13 > width - 16) {
+      lines.push_back(part);
+    } else {
+      lines.back() = joined;
+    }
   }
-  DrawStar(x, 15, 8, out);
-  Appendf(out, "<text x=\"%.1f\" y=\"19\">leader goal</text>\n</g>\n", x + 12);
+  return lines;
 }
 
-void DrawCaption(const EpisodeRecord& rec, const Canvas& c, std::string* out) {
-  const double t = rec.frames.empty() ? 0.0 : rec.frames.back().time;
-  Appendf(out, "<text x=\"%.2f\" y=\"%.2f\" font-size=\"13\" font-family=\"sans-serif\" "
-          "text-anchor=\"middle\" fill=\"#222222\">", c.width() / 2, c.height() - 9);
-  out->append(EscapeXml(rec.title));
-  Appendf(out, "%st = %.2f s</text>\n", rec.title.empty() ? "" : " \xc2\xb7 ", t);
+enum class Symbol { kRobot, kPedestrian, kGoal, kCollision, kStop, kReversal };
+
+struct LegendItem {
+  Symbol symbol;
+  std::string label;
+  const char* color = "";
+  double x = 0, y = 0;  // symbol centre, px (set by the layout)
+};
+
+std::vector<LegendItem> LegendItems(const AgentView& av, const Drawn& d) {
+  std::vector<LegendItem> items;
+  for (size_t k = 0; k < av.num_robots(); ++k) {
+    if (av.EverDrawn(k)) items.push_back({Symbol::kRobot, RobotName(static_cast<int>(k)), av.Color(k)});
+  }
+  for (size_t k = av.num_robots(); k < av.count(); ++k) {
+    if (!av.EverDrawn(k)) continue;
+    items.push_back({Symbol::kPedestrian, "pedestrians (p0, p1, ...)", kHumanColors[1]});
+    break;
+  }
+  if (IsFinite(av.rec.leader_goal)) items.push_back({Symbol::kGoal, "leader goal", kGoalColor});
+  if (!d.contacts.empty()) items.push_back({Symbol::kCollision, "collision", kCollisionColor});
+  if (d.any_stop) items.push_back({Symbol::kStop, "pedestrian stops", kEventColor});
+  if (d.any_reversal) items.push_back({Symbol::kReversal, "pedestrian turns back", kEventColor});
+  return items;
+}
+
+// Rows of legend items left to right, a new row when the next would not fit; returns the
+// number of rows.
+int LayOutLegend(std::vector<LegendItem>& items, double width, double first_row_y) {
+  double x = 12.0;
+  int rows = items.empty() ? 0 : 1;
+  for (LegendItem& it : items) {
+    const double w = 24.0 + kCharPx12 * static_cast<double>(it.label.size());
+    if (x > 12.0 && x + w > width) {
+      x = 12.0;
+      ++rows;
+    }
+    it.x = x;
+    it.y = first_row_y + (rows - 1) * kLegendRowPx;
+    x += w;
+  }
+  return rows;
+}
+
+// The collision mark: a red X (white underlay so it stays visible on any colour).
+void DrawCross(double cx, double cy, double h, std::string* out) {
+  Appendf(out, "<g class=\"collision\" stroke-linecap=\"round\">\n");
+  for (const auto& [stroke, w] : {std::pair{"white", 5.5}, std::pair{kCollisionColor, 3.0}}) {
+    Appendf(out, "<path d=\"M%.2f %.2fL%.2f %.2fM%.2f %.2fL%.2f %.2f\" stroke=\"%s\" "
+            "stroke-width=\"%.1f\" fill=\"none\"/>\n", cx - h, cy - h, cx + h, cy + h, cx - h,
+            cy + h, cx + h, cy - h, stroke, w);
+  }
+  Appendf(out, "</g>\n");
+}
+
+// Stop: a square; turning back: a diamond. Dark on a white ring so they read on a trajectory.
+void DrawEventMark(PedestrianEvent::Kind kind, double cx, double cy, double h, std::string* out) {
+  if (kind == PedestrianEvent::Kind::kStop) {
+    Appendf(out, "<rect class=\"ped-stop\" x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" "
+            "fill=\"%s\" stroke=\"white\" stroke-width=\"1.5\"/>\n", cx - h, cy - h, 2 * h, 2 * h,
+            kEventColor);
+  } else {
+    Appendf(out, "<polygon class=\"ped-reversal\" points=\"%.2f,%.2f %.2f,%.2f %.2f,%.2f "
+            "%.2f,%.2f\" fill=\"%s\" stroke=\"white\" stroke-width=\"1.5\"/>\n", cx, cy - 1.3 * h,
+            cx + 1.3 * h, cy, cx, cy + 1.3 * h, cx - 1.3 * h, cy, kEventColor);
+  }
+}
+
+void DrawLegendItem(const LegendItem& it, std::string* out) {
+  switch (it.symbol) {
+    case Symbol::kRobot:
+    case Symbol::kPedestrian:
+      Appendf(out, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"6\" fill=\"%s\" stroke=\"%s\" "
+              "stroke-width=\"1.2\"/>\n", it.x, it.y,
+              it.symbol == Symbol::kRobot ? it.color : "white",
+              it.symbol == Symbol::kRobot ? "#333333" : it.color);
+      break;
+    case Symbol::kGoal: DrawStarAt(it.x, it.y, 8, out); break;
+    case Symbol::kCollision: DrawCross(it.x, it.y, 5, out); break;
+    case Symbol::kStop: DrawEventMark(PedestrianEvent::Kind::kStop, it.x, it.y, 5, out); break;
+    case Symbol::kReversal:
+      DrawEventMark(PedestrianEvent::Kind::kReversal, it.x, it.y, 5, out);
+      break;
+  }
+  Appendf(out, "<text x=\"%.1f\" y=\"%.1f\">", it.x + 11, it.y + 4);
+  out->append(EscapeXml(it.label));
+  out->append("</text>\n");
+}
+
+// A label with a white halo (readable over lines), to the right of (x, y) or, near the
+// right edge, to its left.
+void DrawLabel(const Canvas& c, double x, double y, const std::string& text, const char* color,
+               const char* css_class, std::string* out) {
+  const double w = kCharPx12 * static_cast<double>(text.size());
+  const bool left = x + 12 + w > c.width() - 4;
+  Appendf(out, "<text class=\"%s\" x=\"%.2f\" y=\"%.2f\" fill=\"%s\" stroke=\"white\" "
+          "stroke-width=\"3\" paint-order=\"stroke\" stroke-linejoin=\"round\" "
+          "text-anchor=\"%s\">", css_class, left ? x - 12 : x + 12, y, color,
+          left ? "end" : "start");
+  out->append(EscapeXml(text));
+  out->append("</text>\n");
+}
+
+std::string OtherName(const Contact& k) {
+  if (k.other_is_robot) return RobotName(k.other);
+  std::string name = "p";  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "p" + …
+  name += std::to_string(k.other);
+  return name;
+}
+
+void DrawMarkers(const Drawn& d, const Canvas& c, std::string* out) {
+  Appendf(out, "<g font-size=\"12\" font-family=\"sans-serif\" font-weight=\"bold\">\n");
+  for (const auto& [e, p] : d.events) {
+    DrawEventMark(e->kind, c.X(p.x), c.Y(p.y), 6, out);
+    char text[96];
+    std::snprintf(text, sizeof(text), "p%d %s, t = %g s", e->pedestrian,
+                  e->kind == PedestrianEvent::Kind::kStop ? "stops" : "turns back", e->time);
+    DrawLabel(c, c.X(p.x), c.Y(p.y) + 16, text, kEventColor, "ped-event-label", out);
+  }
+  // Labels of contacts close together are stacked, not drawn over each other.
+  std::vector<std::pair<double, double>> placed;
+  for (const Contact* k : d.contacts) {
+    const double x = c.X(k->point.x), y = c.Y(k->point.y);
+    DrawCross(x, y, 8, out);
+    double ly = y - 10;
+    for (const auto& [px, py] : placed) {
+      if (std::abs(px - x) < 120 && std::abs(py - ly) < 14) ly = py - 15;
+    }
+    placed.emplace_back(x, ly);
+    char text[96];
+    std::snprintf(text, sizeof(text), "%s \xc3\x97 %s, t = %.2f s", RobotName(k->robot),
+                  OtherName(*k).c_str(), k->time);
+    DrawLabel(c, x, ly, text, kCollisionColor, "collision-label", out);
+  }
+  Appendf(out, "</g>\n");
+}
+
+// Each pedestrian's number at its first position, so a label's "p3" can be found.
+void DrawPedestrianNumbers(const AgentView& av, const Canvas& c, std::string* out) {
+  Appendf(out, "<g font-size=\"10\" font-family=\"sans-serif\" text-anchor=\"end\">\n");
+  Vec2 p;
+  for (size_t k = av.num_robots(); k < av.count(); ++k) {
+    for (size_t f = 0; f < av.rec.frames.size(); ++f) {
+      if (!av.Position(f, k, &p)) continue;
+      const double off = av.Radius(k) * c.ppm * 0.75 + 2.0;
+      Appendf(out, "<text x=\"%.2f\" y=\"%.2f\" fill=\"%s\">p%zu</text>\n", c.X(p.x) - off,
+              c.Y(p.y) + off + 8, av.Color(k), k - av.num_robots());
+      break;
+    }
+  }
+  Appendf(out, "</g>\n");
+}
+
+void DrawHeader(const std::vector<std::string>& title, const std::vector<LegendItem>& legend,
+                const std::string& plain_title, std::string* out) {
+  out->append("<title>" + EscapeXml(plain_title) + "</title>\n");
+  Appendf(out, "<g font-size=\"13\" font-family=\"sans-serif\" font-weight=\"bold\" "
+          "fill=\"#222222\">\n");
+  for (size_t i = 0; i < title.size(); ++i) {
+    Appendf(out, "<text x=\"12\" y=\"%.1f\">", kHeaderPadPx + 13 + i * kTitleLinePx);
+    out->append(EscapeXml(title[i]));
+    out->append("</text>\n");
+  }
+  Appendf(out, "</g>\n<g font-size=\"12\" font-family=\"sans-serif\" fill=\"#222222\">\n");
+  for (const LegendItem& it : legend) DrawLegendItem(it, out);
+  Appendf(out, "</g>\n");
 }
 
 }  // namespace
 
 std::string RenderEpisodeSvg(const EpisodeRecord& record, const SvgOptions& options) {
   const AgentView av{record};
-  const Canvas c = MakeCanvas(av, options);
+  Canvas c = MakeCanvas(av, options);
+  const Drawn drawn = WhatIsDrawn(av);
+  const std::vector<std::string> title = TitleLines(record, c.width());
+  std::string plain_title;
+  for (const std::string& line : title) plain_title += (plain_title.empty() ? "" : " \xc2\xb7 ") + line;
+  std::vector<LegendItem> legend = LegendItems(av, drawn);
+  const double legend_top = kHeaderPadPx + title.size() * kTitleLinePx + kLegendRowPx / 2;
+  const int legend_rows = LayOutLegend(legend, c.width(), legend_top);
+  c.top = kHeaderPadPx + title.size() * kTitleLinePx + legend_rows * kLegendRowPx + 2;
   std::string out;
   out.reserve(8192 + record.frames.size() * av.count() * 16);
   Appendf(&out, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
@@ -223,11 +453,12 @@ std::string RenderEpisodeSvg(const EpisodeRecord& record, const SvgOptions& opti
   DrawTrajectories(av, c, &out);
   DrawDiscs(av, c, options, &out);
   DrawTimeLabels(av, c, options, &out);
+  DrawPedestrianNumbers(av, c, &out);
   if (IsFinite(record.leader_goal)) {
-    DrawStar(c.X(record.leader_goal.x), c.Y(record.leader_goal.y), 0.3 * c.ppm, &out);
+    DrawStarAt(c.X(record.leader_goal.x), c.Y(record.leader_goal.y), 0.3 * c.ppm, &out);
   }
-  DrawLegend(&out);
-  DrawCaption(record, c, &out);
+  DrawMarkers(drawn, c, &out);
+  DrawHeader(title, legend, plain_title, &out);
   out += "</svg>\n";
   return out;
 }
@@ -245,6 +476,66 @@ void AppendFrame(const WorldState& state, EpisodeRecord* record) {
   frame.humans.reserve(state.humans.size());
   for (const Agent& a : state.humans) frame.humans.push_back(a.position);
   record->frames.push_back(std::move(frame));
+}
+
+namespace {
+
+// Overlap of robot r with an agent at `other` (radius r_other) during the step from the
+// previous frame to this one: the closest approach, and where the discs met then.
+bool Touched(Vec2 robot_before, Vec2 robot_after, double r_robot, Vec2 other_before,
+             Vec2 other_after, double r_other, Vec2* point) {
+  const Vec2 p = robot_before - other_before;
+  const Vec2 d = (robot_after - robot_before) - (other_after - other_before);
+  const double dd = AbsSq(d);
+  const double s = dd > 0.0 ? std::clamp(-Dot(p, d) / dd, 0.0, 1.0) : 0.0;
+  const Vec2 a = robot_before + (robot_after - robot_before) * s;
+  const Vec2 b = other_before + (other_after - other_before) * s;
+  const double gap = Norm(a - b);
+  if (gap - r_robot - r_other >= 0.0) return false;
+  *point = gap > 1e-12 ? a + (b - a) * (r_robot / (r_robot + r_other)) : a;
+  return true;
+}
+
+}  // namespace
+
+void AppendStep(const WorldState& state, const StepResult& step, EpisodeRecord* record) {
+  if (record->frames.empty() || (step.hit_pedestrian == 0 && step.hit_robot == 0)) {
+    AppendFrame(state, record);
+    return;
+  }
+  const EpisodeFrame before = record->frames.back();
+  AppendFrame(state, record);
+  const EpisodeFrame& after = record->frames.back();
+  const int robots = static_cast<int>(std::min(before.robots.size(), after.robots.size()));
+  const size_t humans = std::min(before.humans.size(), after.humans.size());
+  Vec2 point;
+  for (int i = 0; i < robots; ++i) {
+    if (step.hit_pedestrian & (1u << i)) {
+      for (size_t j = 0; j < humans; ++j) {
+        if (Touched(before.robots[i], after.robots[i], record->robot_radius, before.humans[j],
+                    after.humans[j], record->human_radius, &point)) {
+          record->contacts.push_back({after.time, i, static_cast<int>(j), false, point});
+        }
+      }
+    }
+    if (step.hit_robot & (1u << i)) {
+      for (int k = i + 1; k < robots; ++k) {  // each pair once, by its lower index
+        if (Touched(before.robots[i], after.robots[i], record->robot_radius, before.robots[k],
+                    after.robots[k], record->robot_radius, &point)) {
+          record->contacts.push_back({after.time, i, k, true, point});
+        }
+      }
+    }
+  }
+}
+
+void AddScriptedEvents(const WorldModel& model, EpisodeRecord* record) {
+  if (model.stop_ped >= 0) {
+    record->events.push_back({PedestrianEvent::Kind::kStop, model.stop_ped, model.stop_at});
+  }
+  if (model.reverse_ped >= 0) {
+    record->events.push_back({PedestrianEvent::Kind::kReversal, model.reverse_ped, model.reverse_at});
+  }
 }
 
 }  // namespace cemrrl::sim

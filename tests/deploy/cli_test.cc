@@ -105,6 +105,10 @@ TEST(CliTest, RenderWritesAnSvgWithTheOutcomeInTheTitle) {
   EXPECT_NE(text.find("ORCA-formation"), std::string::npos);
   EXPECT_NE(text.find("stop_ped=1"), std::string::npos);
   EXPECT_NE(text.find("AFE"), std::string::npos);
+  EXPECT_NE(text.find("seed 3"), std::string::npos);
+  // The stopping pedestrian is marked where it stopped, and the legend says so.
+  EXPECT_NE(text.find("p1 stops, t = 2.5 s"), std::string::npos);
+  EXPECT_NE(text.find(">pedestrian stops</text>"), std::string::npos);
   fs::remove_all(dir);
 }
 
