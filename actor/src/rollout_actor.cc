@@ -68,6 +68,7 @@ void RolloutActor::MaybeSwap(int env) {
   for (int r = 0; r < nn::kRobots; ++r) {
     const Status st = s.policies[r]->LoadValues(staged_->robots[r], staged_->fingerprint);
     CEMRRL_CHECK_MSG(st.ok(), "%s", st.ToString().c_str());  // checked in SetWeights
+    s.policies[r]->SetVersion(staged_->version);  // MR-Att-RL's epsilon follows the version
   }
   s.version = staged_->version;
 }

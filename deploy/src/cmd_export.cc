@@ -38,6 +38,11 @@ Status Export(const ExportOptions& o) {
   };
   Result<learner::TrainOptions> trained = learner::MakeTrainOptions(ck.config());
   if (!trained.ok()) return in_file(trained.status().message());
+  if (trained->value_based) {
+    return in_file("an MR-Att-RL checkpoint: its policies are Q-networks over a discrete "
+                   "action set, and the team policy file holds squashed-Gaussian MLP actors "
+                   "only (evaluate it with `cemrrl eval --checkpoint`)");
+  }
   if (trained->attention) {
     return in_file("an attention (-Att) policy; export writes MLP policies only for now");
   }

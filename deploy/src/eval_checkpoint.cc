@@ -1,5 +1,6 @@
 // Trained-policy evaluation: the checkpoint's three actors, acting deterministically
-// (a = tanh(mu)) on the observation view they were trained with.
+// (a = tanh(mu); MR-Att-RL: the greedy action of its Q-network) on the observation view they
+// were trained with.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -25,6 +26,7 @@ const char* MethodName(const proto::RunConfig& c) {
     case proto::RunConfig::MR_SAC: return "MR-SAC";
     case proto::RunConfig::CEMRRL_ATT: return "CEMRRL-Att";
     case proto::RunConfig::MR_SAC_ATT: return "MR-SAC-Att";
+    case proto::RunConfig::MR_ATT_RL: return "MR-Att-RL";
     default: return "CEMRRL";
   }
 }

@@ -18,14 +18,15 @@ struct EvalMethod {
   std::function<Result<EvalPolicy>(const sim::WorldModel&)> make;
 };
 
-// The table's name of a run's method: "MR-SAC", "CEMRRL", "CEMRRL-Att", "MR-SAC-Att", or the
-// ablation ("EB-PE", "NF-PE", "NF-EB").
+// The table's name of a run's method: "MR-SAC", "CEMRRL", "CEMRRL-Att", "MR-SAC-Att",
+// "MR-Att-RL", or the ablation ("EB-PE", "NF-PE", "NF-EB").
 const char* MethodName(const proto::RunConfig& c);
 
 // The scripted ORCA formation baseline ("ORCA-formation", privileged: reads the true state).
 EvalMethod BaselineMethod();
 
-// The trained policies of a checkpoint, acting deterministically (tanh of the mean).
+// The trained policies of a checkpoint, acting deterministically (tanh of the mean; the
+// greedy action for MR-Att-RL).
 // Errors (exit 2): missing, truncated or corrupt file; architecture mismatch.
 Result<EvalMethod> CheckpointMethod(const std::string& path);
 

@@ -15,6 +15,7 @@ constexpr AlgoName kAlgos[] = {
     {"mr-sac", RunConfig::MR_SAC, RunConfig::NONE},
     {"cemrrl-att", RunConfig::CEMRRL_ATT, RunConfig::NONE},
     {"mr-sac-att", RunConfig::MR_SAC_ATT, RunConfig::NONE},
+    {"mr-att-rl", RunConfig::MR_ATT_RL, RunConfig::NONE},
     {"eb-pe", RunConfig::CEMRRL, RunConfig::EB_PE},
     {"nf-pe", RunConfig::CEMRRL, RunConfig::NF_PE},
     {"nf-eb", RunConfig::CEMRRL, RunConfig::NF_EB},

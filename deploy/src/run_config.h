@@ -22,7 +22,7 @@ struct AlgoName {
 };
 std::span<const AlgoName> AlgoNames();
 
-// "cemrrl, mr-sac, cemrrl-att, mr-sac-att, eb-pe, nf-pe, nf-eb".
+// "cemrrl, mr-sac, cemrrl-att, mr-sac-att, mr-att-rl, eb-pe, nf-pe, nf-eb".
 std::string AlgoChoices();
 
 // The --algo overrides ("algorithm=MR_SAC", "ablation=NONE"); {} for "". The config's enum

@@ -95,8 +95,8 @@ EpisodeReport InProcessTrainer::RunEpisode() {
   for (int i = 0; i < kRobots; ++i) {
     r.ext_return[i] = stats.metrics.ext_return[i];
     r.ext_return_sum += r.ext_return[i];
-    r.alpha[i] = ac_.sac().agent(i).alpha();
   }
+  r.alpha = ac_.ReportedAlpha(stats.policy_version);
   r.mean_r_int = scored_.mean_r_int;
   r.mean_novelty = scored_.mean_novelty;
   r.mean_bonus = scored_.mean_bonus;
@@ -118,7 +118,7 @@ void InProcessTrainer::VisitRngs(const std::function<void(const std::string&, Rn
     visit("env" + std::to_string(k), &actor_.env_rng(k));
     visit("policy_noise" + std::to_string(k), &actor_.noise_rng(k));
   }
-  visit("sac", ac_.sac().rng());
+  if (Rng* updates = ac_.update_rng()) visit("sac", updates);
   visit("ac_replay", &ac_.rng());
   visit("intrinsic_replay", &intrinsic_.rng());
   if (Rng* demo = ac_.demo_rng()) visit("demo", demo);
@@ -130,7 +130,7 @@ void InProcessTrainer::VisitCounters(
   visit("env_steps", &counters_.env_steps);
   int64_t ac_updates = ac_.updates();
   visit("ac_updates", &ac_updates);
-  ac_.sac().set_updates(ac_updates);
+  ac_.set_updates(ac_updates);
   visit("ac_episodes", &ac_.mutable_counters().episodes);
   visit("ac_transitions", &ac_.mutable_counters().transitions);
   IntrinsicCounters& ic = intrinsic_.mutable_counters();

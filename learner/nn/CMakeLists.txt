@@ -13,6 +13,7 @@ add_library(cemrrl_nn
   src/adam.cc
   src/schedule.cc
   src/policy.cc
+  src/discrete_actions.cc
 )
 target_include_directories(cemrrl_nn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cemrrl_nn PUBLIC cemrrl_base Eigen3::Eigen)

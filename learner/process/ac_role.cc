@@ -89,8 +89,8 @@ void AcRole::WriteMetrics(const idl::TrajectoryMsg& msg, const AcReport& report,
   }
   for (int i = 0; i < kRobots; ++i) {
     r.ext_return_sum += r.ext_return[i];
-    r.alpha[i] = learner_.sac().agent(i).alpha();
   }
+  r.alpha = learner_.ReportedAlpha(episode_.first.policy_version);
   r.mean_r_int = episode_.mean_r_int;
   r.mean_novelty = msg.novelty;
   r.mean_bonus = msg.bonus;

@@ -12,12 +12,17 @@ namespace cemrrl::learner {
 ActorCriticLearner::ActorCriticLearner(const TrainOptions& options)
     : options_(options),
       layout_(options.dims),
-      sac_(options.sac),
       replay_(static_cast<size_t>(options.ac_replay_capacity), static_cast<size_t>(layout_.size)),
       rng_(StreamSeed(options.seed, kSeedAcReplay)) {
+  if (options_.value_based) {
+    dqn_ = std::make_unique<MultiRobotDqn>(options_.dqn);
+  } else {
+    sac_ = std::make_unique<MultiRobotSac>(options_.sac);
+  }
   slots_.resize(options_.ac_batch);
   views_.resize(options_.ac_batch);
   if (options_.demo_episodes > 0) {
+    CEMRRL_CHECK_MSG(sac_, "behaviour cloning needs SAC actors");
     demo_rng_.Seed(StreamSeed(options_.seed, kSeedDemoSample));
     Pretrain();
   }
@@ -51,7 +56,7 @@ void ActorCriticLearner::Pretrain() {
     }
     for (int u = 0; u < options_.clone_pretrain_updates; ++u) {
       SampleDemoBatch();
-      const std::array<double, kRobots> loss = sac_.Clone(demo_batch_, lr);
+      const std::array<double, kRobots> loss = sac_->Clone(demo_batch_, lr);
       const double mean = (loss[0] + loss[1] + loss[2]) / kRobots;
       if (round == 0 && u == 0) pretrain_loss_first_ = mean;
       pretrain_loss_last_ = mean;
@@ -111,8 +116,19 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
   if (!past_warmup) return report;
   const auto t0 = std::chrono::steady_clock::now();
   for (int u = 0; u < options_.ac_updates_per_episode; ++u) {
-    report.lr = options_.slow.LearningRate(sac_.updates());
+    report.lr = options_.slow.LearningRate(updates());
     SampleBatch();
+    if (dqn_) {
+      const std::array<DqnStats, kRobots> stats = dqn_->Update(batch_, report.lr);
+      for (int i = 0; i < kRobots; ++i) {
+        report.last[i] = SacStats{};
+        report.last[i].critic_loss = stats[i].td_loss;
+        report.last[i].mean_q = stats[i].mean_q;
+        report.last[i].alpha = options_.dqn.epsilon.At(dqn_->updates());
+      }
+      ++report.updates;
+      continue;
+    }
     CloneTerm clone;
     clone.weight = demos_ ? CloneWeight(options_, counters_.episodes - 1) : 0.0;
     clone.actor_frozen = demos_ && counters_.episodes - 1 < options_.critic_warmup_episodes;
@@ -121,11 +137,11 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
       SampleDemoBatch();
       clone.demo = &demo_batch_;
     }
-    report.last = sac_.Update(batch_, report.lr, episode.beta, clone);
+    report.last = sac_->Update(batch_, report.lr, episode.beta, clone);
     ++report.updates;
   }
   if (health_.ok()) {
-    const Status finite = sac_.CheckFinite();
+    const Status finite = dqn_ ? dqn_->CheckFinite() : sac_->CheckFinite();
     if (!finite.ok()) {
       health_ = FailedPrecondition("actor-critic learner diverged at episode " +
                                    std::to_string(counters_.episodes - 1) + ": " +
@@ -150,13 +166,42 @@ void ActorCriticLearner::SampleBatch() {
 
 nn::PolicyWeights ActorCriticLearner::Weights() const {
   nn::PolicyWeights w;
-  w.version = sac_.updates();
-  w.fingerprint = sac_.agent(0).actor_params.fingerprint();
+  w.version = updates();
   for (int r = 0; r < kRobots; ++r) {
-    const nn::Vector<float>& v = sac_.agent(r).actor_params.values();
-    w.robots[r].assign(v.data(), v.data() + v.size());
+    const nn::ParamBuffer<float>& p = dqn_ ? dqn_->agent(r).params : sac_->agent(r).actor_params;
+    w.fingerprint = p.fingerprint();
+    w.robots[r].assign(p.values().data(), p.values().data() + p.size());
   }
   return w;
+}
+
+void ActorCriticLearner::set_updates(int64_t n) {
+  if (dqn_) {
+    dqn_->set_updates(n);
+  } else {
+    sac_->set_updates(n);
+  }
+}
+
+std::array<double, kRobots> ActorCriticLearner::ReportedAlpha(int64_t played_version) const {
+  std::array<double, kRobots> out{};
+  for (int i = 0; i < kRobots; ++i) {
+    out[i] = dqn_ ? options_.dqn.epsilon.At(played_version) : sac_->agent(i).alpha();
+  }
+  return out;
+}
+
+void ActorCriticLearner::VisitNetworks(const MultiRobotSac::StateVisitor& visit) {
+  if (dqn_) {
+    dqn_->VisitState(visit);
+  } else {
+    sac_->VisitState(visit);
+  }
+}
+
+MultiRobotSac& ActorCriticLearner::sac() {
+  CEMRRL_CHECK_MSG(sac_, "MR-Att-RL's actor-critic learner has no SAC networks");
+  return *sac_;
 }
 
 }  // namespace cemrrl::learner

@@ -24,8 +24,8 @@ struct Block {
 std::vector<Block> Blocks(const TrainerViews& v) {
   std::vector<Block> out;
   if (v.ac) {
-    v.ac->sac().VisitState([&](const std::string& name, nn::ParamBuffer<float>* p,
-                               nn::Adam<float>* adam) {
+    v.ac->VisitNetworks([&](const std::string& name, nn::ParamBuffer<float>* p,
+                           nn::Adam<float>* adam) {
       out.push_back({name, &p->values(), p->fingerprint(), adam});
     });
   }
@@ -219,7 +219,7 @@ Result<nn::PolicyWeights> PolicyWeightsFromCheckpoint(const proto::Checkpoint& c
   w.fingerprint = probe.fingerprint();
   w.version = CheckpointCounter(ck, "ac_updates");
   for (int r = 0; r < kRobots; ++r) {
-    const std::string name = "robot" + std::to_string(r) + ".actor";
+    const std::string name = "robot" + std::to_string(r) + "." + nn::PolicyPrefix(config);
     const proto::NetworkParams* found = nullptr;
     for (const proto::NetworkParams& n : ck.networks()) {
       if (n.name() == name) found = &n;

@@ -60,7 +60,7 @@ TrainerViews LearnerViews(ActorCriticLearner* ac, IntrinsicLearner* in) {
   v.role = ac && in ? "both" : ac ? "actor_critic" : "intrinsic";
   v.visit_rngs = [ac, in](const RngVisitor& visit) {
     if (ac) {
-      visit("sac", ac->sac().rng());
+      if (Rng* updates = ac->update_rng()) visit("sac", updates);
       visit("ac_replay", &ac->rng());
       if (Rng* demo = ac->demo_rng()) visit("demo", demo);
     }
@@ -73,7 +73,7 @@ TrainerViews LearnerViews(ActorCriticLearner* ac, IntrinsicLearner* in) {
     if (ac) {
       int64_t updates = ac->updates();  // the policy version and e of the schedules
       visit("ac_updates", &updates);
-      ac->sac().set_updates(updates);
+      ac->set_updates(updates);
       visit("ac_episodes", &ac->mutable_counters().episodes);
       visit("ac_transitions", &ac->mutable_counters().transitions);
     }

@@ -29,7 +29,7 @@ bool IsCemrrlFamily(RunConfig::Algorithm a) {
   return a == RunConfig::CEMRRL || a == RunConfig::CEMRRL_ATT;
 }
 bool IsAttention(RunConfig::Algorithm a) {
-  return a == RunConfig::CEMRRL_ATT || a == RunConfig::MR_SAC_ATT;
+  return a == RunConfig::CEMRRL_ATT || a == RunConfig::MR_SAC_ATT || a == RunConfig::MR_ATT_RL;
 }
 
 std::vector<int> Sizes(int in, const google::protobuf::RepeatedField<int32_t>& hidden,
@@ -128,6 +128,31 @@ Status ValidateRanges(const RunConfig& c) {
                       "critic_warmup_episodes is set",
                       Str(im.demo_episodes()));
   }
+  if (c.algorithm() == RunConfig::MR_ATT_RL) {
+    const proto::DqnConfig& q = c.dqn();
+    if (im.demo_episodes() > 0) {
+      return FieldError("imitation.demo_episodes",
+                        "does not apply to MR_ATT_RL (behaviour cloning trains SAC actors)",
+                        Str(im.demo_episodes()));
+    }
+    if (!(q.epsilon_start() >= 0.0 && q.epsilon_start() <= 1.0)) {
+      return FieldError("dqn.epsilon_start", "must be in [0, 1]", Str(q.epsilon_start()));
+    }
+    if (!(q.epsilon_end() >= 0.0 && q.epsilon_end() <= 1.0)) {
+      return FieldError("dqn.epsilon_end", "must be in [0, 1]", Str(q.epsilon_end()));
+    }
+    if (q.epsilon_decay_episodes() < 0) {
+      return FieldError("dqn.epsilon_decay_episodes", "must be >= 0",
+                        Str(q.epsilon_decay_episodes()));
+    }
+    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.target_update_interval", q.target_update_interval()));
+    if (!(q.huber_delta() > 0.0)) {
+      return FieldError("dqn.huber_delta", "must be > 0", Str(q.huber_delta()));
+    }
+    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.speeds", q.speeds()));
+    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.turn_rates", q.turn_rates()));
+    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.headings", q.headings()));
+  }
   if (c.ablation() != RunConfig::NONE && !IsCemrrlFamily(c.algorithm())) {
     return FieldError("ablation", "applies to CEMRRL / CEMRRL_ATT only",
                       RunConfig::Ablation_Name(c.ablation()) + " with " +
@@ -210,6 +235,31 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
   return o;
 }
 
+DqnOptions MakeDqn(const RunConfig& c, const Dims& dims, const sim::WorldModel& world,
+                   double gamma_step) {
+  const proto::DqnConfig& q = c.dqn();
+  DqnOptions o;
+  o.dims = dims;
+  o.hidden = Hidden(c.networks().critic_hidden());  // the Q-network is the value network
+  o.attention = true;
+  o.attention_shape.in_dim = sim::kRowDim;
+  o.attention_shape.model_dim = c.networks().attention_dim();
+  o.attention_shape.heads = c.networks().attention_heads();
+  o.attention_shape.ffn_dim = c.networks().attention_ffn();
+  o.actions = DiscreteActionsFor(world, q.speeds(), q.turn_rates(), q.headings());
+  // The actors see only the policy version: epsilon's episodes past the warm-up, in updates.
+  o.epsilon.start = q.epsilon_start();
+  o.epsilon.end = q.epsilon_end();
+  o.epsilon.decay_updates = q.epsilon_decay_episodes() * c.sac().ac_updates_per_episode();
+  o.gamma_step = gamma_step;
+  o.reward_scale = c.sac().reward_scale();
+  o.huber_delta = q.huber_delta();
+  o.target_update_interval = q.target_update_interval();
+  o.followers_bootstrap_at_goal = c.sac().followers_bootstrap_at_goal();
+  o.seed = StreamSeed(c.seed(), kSeedSac);
+  return o;
+}
+
 nn::PolySchedule Schedule(double a, double b, double p, double base) {
   nn::PolySchedule s;
   s.a = a;
@@ -256,8 +306,14 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
     o.dims.obs_dim = sim::MlpObsDim(world.k_nearest);
   }
   o.intrinsic_enabled = IsCemrrlFamily(c.algorithm());
+  o.value_based = c.algorithm() == RunConfig::MR_ATT_RL;
   o.sac = MakeSac(c, o.dims, StepDiscount(c, world));
-  o.actor = MakeActorConfig(o.sac);
+  if (o.value_based) {
+    o.dqn = MakeDqn(c, o.dims, world, StepDiscount(c, world));
+    o.actor = MakeQPolicyConfig(o.dqn);
+  } else {
+    o.actor = MakeActorConfig(o.sac);
+  }
   o.intrinsic = MakeIntrinsic(c, o.dims.joint_dim);
   const auto& st = c.step_size();
   o.slow = Schedule(st.slow_a(), st.slow_b(), st.slow_p(), st.base());

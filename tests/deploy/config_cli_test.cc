@@ -85,10 +85,10 @@ TEST_F(ConfigCli, AlgoAndSetAreAppliedAsTrainAppliesThem) {
 
 TEST_F(ConfigCli, BadValuesListWhatIsValid) {
   ExpectRefused("config --config " + kSmoke + " --algo sac-9000",
-                "--algo 'sac-9000': valid: cemrrl, mr-sac, cemrrl-att, mr-sac-att, eb-pe, nf-pe, "
-                "nf-eb");
+                "--algo 'sac-9000': valid: cemrrl, mr-sac, cemrrl-att, mr-sac-att, mr-att-rl, eb-pe, "
+                "nf-pe, nf-eb");
   ExpectRefused("config --config " + kSmoke + " --set algorithm=SAC",
-                "valid: CEMRRL, MR_SAC, CEMRRL_ATT, MR_SAC_ATT");
+                "valid: CEMRRL, MR_SAC, CEMRRL_ATT, MR_SAC_ATT, MR_ATT_RL");
   const fs::path bad = dir_ / "bad.pbtxt";
   std::ofstream(bad) << "seed: 2\nprofile: PAPR\n";
   ExpectRefused("config --config " + bad.string(), "valid: PAPER, REFERENCE");
@@ -137,7 +137,8 @@ TEST_F(ConfigCli, HelpTextsSpellMethodsAsTheCliTakesThem) {
   for (const char* cmd : {"train", "launch", "config"}) {
     const RunResult r = Run(std::string(cmd) + " --help");
     EXPECT_EQ(r.exit_code, 0) << cmd;
-    EXPECT_TRUE(Has(r.out, "cemrrl, mr-sac, cemrrl-att, mr-sac-att, eb-pe, nf-pe, nf-eb")) << cmd;
+    EXPECT_TRUE(Has(r.out, "cemrrl, mr-sac, cemrrl-att, mr-sac-att, mr-att-rl, eb-pe, nf-pe, nf-eb"))
+        << cmd;
     EXPECT_TRUE(Has(r.out, "scenario.humans=7")) << cmd;
     EXPECT_FALSE(Has(r.out, "MR_SAC")) << cmd << ": enum names in --help";
   }

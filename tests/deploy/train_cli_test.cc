@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <sstream>
@@ -72,6 +73,49 @@ TEST(TrainCli, TrainWritesMetricsAndCheckpointsThatEvalLoads) {
   EXPECT_NE(e.out.find("| CEMRRL | 1 | 3 |"), std::string::npos) << e.out;
   EXPECT_NE(e.out.find("| CEMRRL | 2 | 3 |"), std::string::npos) << e.out;
   EXPECT_NE(e.out.find("| ORCA-formation | 2 | 3 |"), std::string::npos) << e.out;
+  fs::remove_all(dir);
+}
+
+// MR-Att-RL through the same commands: metrics carry epsilon in alpha_<i> and the TD loss in
+// critic_loss_<i>, eval reads its checkpoint (greedy Q-policies), export refuses it in one
+// line, and a SAC-only field is refused for it.
+TEST(TrainCli, MrAttRlTrainsEvaluatesAndIsRefusedByExport) {
+  const fs::path dir = TempDir("dqn");
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke +
+                                 " --algo mr-att-rl --episodes 4 --checkpoint-every 2 --out " +
+                                 (dir / "run").string(), dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const std::vector<std::string> rows = Lines(ReadFile(dir / "run" / "metrics.csv"));
+  ASSERT_EQ(rows.size(), 5u);
+  const std::vector<std::string> names = Split(rows[0]);
+  const auto column = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  };
+  ASSERT_LT(column("alpha_0"), names.size());
+  EXPECT_EQ(Split(rows[1])[column("alpha_0")], "0.5");       // epsilon_start, version 0
+  EXPECT_EQ(Split(rows[1])[column("critic_loss_0")], "0");   // warm-up: no update yet
+  EXPECT_NE(Split(rows[4])[column("critic_loss_0")], "0");   // the TD loss
+  EXPECT_EQ(Split(rows[4])[column("actor_loss_0")], "0");
+  EXPECT_NE(ReadFile(dir / "run" / "config.pbtxt").find("algorithm: MR_ATT_RL"), std::string::npos);
+
+  const std::string ckpt = (dir / "run" / "checkpoints" / "latest.ckpt").string();
+  const RunResult e = Cemrrl("eval --checkpoint " + ckpt + " --humans 1,3 --episodes 3", dir);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("| MR-Att-RL | 1 | 3 |"), std::string::npos) << e.out;
+  EXPECT_NE(e.out.find("| MR-Att-RL | 3 | 3 |"), std::string::npos) << e.out;
+
+  const RunResult x = Cemrrl("export --checkpoint " + ckpt + " --out " + (dir / "t.policy").string(),
+                             dir);
+  EXPECT_EQ(x.exit_code, 2);
+  EXPECT_NE(x.err.find("an MR-Att-RL checkpoint"), std::string::npos) << x.err;
+  EXPECT_FALSE(fs::exists(dir / "t.policy"));
+
+  const RunResult bad = Cemrrl("train --inproc --config " + kSmoke +
+                                   " --algo mr-att-rl --set sac.tau=0.01 --out " +
+                                   (dir / "bad").string(), dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("field sac.tau: does not apply to MR_ATT_RL"), std::string::npos)
+      << bad.err;
   fs::remove_all(dir);
 }
 

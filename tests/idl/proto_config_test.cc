@@ -194,7 +194,7 @@ TEST(ProtoConfig, TextRoundTrip) {
 TEST(ProtoConfig, BadEnumValuesListTheValidOnes) {
   const Result<RunConfig> file = ParseConfig("seed: 3\nalgorithm: MRSAC\n", "e.pbtxt");
   ASSERT_FALSE(file.ok());
-  EXPECT_TRUE(Contains(file.status().message(), "valid: CEMRRL, MR_SAC, CEMRRL_ATT, MR_SAC_ATT"))
+  EXPECT_TRUE(Contains(file.status().message(), "valid: CEMRRL, MR_SAC, CEMRRL_ATT, MR_SAC_ATT, MR_ATT_RL"))
       << file.status().message();
   const std::vector<std::string> overrides = {"sac.sampling=UNIFORM"};
   const Result<RunConfig> set = LoadConfig(ConfigPath("smoke.pbtxt"), overrides);

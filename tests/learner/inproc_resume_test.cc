@@ -31,7 +31,7 @@ std::unique_ptr<InProcessTrainer> Make(const proto::RunConfig& config) {
 
 
 TEST(InprocResume, CheckpointAfterUpdatesContinuesBitForBit) {
-  for (const char* algorithm : {"CEMRRL", "MR_SAC"}) {
+  for (const char* algorithm : {"CEMRRL", "MR_SAC", "MR_ATT_RL"}) {
     SCOPED_TRACE(algorithm);
     const proto::RunConfig c = Config(algorithm, true);
     std::unique_ptr<InProcessTrainer> whole = Make(c);

@@ -43,7 +43,7 @@ std::vector<double> Returns(const std::vector<EpisodeReport>& reports) {
 }
 
 TEST(InProcessTrainer, SameSeedSameReturnsBitForBit) {
-  for (const char* algorithm : {"CEMRRL", "MR_SAC", "CEMRRL_ATT"}) {
+  for (const char* algorithm : {"CEMRRL", "MR_SAC", "CEMRRL_ATT", "MR_ATT_RL"}) {
     const std::vector<double> a = Returns(RunReports(SmallConfig(3, algorithm), 6));
     const std::vector<double> b = Returns(RunReports(SmallConfig(3, algorithm), 6));
     ASSERT_EQ(a.size(), b.size());

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "cemrrl/idl/config.h"
 #include "cemrrl/sim/observation.h"
@@ -116,6 +117,39 @@ TEST(Options, AlgorithmsAndAblations) {
   EXPECT_FALSE(o.sac.entropy_in_reward);  // the temperature returns to the SAC losses
 }
 
+TEST(Options, MrAttRlMapsToPerRobotDoubleDqnOnTheAttentionView) {
+  proto::RunConfig c = Load("paper.pbtxt");
+  c.set_algorithm(proto::RunConfig::MR_ATT_RL);
+  c.mutable_sac()->set_ac_updates_per_episode(4);
+  c.mutable_networks()->clear_critic_hidden();
+  c.mutable_networks()->add_critic_hidden(48);
+  TrainOptions o = Map(c);
+  EXPECT_TRUE(o.value_based);
+  EXPECT_FALSE(o.intrinsic_enabled);
+  EXPECT_TRUE(o.attention && o.dqn.attention && o.actor.encoder.attention);
+  EXPECT_EQ(o.dims.att_rows, 7);
+  EXPECT_EQ(o.actor.head, nn::PolicyHead::kEpsilonGreedyQ);
+  EXPECT_EQ(o.dqn.actions.size(), 1 + 5 * 7);  // stop + 5 speeds x 7 turn rates (unicycle)
+  EXPECT_EQ(o.actor.actions.size(), o.dqn.actions.size());
+  EXPECT_EQ(o.dqn.hidden, std::vector<int>{48});  // networks.critic_hidden
+  EXPECT_DOUBLE_EQ(o.dqn.epsilon.start, 0.5);     // CrowdNav's schedule by default
+  EXPECT_DOUBLE_EQ(o.dqn.epsilon.end, 0.1);
+  EXPECT_EQ(o.dqn.epsilon.decay_updates, 4000 * 4);  // episodes past warm-up, in versions
+  EXPECT_EQ(o.dqn.target_update_interval, 200);
+  EXPECT_DOUBLE_EQ(o.dqn.gamma_step, o.sac.gamma_step);
+  EXPECT_DOUBLE_EQ(o.dqn.gamma_step, std::pow(0.99, 0.25));
+
+  c.mutable_dqn()->set_turn_rates(9);
+  EXPECT_EQ(Map(c).dqn.actions.size(), 1 + 5 * 9);
+  c.set_profile(proto::RunConfig::REFERENCE);
+  c.set_scenario("circle_crossing(profile=reference)");
+  EXPECT_EQ(Map(c).dqn.actions.size(), 1 + 5 * 16);  // holonomic: 16 headings
+  c.mutable_dqn()->set_speeds(0);
+  const Result<TrainOptions> bad = MakeTrainOptions(c);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("dqn.speeds"), std::string::npos) << bad.status().message();
+}
+
 TEST(Options, NearestPedestriansSetsTheMlpView) {
   proto::RunConfig c = Load("paper.pbtxt");
   c.mutable_networks()->set_nearest_pedestrians(3);
@@ -172,7 +206,8 @@ TEST(Options, ErrorsNameTheField) {
 }
 
 // Every shipped config maps to options under every algorithm it can be run with (an
-// ablation only with the CEMRRL family), read from the folder so new configs are covered.
+// ablation only with the CEMRRL family, behaviour cloning not with MR-Att-RL), read from the
+// folder so new configs are covered.
 TEST(Options, EveryShippedConfigMapsUnderEveryAlgorithm) {
   int files = 0;
   for (const auto& e : std::filesystem::directory_iterator(std::string(CEMRRL_SOURCE_DIR) +
@@ -182,8 +217,11 @@ TEST(Options, EveryShippedConfigMapsUnderEveryAlgorithm) {
     proto::RunConfig c = Load(e.path().filename().string());
     const bool ablated = c.ablation() != proto::RunConfig::NONE;
     for (const auto a : {proto::RunConfig::CEMRRL, proto::RunConfig::MR_SAC,
-                         proto::RunConfig::CEMRRL_ATT, proto::RunConfig::MR_SAC_ATT}) {
-      if (ablated && (a == proto::RunConfig::MR_SAC || a == proto::RunConfig::MR_SAC_ATT)) continue;
+                         proto::RunConfig::CEMRRL_ATT, proto::RunConfig::MR_SAC_ATT,
+                         proto::RunConfig::MR_ATT_RL}) {
+      const bool cemrrl = a == proto::RunConfig::CEMRRL || a == proto::RunConfig::CEMRRL_ATT;
+      if (ablated && !cemrrl) continue;
+      if (a == proto::RunConfig::MR_ATT_RL && c.imitation().demo_episodes() > 0) continue;
       c.set_algorithm(a);
       const Result<TrainOptions> o = MakeTrainOptions(c);
       EXPECT_TRUE(o.ok()) << e.path() << " " << proto::RunConfig::Algorithm_Name(a) << ": "

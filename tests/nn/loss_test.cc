@@ -86,5 +86,28 @@ TEST(LossTest, MeanLoss) {
   EXPECT_EQ(grad, RowD::Constant(4, 0.25));
 }
 
+TEST(LossTest, HuberIsQuadraticInsideLinearOutsideWithGradient) {
+  MatD pred(1, 4), target = MatD::Zero(1, 4);
+  pred << 0.5, -0.5, 3.0, -2.0;  // delta 1: 0.125, 0.125, 1 * (3 - 0.5), 1 * (2 - 0.5)
+  MatD grad;
+  EXPECT_DOUBLE_EQ(HuberLoss<double>(pred, target, 1.0, &grad), (0.125 + 0.125 + 2.5 + 1.5) / 4);
+  EXPECT_DOUBLE_EQ(grad(0, 0), 0.5 / 4);
+  EXPECT_DOUBLE_EQ(grad(0, 2), 1.0 / 4);   // clipped at delta
+  EXPECT_DOUBLE_EQ(grad(0, 3), -1.0 / 4);
+  // Inside delta it is half the mean squared error.
+  EXPECT_DOUBLE_EQ(HuberLoss<double>(pred.leftCols(2), target.leftCols(2), 10.0, nullptr),
+                   0.5 * MseLoss<double>(pred.leftCols(2), target.leftCols(2), nullptr));
+  Rng rng(9);
+  for (double delta : {0.3, 1.0, 5.0}) {
+    MatD p = testing::RandomMatrix(&rng, 2, 7, 2.0);
+    const MatD t = testing::RandomMatrix(&rng, 2, 7);
+    HuberLoss<double>(p, t, delta, &grad);
+    auto f = [&]() { return HuberLoss<double>(p, t, delta, nullptr); };
+    EXPECT_LT(testing::MaxRelError(testing::Flat(grad), testing::NumericGrad(f, p.data(), p.size())),
+              testing::kGradTol)
+        << delta;
+  }
+}
+
 }  // namespace
 }  // namespace cemrrl::nn

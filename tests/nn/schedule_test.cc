@@ -24,5 +24,19 @@ TEST(ScheduleTest, DecaysAndConstantsAreConfigurable) {
   EXPECT_DOUBLE_EQ(custom.LearningRate(3), 0.25);
 }
 
+TEST(ScheduleTest, EpsilonFallsLinearlyThenStays) {
+  const EpsilonSchedule eps{0.5, 0.1, 4000};
+  EXPECT_DOUBLE_EQ(eps.At(0), 0.5);      // start (also during the warm-up: version 0)
+  EXPECT_DOUBLE_EQ(eps.At(2000), 0.3);   // mid-way
+  EXPECT_DOUBLE_EQ(eps.At(1000), 0.4);
+  EXPECT_DOUBLE_EQ(eps.At(4000), 0.1);   // end
+  EXPECT_DOUBLE_EQ(eps.At(10000), 0.1);  // after the end: stays
+  EXPECT_DOUBLE_EQ(eps.At(-5), 0.5);     // an unpublished (-1) version explores as version 0
+  const EpsilonSchedule rising{0.0, 1.0, 10};
+  EXPECT_DOUBLE_EQ(rising.At(5), 0.5);
+  const EpsilonSchedule no_decay{0.9, 0.05, 0};
+  EXPECT_DOUBLE_EQ(no_decay.At(0), 0.05);
+}
+
 }  // namespace
 }  // namespace cemrrl::nn

@@ -8,7 +8,9 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <utility>
 
+#include "cemrrl/idl/config.h"
 #include "config_internal.h"
 
 namespace cemrrl::idl::internal {
@@ -110,7 +112,8 @@ int ScenarioHumans(const std::string& scenario) {
 }
 
 bool IsAttention(proto::RunConfig::Algorithm a) {
-  return a == proto::RunConfig::CEMRRL_ATT || a == proto::RunConfig::MR_SAC_ATT;
+  return a == proto::RunConfig::CEMRRL_ATT || a == proto::RunConfig::MR_SAC_ATT ||
+         a == proto::RunConfig::MR_ATT_RL;
 }
 
 bool HasIntrinsic(proto::RunConfig::Algorithm a) {
@@ -249,6 +252,83 @@ void CheckNetworks(const proto::NetworkConfig& n, Checker& k) {
   k.NonNegative(n.nearest_pedestrians(), "networks.nearest_pedestrians");
 }
 
+// The first singular field of `m` whose value differs from `reference`'s (both of the same
+// type), with that value as text; an empty name when they agree.
+std::pair<std::string, std::string> FirstDifference(const pb::Message& m,
+                                                    const pb::Message& reference) {
+  const pb::Descriptor* d = m.GetDescriptor();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const pb::FieldDescriptor* f = d->field(i);
+    if (f->is_repeated() || f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) continue;
+    std::string got, want;
+    pb::TextFormat::PrintFieldValueToString(m, f, -1, &got);
+    pb::TextFormat::PrintFieldValueToString(reference, f, -1, &want);
+    if (got != want) return {f->name(), got};
+  }
+  return {};
+}
+
+// A field only one method reads must stay at its default under the others: a value set on
+// purpose would silently do nothing. "Default" is what the profile alone gives, so a
+// resolved config (`cemrrl config --resolved`, every field written out) still loads.
+void CheckMethodFields(const proto::RunConfig& c, Checker& k) {
+  const std::string algo = proto::RunConfig::Algorithm_Name(c.algorithm());
+  if (c.algorithm() != proto::RunConfig::MR_ATT_RL) {
+    const auto [field, value] = FirstDifference(c.dqn(), proto::DqnConfig::default_instance());
+    k.Require(field.empty(), "dqn." + field,
+              "applies to algorithm MR_ATT_RL only (this config's algorithm is " + algo + ")",
+              value);
+    return;
+  }
+  proto::RunConfig preset;
+  preset.set_profile(c.profile());
+  ApplyProfileDefaults(&preset);
+  struct NotForDqn {
+    const char* path;
+    std::string got, want;
+    const char* why;
+  };
+  const auto num = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  const auto flag = [](bool v) { return std::string(v ? "true" : "false"); };
+  const NotForDqn fields[] = {
+      {"sac.tau", num(c.sac().tau()), num(preset.sac().tau()),
+       "MR_ATT_RL copies its target networks every dqn.target_update_interval updates"},
+      {"sac.initial_alpha", num(c.sac().initial_alpha()), num(preset.sac().initial_alpha()),
+       "MR_ATT_RL has no temperature: it explores epsilon-greedily (dqn.epsilon_*)"},
+      {"sac.target_entropy", num(c.sac().target_entropy()), num(preset.sac().target_entropy()),
+       "MR_ATT_RL has no temperature: it explores epsilon-greedily (dqn.epsilon_*)"},
+      {"networks.critic_separate_twins", flag(c.networks().critic_separate_twins()),
+       flag(preset.networks().critic_separate_twins()),
+       "MR_ATT_RL's Q-network is one network per robot"},
+      {"networks.critic_layer_norm", flag(c.networks().critic_layer_norm()),
+       flag(preset.networks().critic_layer_norm()),
+       "MR_ATT_RL's Q-network has no LayerNorm"},
+      {"imitation.demo_episodes", num(c.imitation().demo_episodes()),
+       num(preset.imitation().demo_episodes()),
+       "behaviour cloning trains SAC actors and MR_ATT_RL has none"},
+  };
+  for (const NotForDqn& f : fields) {
+    k.Require(f.got == f.want, f.path,
+              std::string("does not apply to MR_ATT_RL (") + f.why + "); leave it at " + f.want,
+              f.got);
+  }
+  const proto::DqnConfig& q = c.dqn();
+  k.Require(q.epsilon_start() >= 0 && q.epsilon_start() <= 1, "dqn.epsilon_start",
+            "must be in [0, 1]", q.epsilon_start());
+  k.Require(q.epsilon_end() >= 0 && q.epsilon_end() <= 1, "dqn.epsilon_end",
+            "must be in [0, 1]", q.epsilon_end());
+  k.NonNegative(q.epsilon_decay_episodes(), "dqn.epsilon_decay_episodes");
+  k.Positive(q.target_update_interval(), "dqn.target_update_interval");
+  k.Positive(q.huber_delta(), "dqn.huber_delta");
+  k.Positive(q.speeds(), "dqn.speeds");
+  k.Positive(q.turn_rates(), "dqn.turn_rates");
+  k.Positive(q.headings(), "dqn.headings");
+}
+
 void CheckEvalAndDistributed(const proto::RunConfig& c, Checker& k) {
   k.Require(!c.eval().humans().empty(), "eval.humans", "must list at least one count", "[]");
   for (int32_t h : c.eval().humans()) k.NonNegative(h, "eval.humans");
@@ -282,6 +362,7 @@ Status Validate(const proto::RunConfig& config, const Locator& locate) {
   CheckTop(config, k);
   CheckLearners(config, k);
   CheckNetworks(config.networks(), k);
+  CheckMethodFields(config, k);
   CheckEvalAndDistributed(config, k);
   CheckReplayMemory(config, k);  // last: only for a config that is otherwise sound
   return k.status();

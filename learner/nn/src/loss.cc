@@ -1,5 +1,6 @@
 #include "cemrrl/nn/loss.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "cemrrl/base/check.h"
@@ -68,6 +69,25 @@ T TwinQLoss(const In<T>& q, const RowIn<T>& y,
 }
 
 template <typename T>
+T HuberLoss(const In<T>& pred, const In<T>& target, std::type_identity_t<T> delta,
+            Matrix<T>* grad) {
+  CheckSameShape<T>(pred, target);
+  CEMRRL_CHECK(delta > T(0));
+  const T inv_n = T(1) / static_cast<T>(pred.size());
+  if (grad != nullptr) grad->resize(pred.rows(), pred.cols());
+  T total = 0;
+  for (Eigen::Index j = 0; j < pred.cols(); ++j) {
+    for (Eigen::Index i = 0; i < pred.rows(); ++i) {
+      const T e = pred(i, j) - target(i, j);
+      const T a = std::abs(e);
+      total += a <= delta ? T(0.5) * e * e : delta * (a - T(0.5) * delta);
+      if (grad != nullptr) (*grad)(i, j) = std::clamp(e, -delta, delta) * inv_n;
+    }
+  }
+  return total * inv_n;
+}
+
+template <typename T>
 T MeanLoss(const RowIn<T>& per_sample, RowVector<T>* grad) {
   const T inv_b = T(1) / static_cast<T>(per_sample.cols());
   if (grad != nullptr) grad->setConstant(per_sample.cols(), inv_b);
@@ -82,6 +102,7 @@ T MeanLoss(const RowIn<T>& per_sample, RowVector<T>* grad) {
                            RowVector<T>*);                                                  \
   template T TwinQLoss<T>(const In<T>&, const RowIn<T>&,  \
                           Matrix<T>*);                                                      \
+  template T HuberLoss<T>(const In<T>&, const In<T>&, std::type_identity_t<T>, Matrix<T>*); \
   template T MeanLoss<T>(const RowIn<T>&, RowVector<T>*);
 CEMRRL_NN_INSTANTIATE(float)
 CEMRRL_NN_INSTANTIATE(double)

@@ -1,5 +1,6 @@
 #include "cemrrl/nn/policy.h"
 
+#include <cmath>
 #include <utility>
 
 #include "cemrrl/base/check.h"
@@ -118,22 +119,79 @@ void ActorNet<T>::BackwardTrunk(ParamBuffer<T>* p, ActorCache<T>* c,
   encoder_.Backward(p, &c->enc, c->d_features);
 }
 
+// ---------------------------------------------------------------- QNet
+
+template <typename T>
+QNet<T>::QNet(ParamLayout* layout, const std::string& prefix, ActorConfig config)
+    : config_(std::move(config)) {
+  CEMRRL_CHECK_MSG(config_.actions.size() > 0, "QNet %s: no discrete actions", prefix.c_str());
+  encoder_ = ObsEncoder<T>(layout, prefix + ".enc", config_.encoder);
+  MlpConfig mlp;
+  mlp.sizes.push_back(encoder_.out_dim());
+  mlp.sizes.insert(mlp.sizes.end(), config_.hidden.begin(), config_.hidden.end());
+  mlp.sizes.push_back(config_.actions.size());
+  mlp.activation = Activation::kRelu;
+  mlp_ = Mlp<T>(layout, prefix + ".mlp", std::move(mlp));
+}
+
+template <typename T>
+void QNet<T>::Init(ParamBuffer<T>* p, Rng* rng) const {
+  encoder_.Init(p, rng);
+  mlp_.InitDefault(p, rng);
+}
+
+template <typename T>
+const Matrix<T>& QNet<T>::Forward(const ParamBuffer<T>& p, const ConstMatrixRef<T>& obs,
+                                  QCache<T>* c) const {
+  if (!encoder_.attention()) return mlp_.Forward(p, obs, &c->mlp);
+  encoder_.Forward(p, obs, &c->features, &c->enc);
+  return mlp_.Forward(p, c->features, &c->mlp);
+}
+
+template <typename T>
+void QNet<T>::Backward(ParamBuffer<T>* p, QCache<T>* c, const ConstMatrixRef<T>& dq) const {
+  if (!encoder_.attention()) {
+    mlp_.Backward(p, &c->mlp, dq, nullptr, GradMode::kParamsOnly);
+    return;
+  }
+  mlp_.Backward(p, &c->mlp, dq, &c->d_features, GradMode::kParamsAndInput);
+  encoder_.Backward(p, &c->enc, c->d_features);
+}
+
 // ---------------------------------------------------------------- Policy
+
+const char* PolicyPrefix(const ActorConfig& config) {
+  return config.head == PolicyHead::kEpsilonGreedyQ ? "q" : "actor";
+}
 
 ParamLayout ActorLayout(const ActorConfig& config, const std::string& prefix) {
   ParamLayout layout;
-  ActorNet<float> net(&layout, prefix, config);
+  const std::string name = prefix.empty() ? PolicyPrefix(config) : prefix;
+  if (config.head == PolicyHead::kEpsilonGreedyQ) {
+    QNet<float> net(&layout, name, config);
+  } else {
+    ActorNet<float> net(&layout, name, config);
+  }
   return layout;
 }
 
-Policy::Policy(ActorConfig config, uint64_t init_seed) {
+Policy::Policy(ActorConfig config, uint64_t init_seed) : config_(std::move(config)) {
   ParamLayout layout;
-  net_ = ActorNet<float>(&layout, "actor", std::move(config));
-  params_ = ParamBuffer<float>(std::move(layout));
   Rng rng(init_seed);
-  net_.Init(&params_, &rng);
-  eps_ = Matrix<float>::Zero(net_.action_dim(), 1);
+  if (config_.head == PolicyHead::kEpsilonGreedyQ) {
+    qnet_ = QNet<float>(&layout, PolicyPrefix(config_), config_);
+    params_ = ParamBuffer<float>(std::move(layout));
+    qnet_.Init(&params_, &rng);
+  } else {
+    net_ = ActorNet<float>(&layout, PolicyPrefix(config_), config_);
+    params_ = ParamBuffer<float>(std::move(layout));
+    net_.Init(&params_, &rng);
+  }
+  eps_ = Matrix<float>::Zero(config_.action_dim, 1);
+  SetVersion(0);
 }
+
+void Policy::SetVersion(int64_t version) { epsilon_ = config_.epsilon.At(version); }
 
 std::span<const float> Policy::values() const {
   return {params_.values().data(), static_cast<size_t>(params_.size())};
@@ -145,10 +203,21 @@ Status Policy::LoadValues(std::span<const float> flat, uint64_t fingerprint) {
 
 void Policy::Act(std::span<const float> obs, Rng* rng, bool deterministic,
                  std::span<float> action, float* log_prob) {
-  const int a = net_.action_dim();
+  const int a = config_.action_dim;
   CEMRRL_CHECK_MSG(static_cast<int>(obs.size()) == obs_dim(), "Act: obs has %d values, expected %d",
                    static_cast<int>(obs.size()), obs_dim());
   CEMRRL_CHECK(static_cast<int>(action.size()) == a);
+  if (config_.head == PolicyHead::kEpsilonGreedyQ) {
+    const ConstMatrixMap<float> x(obs.data(), obs_dim(), 1);
+    const Matrix<float>& q = qnet_.Forward(params_, x, &qcache_);
+    const int greedy = Argmax<float>(q.col(0));
+    double p = 1.0;
+    const int k = deterministic ? greedy
+                                : EpsilonGreedy(greedy, qnet_.num_actions(), epsilon_, rng, &p);
+    for (int i = 0; i < a; ++i) action[i] = config_.actions.table[k][i];
+    if (log_prob != nullptr) *log_prob = static_cast<float>(std::log(p));
+    return;
+  }
   // Deterministic = the sample at eps = 0: a = tanh(mu), with its log-prob.
   if (deterministic) {
     eps_.setZero();
@@ -165,5 +234,7 @@ template class ObsEncoder<float>;
 template class ObsEncoder<double>;
 template class ActorNet<float>;
 template class ActorNet<double>;
+template class QNet<float>;
+template class QNet<double>;
 
 }  // namespace cemrrl::nn

@@ -57,13 +57,15 @@ uint32_t Bits(float x) {
   return b;
 }
 
-TEST(ProcsEquivalence, LockstepDistributedRunEqualsInProcessRun) {
-  const std::string run_id = UniqueRunId("equiv");
-  const int domain = UniqueDomain(1);
-  const std::vector<std::string> sets = {
+// `algorithm` is set on top of the smoke config ("" keeps its CEMRRL).
+void ExpectLockstepEqualsInProcess(const std::string& algorithm, int salt) {
+  const std::string run_id = UniqueRunId("equiv" + algorithm);
+  const int domain = UniqueDomain(salt);
+  std::vector<std::string> sets = {
       "train.episodes=" + std::to_string(kEpisodes), "distributed.lockstep=true",
       "distributed.domain_id=" + std::to_string(domain),
       "distributed.cyclone_config=" + LoopbackXml()};
+  if (!algorithm.empty()) sets.push_back("algorithm=" + algorithm);
   Result<proto::RunConfig> config = idl::LoadConfig(SmokeConfig(), sets);
   ASSERT_TRUE(config.ok()) << config.status().ToString();
 
@@ -76,7 +78,7 @@ TEST(ProcsEquivalence, LockstepDistributedRunEqualsInProcessRun) {
   auto reader = idl::Reader<idl::EpisodeStatsMsg>::Create(*p, *topic, run_id);
   ASSERT_TRUE(reader.ok());
 
-  const auto logs = LogDir("equiv");
+  const auto logs = LogDir("equiv" + algorithm);
   ChildProcess learner(CemrrlArgs("learner", sets, {"--role", "both", "--run-id", run_id}),
                        (logs / "learner.log").string());
   ChildProcess actor(CemrrlArgs("actor", sets, {"--actor-id", "0", "--run-id", run_id}),
@@ -113,6 +115,16 @@ TEST(ProcsEquivalence, LockstepDistributedRunEqualsInProcessRun) {
   bool returns_vary = false;
   for (const idl::EpisodeStatsMsg& e : expected) returns_vary |= e.return_ext != expected[0].return_ext;
   EXPECT_TRUE(returns_vary);
+}
+
+TEST(ProcsEquivalence, LockstepDistributedRunEqualsInProcessRun) {
+  ExpectLockstepEqualsInProcess("", 1);
+}
+
+// MR-Att-RL's epsilon follows the policy version on both sides, so its exploration draws
+// match too.
+TEST(ProcsEquivalence, LockstepDistributedMrAttRlEqualsInProcessRun) {
+  ExpectLockstepEqualsInProcess("MR_ATT_RL", 2);
 }
 
 }  // namespace

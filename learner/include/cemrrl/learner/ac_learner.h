@@ -1,7 +1,8 @@
 // The slow-timescale learner (docs/architecture.md §1): "turns scored trajectories into weights".
-// Owns MultiRobotSac and its trajectory replay; per ingested episode (past warm-up) runs
-// ac_updates_per_episode CTDE updates on batches sampled trajectory-uniform (paper) or
-// transition-uniform (reference) at lr = SlowSchedule(e), e = updates so far.
+// Owns MultiRobotSac (or, for MR-Att-RL, MultiRobotDqn) and its trajectory replay; per
+// ingested episode (past warm-up) runs ac_updates_per_episode updates on batches sampled
+// trajectory-uniform (paper) or transition-uniform (reference) at lr = SlowSchedule(e),
+// e = updates so far.
 #pragma once
 
 #include <array>
@@ -11,6 +12,7 @@
 
 #include "cemrrl/base/rng.h"
 #include "cemrrl/learner/batch.h"
+#include "cemrrl/learner/dqn.h"
 #include "cemrrl/learner/intrinsic_learner.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/learner/sac.h"
@@ -24,7 +26,10 @@ struct AcReport {
   int updates = 0;                     // updates run for this episode (0 in warm-up)
   double lr = 0.0;                     // step size of the last update
   double clone_weight = 0.0;           // behaviour-cloning weight of these updates
-  std::array<SacStats, kRobots> last{};  // per-robot stats of the last update
+  // Per-robot stats of the last update. MR-Att-RL: critic_loss = the Huber TD loss, mean_q =
+  // E[Q(o, a)] on the stored actions, alpha = epsilon of the resulting weights; the actor and
+  // temperature fields stay 0.
+  std::array<SacStats, kRobots> last{};
 };
 
 struct AcCounters {
@@ -46,14 +51,26 @@ class ActorCriticLearner {
   // published or checkpointed, and the caller stops with this error.
   const Status& health() const { return health_; }
 
-  // The current actors as a weight message; version == updates().
+  // The current actors (MR-Att-RL: online Q-networks) as a weight message; version == updates().
   nn::PolicyWeights Weights() const;
-  int64_t updates() const { return sac_.updates(); }
+  int64_t updates() const { return dqn_ ? dqn_->updates() : sac_->updates(); }
+  void set_updates(int64_t n);  // restore
   const AcCounters& counters() const { return counters_; }
   AcCounters& mutable_counters() { return counters_; }  // restore
 
-  // Networks, optimizers, temperatures, the SAC noise RNG (checkpoints).
-  MultiRobotSac& sac() { return sac_; }
+  // What the metrics' alpha_<i> columns show for an episode played with weights of
+  // `played_version`: each robot's current SAC temperature, or MR-Att-RL's epsilon then.
+  std::array<double, kRobots> ReportedAlpha(int64_t played_version) const;
+
+  // Checkpoints: every network with its optimizer, whichever learner this is (SAC:
+  // MultiRobotSac::VisitState; MR-Att-RL: MultiRobotDqn::VisitState), and the RNG its
+  // updates draw from (SAC noise; null for MR-Att-RL, whose updates draw nothing).
+  void VisitNetworks(const MultiRobotSac::StateVisitor& visit);
+  Rng* update_rng() { return sac_ ? sac_->rng() : nullptr; }
+  bool value_based() const { return dqn_ != nullptr; }
+  // The SAC learner (CHECK: not MR-Att-RL) and the DQN learner (null unless MR-Att-RL).
+  MultiRobotSac& sac();
+  MultiRobotDqn* dqn() { return dqn_.get(); }
   // The replay-sampling RNG (checkpoints).
   Rng& rng() { return rng_; }
   const replay::TransitionBuffer& replay() const { return replay_; }
@@ -81,7 +98,8 @@ class ActorCriticLearner {
 
   TrainOptions options_;
   RecordLayout layout_;
-  MultiRobotSac sac_;
+  std::unique_ptr<MultiRobotSac> sac_;  // exactly one of sac_ and dqn_
+  std::unique_ptr<MultiRobotDqn> dqn_;
   replay::TransitionBuffer replay_;
   Rng rng_;
   AcCounters counters_;

@@ -49,14 +49,14 @@ class InProcessTrainer {
   const TrainOptions& options() const { return options_; }
   const TrainerCounters& counters() const { return counters_; }
 
-  // Checkpoint access. Networks + Adam: sac().VisitState and, if intrinsic().reward(), its
+  // Checkpoint access. Networks + Adam: ac().VisitNetworks and, if intrinsic().reward(), its
   // VisitState + log_beta()/beta_adam(); replays + warm-up progress via the learners'
   // mutable_replay()/set_warmup_progress(); RNGs and counters below.
   ActorCriticLearner& ac() { return ac_; }
   IntrinsicLearner& intrinsic() { return intrinsic_; }
   actor::RolloutActor& rollout() { return actor_; }
-  // Every RNG by a stable name: "env<k>", "policy_noise<k>", "sac", "ac_replay",
-  // "intrinsic_replay". Restoring = overwrite via Rng::restore in the callback.
+  // Every RNG by a stable name: "env<k>", "policy_noise<k>", "sac" (not MR-Att-RL),
+  // "ac_replay", "intrinsic_replay". Restoring = overwrite via Rng::restore in the callback.
   void VisitRngs(const std::function<void(const std::string& name, Rng* rng)>& visit);
   // Every counter by name ("episodes", "env_steps", "ac_updates", "ac_episodes",
   // "ac_transitions", "intrinsic_steps", "intrinsic_updates", "intrinsic_episodes",

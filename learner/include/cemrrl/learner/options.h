@@ -7,6 +7,7 @@
 
 #include "cemrrl/base/result.h"
 #include "cemrrl/learner/batch.h"
+#include "cemrrl/learner/dqn.h"
 #include "cemrrl/learner/intrinsic.h"
 #include "cemrrl/learner/sac_options.h"
 #include "cemrrl/nn/policy.h"
@@ -19,10 +20,14 @@ namespace cemrrl::learner {
 struct TrainOptions {
   sim::WorldModel world;          // MakeScenario(config.scenario), k_nearest from networks
   Dims dims;                      // MLP view (MlpObsDim(K)) or attention view; kJointDim
-  bool attention = false;         // CEMRRL_ATT / MR_SAC_ATT
-  bool intrinsic_enabled = true;  // CEMRRL family; MR-SAC: r_int = 0, no intrinsic nets
+  bool attention = false;         // CEMRRL_ATT / MR_SAC_ATT / MR_ATT_RL
+  bool intrinsic_enabled = true;  // CEMRRL family; MR-SAC, MR-Att-RL: r_int = 0, no intrinsic nets
+  // MR_ATT_RL: the actor-critic learner runs MultiRobotDqn on `dqn` instead of SAC on `sac`.
+  bool value_based = false;
   SacOptions sac;                 // gamma_step, s, c, alpha init, entropy_in_reward, nets
-  nn::ActorConfig actor;          // == MakeActorConfig(sac): what the actor's policies run
+  DqnOptions dqn;                 // value_based only
+  // What the actor's policies run: MakeActorConfig(sac), or MakeQPolicyConfig(dqn).
+  nn::ActorConfig actor;
   IntrinsicOptions intrinsic;     // nets, alpha, lambda, beta, terms per ablation
   nn::PolySchedule slow;          // kappa_s + base: actor-critic learning rate
   nn::PolySchedule fast;          // kappa_f + base: intrinsic learning rate

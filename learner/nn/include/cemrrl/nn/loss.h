@@ -27,6 +27,14 @@ template <typename T>
 T TwinQLoss(const In<T>& q, const RowIn<T>& y,
             Matrix<T>* grad);
 
+// Huber loss with threshold delta (PyTorch F.huber_loss, reduction "mean"): the mean over
+// all elements of 0.5 e^2 where |e| <= delta, else delta (|e| - 0.5 delta), e = pred - target.
+// Its gradient is e clipped to [-delta, delta] (over the element count), so one large TD
+// error cannot dominate a DQN step.
+template <typename T>
+T HuberLoss(const In<T>& pred, const In<T>& target, std::type_identity_t<T> delta,
+            Matrix<T>* grad);
+
 // Mean of per-sample terms, E[x], with gradient 1/B per sample: helper for losses that
 // are plain means of per-sample terms (actor loss, temperature losses). grad is [1, B].
 template <typename T>

@@ -1,7 +1,8 @@
 // Policy networks shared by the actor process and the learners (docs/behaviour.md §5.1). ObsEncoder turns a
 // per-robot observation into features: the observation itself (MLP) or, for -Att, the self
 // part ‖ the attention encoder's mean over the rows. ActorNet = encoder → MLP trunk → 2A
-// squashed-Gaussian parameters. Policy wraps one float ActorNet for acting at batch 1.
+// squashed-Gaussian parameters; QNet = encoder → MLP → one Q value per discrete action
+// (MR-Att-RL, §5.8). Policy wraps one float network of either kind for acting at batch 1.
 #pragma once
 
 #include <cstdint>
@@ -12,8 +13,10 @@
 #include "cemrrl/base/result.h"
 #include "cemrrl/base/rng.h"
 #include "cemrrl/nn/attention.h"
+#include "cemrrl/nn/discrete_actions.h"
 #include "cemrrl/nn/mlp.h"
 #include "cemrrl/nn/param_buffer.h"
+#include "cemrrl/nn/schedule.h"
 #include "cemrrl/nn/squashed_gaussian.h"
 
 namespace cemrrl::nn {
@@ -62,11 +65,24 @@ class ObsEncoder {
   AttentionEncoder<T> att_;
 };
 
+// What a policy network's output means.
+enum class PolicyHead {
+  kSquashedGaussian,  // SAC actors: (mu, log sigma), a = tanh(mu + sigma eps)
+  kEpsilonGreedyQ,    // MR-Att-RL: Q(o, k) for every row k of `actions`, epsilon-greedy
+};
+
 struct ActorConfig {
   EncoderConfig encoder;
   std::vector<int> hidden = {256, 256};
   int action_dim = 2;
+  PolicyHead head = PolicyHead::kSquashedGaussian;
+  DiscreteActions actions;  // kEpsilonGreedyQ: the action of each Q output
+  EpsilonSchedule epsilon;  // kEpsilonGreedyQ: exploration against the policy version
 };
+
+// The parameter-name prefix of the policy network: "actor" (SAC) or "q" (MR-Att-RL). The
+// checkpoint block of robot i's policy is "robot<i>.<prefix>".
+const char* PolicyPrefix(const ActorConfig& config);
 
 template <typename T>
 struct ActorCache {
@@ -110,14 +126,48 @@ class ActorNet {
   Mlp<T> mlp_;
 };
 
+template <typename T>
+struct QCache {
+  Matrix<T> features;
+  ObsEncoderCache<T> enc;
+  MlpCache<T> mlp;
+  Matrix<T> d_features;
+};
+
+// A value network on one robot's own observation (MR-Att-RL, docs/behaviour.md §5.8).
+template <typename T>
+class QNet {
+ public:
+  QNet() = default;
+  // Declares "<prefix>.enc.*" (attention) and "<prefix>.mlp.*": sizes {features, hidden...,
+  // config.actions.size()}, ReLU.
+  QNet(ParamLayout* layout, const std::string& prefix, ActorConfig config);
+
+  const ActorConfig& config() const { return config_; }
+  int num_actions() const { return config_.actions.size(); }
+
+  // PyTorch-default init of every layer, deterministic in rng.
+  void Init(ParamBuffer<T>* p, Rng* rng) const;
+  // Q values [num_actions, N] for obs [obs_dim, N].
+  const Matrix<T>& Forward(const ParamBuffer<T>& p, const ConstMatrixRef<T>& obs,
+                           QCache<T>* cache) const;
+  // Accumulates parameter grads from dq = dL/dQ [num_actions, N] of the last Forward.
+  void Backward(ParamBuffer<T>* p, QCache<T>* cache, const ConstMatrixRef<T>& dq) const;
+
+ private:
+  ActorConfig config_;
+  ObsEncoder<T> encoder_;
+  Mlp<T> mlp_;
+};
+
 // One robot's policy for acting (actor process, evaluation). Not thread-safe: one per thread.
 class Policy {
  public:
   // Parameters initialised from init_seed (normally overwritten by LoadValues).
   explicit Policy(ActorConfig config, uint64_t init_seed = 0);
 
-  const ActorConfig& config() const { return net_.config(); }
-  int obs_dim() const { return net_.config().encoder.obs_dim; }
+  const ActorConfig& config() const { return config_; }
+  int obs_dim() const { return config_.encoder.obs_dim; }
   uint64_t fingerprint() const { return params_.fingerprint(); }
   // Flat parameter export (the layout of the learner's actor of the same config).
   std::span<const float> values() const;
@@ -126,25 +176,40 @@ class Policy {
   Status LoadValues(std::span<const float> flat, uint64_t fingerprint);
   ParamBuffer<float>& params() { return params_; }
 
-  // Batch-1 action in [-1, 1]^A and its log-prob. Stochastic: a = tanh(mu + sigma eps),
-  // eps from rng; deterministic: a = tanh(mu) (rng unused, may be null). No allocation after
-  // the first call. CHECKs obs.size() == obs_dim and action.size() == action_dim.
+  // The version of the loaded weights (actor-critic updates behind them): the epsilon-greedy
+  // head explores with config().epsilon.At(version); the Gaussian head ignores it.
+  void SetVersion(int64_t version);
+  double epsilon() const { return epsilon_; }
+
+  // Batch-1 action in [-1, 1]^A and its behaviour log-prob. Gaussian head, stochastic:
+  // a = tanh(mu + sigma eps), eps from rng; deterministic: a = tanh(mu). Epsilon-greedy
+  // head: the table row of argmax Q, or with probability epsilon a uniformly random row
+  // (stochastic only), and the log of that row's probability. Deterministic acting never
+  // touches rng (may be null). No allocation after the first call. CHECKs obs.size() ==
+  // obs_dim and action.size() == action_dim.
   void Act(std::span<const float> obs, Rng* rng, bool deterministic, std::span<float> action,
            float* log_prob);
 
  private:
+  ActorConfig config_;
   ActorNet<float> net_;
+  QNet<float> qnet_;
   ParamBuffer<float> params_;
   ActorCache<float> cache_;
+  QCache<float> qcache_;
   Matrix<float> eps_;
+  double epsilon_ = 0.0;
 };
 
-// Layout an ActorNet declares (for fingerprints without building a network).
-ParamLayout ActorLayout(const ActorConfig& config, const std::string& prefix = "actor");
+// Layout the policy network of `config` declares (for fingerprints without building one),
+// under `prefix` ("" = PolicyPrefix(config)).
+ParamLayout ActorLayout(const ActorConfig& config, const std::string& prefix = "");
 
 extern template class ObsEncoder<float>;
 extern template class ObsEncoder<double>;
 extern template class ActorNet<float>;
 extern template class ActorNet<double>;
+extern template class QNet<float>;
+extern template class QNet<double>;
 
 }  // namespace cemrrl::nn
