@@ -37,7 +37,8 @@ std::string NewestFileIn(const std::string& dir) {
 
 namespace {
 
-// The three robots' deterministic policies (a = tanh(mu)) from one weights sample.
+// The three robots' deterministic policies (a = tanh(mu); MR-Att-RL: greedy) from one
+// weights sample.
 struct WeightsPolicy {
   std::array<std::unique_ptr<nn::Policy>, nn::kRobots> robots;
   bool attention = false;
@@ -45,9 +46,10 @@ struct WeightsPolicy {
   std::array<float, nn::kActionDim> act{};
 };
 
-EvalMethod WeightsMethod(const learner::TrainOptions& train, const idl::PolicyWeightsMsg& w) {
+EvalMethod WeightsMethod(const proto::RunConfig& config, const learner::TrainOptions& train,
+                         const idl::PolicyWeightsMsg& w) {
   EvalMethod m;
-  m.name = "CEMRRL (policy v" + std::to_string(w.version) + ")";
+  m.name = std::string(MethodName(config)) + " (policy v" + std::to_string(w.version) + ")";
   m.make = [train, w](const sim::WorldModel& model) -> Result<EvalPolicy> {
     auto p = std::make_shared<WeightsPolicy>();
     p->attention = train.attention;
@@ -95,7 +97,7 @@ Result<EvalMethod> ChooseMethod(const proto::RunConfig& config, const std::strin
   if (!weights) return Unavailable("no checkpoint and no policy weights were received");
   CEMRRL_ASSIGN_OR_RETURN(learner::TrainOptions train, learner::MakeTrainOptions(config));
   *source = "policy weights v" + std::to_string(weights->version) + " received over DDS";
-  return WeightsMethod(train, *weights);
+  return WeightsMethod(config, train, *weights);
 }
 
 }  // namespace
