@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <vector>
 
 #include "cemrrl/base/rng.h"
 #include "cemrrl/nn/types.h"
@@ -12,6 +13,14 @@
 namespace cemrrl::nn::testing {
 
 using MatD = Matrix<double>;
+
+// An observation of n entries, uniform in [-1, 1].
+inline std::vector<float> RandomObs(int n, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<float> obs(n);
+  for (float& x : obs) x = static_cast<float>(rng.Uniform(-1, 1));
+  return obs;
+}
 
 // Central differences of f() w.r.t. the n doubles at x (each perturbed and restored).
 inline Eigen::VectorXd NumericGrad(const std::function<double()>& f, double* x, Eigen::Index n,

@@ -44,12 +44,7 @@ ActorConfig AttActor() {
   return c;
 }
 
-std::vector<float> RandomObs(int n, uint64_t seed) {
-  Rng rng(seed);
-  std::vector<float> obs(n);
-  for (float& x : obs) x = static_cast<float>(rng.Uniform(-1, 1));
-  return obs;
-}
+using testing::RandomObs;
 
 // The trunk output of `policy`'s parameters for obs, from an independently built net.
 Matrix<float> Trunk(Policy& policy, const std::vector<float>& obs) {

@@ -42,12 +42,7 @@ ActorConfig QConfig(bool attention) {
   return c;
 }
 
-std::vector<float> RandomObs(int n, uint64_t seed) {
-  Rng rng(seed);
-  std::vector<float> obs(n);
-  for (float& x : obs) x = static_cast<float>(rng.Uniform(-1, 1));
-  return obs;
-}
+using testing::RandomObs;
 
 // Q values of `policy`'s parameters for obs, from an independently built network.
 Vector<float> QValues(Policy& policy, const std::vector<float>& obs) {
