@@ -85,8 +85,12 @@ TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
   const long long dropped = SumStatus(summary, "learner-intrinsic", "dropped_episodes");
   const long long produced = Int(summary, "episodes");
   EXPECT_LE(dropped, 2) << "at most the two partial episodes";
-  EXPECT_LE(ingested, produced);
-  EXPECT_EQ(Int(summary, "episodes_ingested"), ingested) << "the AC rows and the intrinsic count agree";
+  // A kill between an episode's last transition and its EpisodeStats leaves an episode the
+  // learner has and no actor reported: at most one per kill, a learner row without a match.
+  EXPECT_LE(ingested, produced + 2);
+  EXPECT_LE(Int(summary, "learner_rows_unmatched"), 2);
+  EXPECT_EQ(Int(summary, "episodes_ingested") + Int(summary, "learner_rows_unmatched"), ingested)
+      << "the AC rows and the intrinsic count agree";
   EXPECT_EQ(Int(summary, "stream.actor1.produced") - Int(summary, "stream.actor1.ingested"),
             Int(summary, "stream.actor1.lost"));
   EXPECT_GT(Int(summary, "max_version.actor1"), 0);
