@@ -46,6 +46,11 @@ Status Export(const ExportOptions& o) {
   if (trained->attention) {
     return in_file("an attention (-Att) policy; export writes MLP policies only for now");
   }
+  if (trained->world.residual_scale > 0.0) {
+    return in_file("a residual policy (scenario residual_scale > 0): its actions correct the "
+                   "scripted controller, which the team policy library does not contain yet "
+                   "(evaluate it with `cemrrl eval --checkpoint`)");
+  }
   Result<nn::PolicyWeights> w = learner::PolicyWeightsFromCheckpoint(ck, trained->actor);
   if (!w.ok()) return in_file(w.status().message());
   std::array<std::vector<policy::Layer>, policy::kRobots> robots;

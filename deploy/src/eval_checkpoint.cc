@@ -15,6 +15,7 @@
 #include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
+#include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/observation.h"
 #include "eval_methods.h"
 
@@ -51,6 +52,9 @@ struct TrainedPolicy {
   bool attention = false;
   std::vector<float> obs;
   std::array<float, sim::kActionDim> action{};
+  // A residual policy's actions correct the scripted controller (WorldModel::residual_scale).
+  std::unique_ptr<sim::ResidualController> residual;
+  double residual_scale = 0.0;
 
   sim::JointAction Act(const sim::Env& env) {
     sim::JointAction joint{};
@@ -64,7 +68,7 @@ struct TrainedPolicy {
       robots[r]->Act(obs, nullptr, /*deterministic=*/true, action, &log_prob);
       for (int k = 0; k < sim::kActionDim; ++k) joint[r * sim::kActionDim + k] = action[k];
     }
-    return joint;
+    return residual ? residual->Executed(env, joint, residual_scale) : joint;
   }
 };
 
@@ -92,6 +96,11 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
   EvalMethod m;
   m.name = MethodName(ck->config());
   m.make = [ck, opts, in_file](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    if (model.residual_scale > 0.0) {
+      // The checkpoint says whether its policy is a residual; the test world must not add one.
+      return InvalidArgument("the evaluation scenario sets residual_scale; leave it out (a "
+                             "residual policy's checkpoint applies its own)");
+    }
     sim::WorldModel world = model;
     world.k_nearest = opts.world.k_nearest;
     nn::ActorConfig config = opts.actor;
@@ -104,6 +113,10 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
     auto policy = std::make_shared<TrainedPolicy>();
     policy->attention = opts.attention;
     policy->obs.resize(config.encoder.obs_dim);
+    if (opts.world.residual_scale > 0.0) {
+      policy->residual = std::make_unique<sim::ResidualController>(world);
+      policy->residual_scale = opts.world.residual_scale;
+    }
     for (int r = 0; r < sim::kNumRobots; ++r) {
       policy->robots[r] = std::make_unique<nn::Policy>(config);
       CEMRRL_RETURN_IF_ERROR(policy->robots[r]->LoadValues(w->robots[r], w->fingerprint));

@@ -131,7 +131,7 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
     }
     CloneTerm clone;
     clone.weight = demos_ ? CloneWeight(options_, counters_.episodes - 1) : 0.0;
-    clone.actor_frozen = demos_ && counters_.episodes - 1 < options_.critic_warmup_episodes;
+    clone.actor_frozen = counters_.episodes - 1 < options_.critic_warmup_episodes;
     report.clone_weight = clone.weight;
     if (clone.weight > 0.0) {
       SampleDemoBatch();

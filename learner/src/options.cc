@@ -95,6 +95,10 @@ Status ValidateRanges(const RunConfig& c) {
     return FieldError("networks.log_std_min/max", "only [-20, 2] is implemented",
                       Str(c.networks().log_std_min()) + ", " + Str(c.networks().log_std_max()));
   }
+  if (c.sac().critic_warmup_episodes() < 0) {
+    return FieldError("sac.critic_warmup_episodes", "must be >= 0",
+                      Str(c.sac().critic_warmup_episodes()));
+  }
   const proto::ImitationConfig& im = c.imitation();
   if (im.demo_episodes() < 0) {
     return FieldError("imitation.demo_episodes", "must be >= 0", Str(im.demo_episodes()));
@@ -178,6 +182,13 @@ Result<sim::WorldModel> MakeWorld(const RunConfig& c) {
     return FieldError("networks.nearest_pedestrians", "must be in [0, 32]", Str(k));
   }
   world->k_nearest = k;
+  if (world->residual_scale > 0.0 && c.imitation().demo_episodes() > 0) {
+    // The teacher's actions are absolute; a residual policy's are corrections to it.
+    return FieldError("imitation.demo_episodes",
+                      "must be 0 with the scenario's residual_scale > 0 (residual actions "
+                      "already start from the scripted controller)",
+                      Str(c.imitation().demo_episodes()));
+  }
   return world;
 }
 
@@ -308,6 +319,7 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.intrinsic_enabled = IsCemrrlFamily(c.algorithm());
   o.value_based = c.algorithm() == RunConfig::MR_ATT_RL;
   o.sac = MakeSac(c, o.dims, StepDiscount(c, world));
+  o.sac.zero_initial_mean = world.residual_scale > 0.0;
   if (o.value_based) {
     o.dqn = MakeDqn(c, o.dims, world, StepDiscount(c, world));
     o.actor = MakeQPolicyConfig(o.dqn);
@@ -335,7 +347,9 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.clone_batch = c.imitation().batch_size();
   o.dagger_rounds = c.imitation().dagger_rounds();
   o.dagger_episodes = c.imitation().dagger_episodes();
-  o.critic_warmup_episodes = c.imitation().critic_warmup_episodes();
+  // Either field freezes the actors; imitation's needs demonstrations (checked above).
+  o.critic_warmup_episodes = std::max<int64_t>(c.imitation().critic_warmup_episodes(),
+                                               c.sac().critic_warmup_episodes());
   return o;
 }
 

@@ -124,6 +124,7 @@ SacAgent<T> MakeSacAgent(const SacOptions& o, Rng* rng) {
   a.actor = nn::ActorNet<T>(&actor_layout, "actor", MakeActorConfig(o));
   a.actor_params = nn::ParamBuffer<T>(std::move(actor_layout));
   a.actor.Init(&a.actor_params, rng);
+  if (o.zero_initial_mean) a.actor.ZeroMeanOutput(&a.actor_params);
   a.actor_adam = nn::Adam<T>(a.actor_params.size(), o.adam);
 
   nn::ParamLayout critic_layout;

@@ -160,21 +160,55 @@ double FormationBaseline::MinTimeToCollision(const WorldState& state, int robot,
   return ttc;
 }
 
+std::array<double, kActionDim> FormationBaseline::RobotAction(const WorldState& state, int robot,
+                                                              Vec2 u) const {
+  std::array<double, kActionDim> a =
+      VelocityToAction(model_, state.robots[robot], u, params_.reverse_speed);
+  if (model_.kinematics == Kinematics::kUnicycle && params_.safety_ttc > 0.0) {
+    a[0] = SafeForwardAction(state, robot, a[0]);
+  }
+  return a;
+}
+
 JointAction FormationBaseline::Act(const Env& env) {
   CEMRRL_CHECK(!env.done());
   const WorldState& state = env.state();
   const std::array<Vec2, kNumRobots> u = DesiredVelocities(state);
   JointAction action{};
   for (int i = 0; i < kNumRobots; ++i) {
-    std::array<double, kActionDim> a =
-        VelocityToAction(model_, state.robots[i], u[i], params_.reverse_speed);
-    if (model_.kinematics == Kinematics::kUnicycle && params_.safety_ttc > 0.0) {
-      a[0] = SafeForwardAction(state, i, a[0]);
-    }
+    const std::array<double, kActionDim> a = RobotAction(state, i, u[i]);
     action[i * kActionDim] = a[0];
     action[i * kActionDim + 1] = a[1];
   }
   return action;
+}
+
+std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state, int robot) {
+  CEMRRL_CHECK(robot >= 0 && robot < kNumRobots);
+  return RobotAction(state, robot, DesiredVelocities(state)[robot]);
+}
+
+ResidualController::ResidualController(const WorldModel& model) : baseline_(model) {}
+
+JointAction ResidualController::Executed(const Env& env, const JointAction& residual,
+                                         double scale) {
+  CEMRRL_CHECK(!env.done());
+  JointAction executed{};
+  for (int i = 0; i < kNumRobots; ++i) {
+    // Noisy positions and velocities of everyone (itself included); headings, goals and
+    // formation slots are known exactly, as in the robot's observation.
+    const Perception& p = env.perception(i);
+    perceived_.robots = p.robots;
+    perceived_.humans.assign(p.humans.begin(), p.humans.end());
+    perceived_.formation_world = env.state().formation_world;
+    const std::array<double, kActionDim> base = baseline_.ActFor(perceived_, i);
+    for (int k = 0; k < kActionDim; ++k) {
+      const double a = residual[i * kActionDim + k];
+      executed[i * kActionDim + k] =
+          std::isfinite(a) ? std::clamp(base[k] + scale * a, -1.0, 1.0) : a;
+    }
+  }
+  return executed;
 }
 
 Result<std::vector<EvalRow>> EvaluateBaseline(const std::vector<int>& humans_list, int episodes,

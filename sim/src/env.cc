@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "cemrrl/base/check.h"
+#include "cemrrl/sim/baseline.h"
 
 namespace cemrrl::sim {
 namespace {
@@ -19,8 +20,11 @@ OrcaParams OrcaParamsFor(const WorldModel& model) {
 
 Env::Env(WorldModel model, uint64_t seed)
     : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)) {
+  if (model_.residual_scale > 0.0) residual_ = std::make_unique<ResidualController>(model_);
   Reset();
 }
+
+Env::~Env() = default;
 
 void Env::Reset() {
   ResetWorld(model_, rng_, &state_);
@@ -40,7 +44,10 @@ StepResult Env::Step(const JointAction& action) {
   std::array<Vec2, kNumRobots> before;
   for (int i = 0; i < kNumRobots; ++i) before[i] = state_.robots[i].position;
 
-  const StepResult res = StepWorld(model_, action, rng_, &orca_, &state_);
+  const StepResult res =
+      residual_ ? StepWorld(model_, residual_->Executed(*this, action, model_.residual_scale),
+                            rng_, &orca_, &state_)
+                : StepWorld(model_, action, rng_, &orca_, &state_);
 
   // Metrics: AFE is a running mean over steps of the followers' mean formation error.
   EpisodeMetrics& m = metrics_;

@@ -299,6 +299,10 @@ const std::vector<ParamRow>& ParamTable() {
                         CEMRRL_FIELD(m.rewards.discomfort_additive)));
     t.push_back(IntRow("k_nearest", "pedestrian rows in the MLP observation (nearest first)",
                        CEMRRL_FIELD(m.k_nearest)));
+    t.push_back(DoubleRow("residual_scale",
+                          "ours: > 0 makes actions corrections of this scale to the scripted "
+                          "controller run on each robot's perception (0: off)",
+                          CEMRRL_FIELD(m.residual_scale)));
     return t;
   }();
   return table;
@@ -333,6 +337,9 @@ Status Validate(const WorldModel& m) {
   if (m.max_steps <= 0) return bad("max_steps (time_limit) must give at least 1 step");
   if (m.k_nearest < 0) return bad("k_nearest must be >= 0");
   if (m.obs_noise < 0.0 || m.action_noise < 0.0) return bad("noise must be >= 0");
+  if (!(m.residual_scale >= 0.0 && m.residual_scale <= 2.0)) {
+    return bad("residual_scale must lie in [0, 2] (0: off)");
+  }
   if (m.stop_ped < -1 || m.stop_ped >= m.num_humans) {
     return bad("stop_ped=" + std::to_string(m.stop_ped) + " is not -1 or a pedestrian index");
   }

@@ -125,6 +125,25 @@ TEST(ActorCriticLearner, WarmupThenVersionedWeights) {
   EXPECT_EQ(ac.replay().size(), 8u);
 }
 
+TEST(ActorCriticLearner, CriticWarmupHoldsTheActorsWithoutDemonstrations) {
+  // episode 0: replay warm-up; episodes 1, 2: critics only; episode 3 on: actors too.
+  const TrainOptions o =
+      SmallOptions({"sac.ac_updates_per_episode=2", "sac.critic_warmup_episodes=3"});
+  IntrinsicLearner il(o);
+  ActorCriticLearner ac(o);
+  ScoredEpisode ep;
+  const nn::PolicyWeights w0 = ac.Weights();
+  for (uint64_t e = 0; e < 3; ++e) {
+    Feed(&il, o, e, 4, &ep);
+    ac.IngestEpisode(ep);
+    EXPECT_EQ(ac.Weights().robots, w0.robots) << "episode " << e;
+  }
+  EXPECT_EQ(ac.updates(), 4);  // the critics did step
+  Feed(&il, o, 3, 4, &ep);
+  ac.IngestEpisode(ep);
+  EXPECT_NE(ac.Weights().robots[0], w0.robots[0]);
+}
+
 TEST(ActorCriticLearner, TimeoutsTerminalOnlyWhenConfigured) {
   for (bool terminal : {false, true}) {
     const TrainOptions o =

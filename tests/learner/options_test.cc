@@ -203,6 +203,27 @@ TEST(Options, ErrorsNameTheField) {
   c.mutable_imitation()->set_demo_episodes(10);
   c.mutable_imitation()->set_critic_warmup_episodes(-1);
   ExpectError(c, "imitation.critic_warmup_episodes");
+  c = base;
+  c.mutable_sac()->set_critic_warmup_episodes(-1);
+  ExpectError(c, "sac.critic_warmup_episodes");
+}
+
+// Residual control: the actors start at mu = 0 and cloning the controller's absolute actions
+// is refused; sac.critic_warmup_episodes needs no demonstrations.
+TEST(Options, ResidualScenarioZeroesTheInitialMeanAndRefusesCloning) {
+  proto::RunConfig c = Load("shaped.pbtxt");
+  Result<TrainOptions> plain = MakeTrainOptions(c);
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_FALSE(plain->sac.zero_initial_mean);
+  c.set_scenario(c.scenario().substr(0, c.scenario().size() - 1) + ",residual_scale=0.5)");
+  c.mutable_sac()->set_critic_warmup_episodes(300);
+  Result<TrainOptions> residual = MakeTrainOptions(c);
+  ASSERT_TRUE(residual.ok()) << residual.status().ToString();
+  EXPECT_TRUE(residual->sac.zero_initial_mean);
+  EXPECT_EQ(residual->world.residual_scale, 0.5);
+  EXPECT_EQ(residual->critic_warmup_episodes, 300);
+  c.mutable_imitation()->set_demo_episodes(10);
+  ExpectError(c, "imitation.demo_episodes");
 }
 
 // Every shipped config maps to options under every algorithm it can be run with (an

@@ -68,6 +68,27 @@ TEST(Policy, DeterministicActionIsTanhMu) {
   }
 }
 
+TEST(ActorNet, ZeroMeanOutputActsZeroAndKeepsSigma) {
+  for (const ActorConfig& config : {MlpActor(), AttActor()}) {
+    Policy policy(config, 3);
+    ParamLayout layout;
+    ActorNet<float> net(&layout, "actor", config);
+    const std::vector<float> obs = RandomObs(policy.obs_dim(), 4);
+    const Matrix<float> before = Trunk(policy, obs);
+    ASSERT_GT(before.topRows(2).cwiseAbs().maxCoeff(), 1e-4f);  // a random init acts
+    net.ZeroMeanOutput(&policy.params());
+    const Matrix<float> after = Trunk(policy, obs);
+    for (uint64_t k = 5; k < 10; ++k) {
+      float action[2], log_prob = 0;
+      policy.Act(RandomObs(policy.obs_dim(), k), nullptr, true, action, &log_prob);
+      EXPECT_EQ(action[0], 0.0f);
+      EXPECT_EQ(action[1], 0.0f);
+    }
+    EXPECT_EQ(after(2, 0), before(2, 0));  // log sigma untouched
+    EXPECT_EQ(after(3, 0), before(3, 0));
+  }
+}
+
 TEST(Policy, StochasticLogProbMatchesTheHead) {
   Policy policy(MlpActor(), 3);
   const std::vector<float> obs = RandomObs(policy.obs_dim(), 4);

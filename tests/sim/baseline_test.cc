@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -145,6 +146,82 @@ TEST(Baseline, EvaluateBaselineRowsAndBadProfile) {
   EXPECT_EQ((*rows)[0].method, "ORCA-formation");
   EXPECT_NEAR((*rows)[0].success + (*rows)[0].collision + (*rows)[0].timeout, 1.0, 1e-12);
   EXPECT_FALSE(EvaluateBaseline({5}, 1, kEvalSeedBase, "bogus").ok());
+}
+
+// Residual mode: Env executes clip(controller on the robot's perception + scale·a).
+std::vector<WorldState> StepBoth(Env& residual, Env& plain, FormationBaseline& baseline,
+                                 const std::array<double, kActionDim>& a, double scale) {
+  std::vector<WorldState> diverged;
+  while (!residual.done() && !plain.done()) {
+    JointAction r{}, executed = baseline.Act(plain);
+    for (int i = 0; i < kNumRobots; ++i) {
+      for (int k = 0; k < kActionDim; ++k) {
+        r[i * kActionDim + k] = a[k];
+        executed[i * kActionDim + k] =
+            std::clamp(executed[i * kActionDim + k] + scale * a[k], -1.0, 1.0);
+      }
+    }
+    residual.Step(r);
+    plain.Step(executed);
+    for (int i = 0; i < kNumRobots; ++i) {
+      if (residual.state().robots[i].position.x != plain.state().robots[i].position.x ||
+          residual.state().robots[i].heading != plain.state().robots[i].heading) {
+        diverged.push_back(residual.state());
+        return diverged;
+      }
+    }
+  }
+  EXPECT_EQ(residual.done(), plain.done());
+  return diverged;
+}
+
+TEST(ResidualMode, ZeroResidualIsTheControllerWhenPerceptionIsExact) {
+  const WorldModel plain_model = MakeModel("circle_crossing(humans=5,obs_noise=0)");
+  const WorldModel residual_model =
+      MakeModel("circle_crossing(humans=5,obs_noise=0,residual_scale=0.5)");
+  FormationBaseline baseline(plain_model);
+  for (uint64_t seed : {11u, 12u, 13u}) {
+    Env residual(residual_model, seed), plain(plain_model, seed);
+    EXPECT_TRUE(StepBoth(residual, plain, baseline, {0.0, 0.0}, 0.5).empty()) << seed;
+    EXPECT_EQ(residual.metrics().outcome, plain.metrics().outcome);
+    EXPECT_EQ(residual.metrics().steps, plain.metrics().steps);
+  }
+}
+
+TEST(ResidualMode, TheResidualIsScaledAddedAndClipped) {
+  const WorldModel plain_model = MakeModel("circle_crossing(humans=5,obs_noise=0)");
+  const WorldModel residual_model =
+      MakeModel("circle_crossing(humans=5,obs_noise=0,residual_scale=0.5)");
+  FormationBaseline baseline(plain_model);
+  Env residual(residual_model, 21), plain(plain_model, 21);
+  EXPECT_TRUE(StepBoth(residual, plain, baseline, {0.4, -0.9}, 0.5).empty());
+  // A residual that is ignored, or not scaled, would not track the plain env.
+  Env scaled_wrong(residual_model, 21), reference(plain_model, 21);
+  EXPECT_FALSE(StepBoth(scaled_wrong, reference, baseline, {0.4, -0.9}, 1.0).empty());
+}
+
+TEST(ResidualMode, TheControllerSeesThePerceptionNotTheTruth) {
+  // With observation noise the controller acts on each robot's noisy perception, so a zero
+  // residual departs from the privileged baseline; it still mostly succeeds.
+  const WorldModel plain_model = MakeModel("circle_crossing(humans=5)");
+  const WorldModel residual_model = MakeModel("circle_crossing(humans=5,residual_scale=1)");
+  FormationBaseline baseline(plain_model);
+  Env residual(residual_model, 31), plain(plain_model, 31);
+  EXPECT_FALSE(StepBoth(residual, plain, baseline, {0.0, 0.0}, 1.0).empty());
+  const std::vector<EpisodeMetrics> eps = RunEpisodes(
+      residual_model, 100, EvalSeed(5), [](const Env&) { return JointAction{}; });
+  EXPECT_GT(Summarize("residual-zero", 5, eps).success, 0.6);
+}
+
+TEST(ResidualMode, ScaleOutsideItsRangeIsRefused) {
+  for (const char* bad : {"circle_crossing(residual_scale=-0.1)",
+                          "circle_crossing(residual_scale=2.5)",
+                          "circle_crossing(residual_scale=nan)"}) {
+    const Result<WorldModel> m = MakeScenario(bad);
+    ASSERT_FALSE(m.ok()) << bad;
+    EXPECT_NE(m.status().message().find("residual_scale"), std::string::npos)
+        << m.status().message();
+  }
 }
 
 }  // namespace

@@ -135,6 +135,13 @@ QNet<T>::QNet(ParamLayout* layout, const std::string& prefix, ActorConfig config
 }
 
 template <typename T>
+void ActorNet<T>::ZeroMeanOutput(ParamBuffer<T>* p) const {
+  const Linear<T>& last = mlp_.linear(mlp_.num_linear() - 1);
+  p->value(last.weight_index()).topRows(config_.action_dim).setZero();
+  p->value(last.bias_index()).topRows(config_.action_dim).setZero();
+}
+
+template <typename T>
 void QNet<T>::Init(ParamBuffer<T>* p, Rng* rng) const {
   encoder_.Init(p, rng);
   mlp_.InitDefault(p, rng);

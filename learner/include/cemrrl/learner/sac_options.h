@@ -28,6 +28,10 @@ struct SacOptions {
   double reward_scale = 1.0;               // s: 1 (paper) / 10 (reference)
   double initial_alpha = 0.01;             // alpha_i init: 0.01 (paper) / 1.0 (reference)
   double target_entropy = -2.0;            // H-bar per robot (2 action dims)
+  // Residual control (the scenario's residual_scale > 0): the actors' mean outputs start at
+  // zero, so the deterministic team starts as the scripted controller, not as a random
+  // correction to it (Residual Policy Learning's zero-initialised residual).
+  bool zero_initial_mean = false;
   // CEMRRL: the entropy bonus is already inside r_int (c_s = -beta log pi), so the critic
   // target has no -alpha log pi term, the actor loss uses beta, and alpha is not learned.
   // false: MR-SAC and the NF-EB ablation (SAC's own temperature).

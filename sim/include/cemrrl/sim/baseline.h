@@ -54,6 +54,11 @@ class FormationBaseline {
   // The joint action for the env's current (true) state. Precondition: !env.done().
   JointAction Act(const Env& env);
 
+  // The action of `robot` alone in `state`, which need not be the truth: Env's residual
+  // mode passes the robot's own perception of the world, so what it adds to the learned
+  // action is what the robot itself could compute.
+  std::array<double, kActionDim> ActFor(const WorldState& state, int robot);
+
   // ORCA velocities of the three robots (world frame) for `state`; exposed for tests.
   std::array<Vec2, kNumRobots> DesiredVelocities(const WorldState& state);
 
@@ -64,12 +69,30 @@ class FormationBaseline {
   Vec2 FollowerPreferred(const WorldState& state, int follower) const;
   double SafeForwardAction(const WorldState& state, int robot, double a0) const;
   double MinTimeToCollision(const WorldState& state, int robot, Vec2 velocity) const;
+  std::array<double, kActionDim> RobotAction(const WorldState& state, int robot, Vec2 u) const;
 
   WorldModel model_;
   BaselineParams params_;
   OrcaSolver solver_;              // separate from the env's pedestrian solver
   std::vector<OrcaAgent> agents_;  // robots first, then pedestrians (scratch)
   std::vector<Vec2> velocities_;
+};
+
+// Residual control (WorldModel::residual_scale): each robot's executed action is the
+// formation controller run on that robot's own perception plus scale·residual, clipped to
+// [−1, 1]. Env applies it in residual mode; evaluation applies it to a residual policy's
+// actions in a world without it, so the policy carries its controller with it.
+class ResidualController {
+ public:
+  explicit ResidualController(const WorldModel& model);
+
+  // Precondition: !env.done(). A non-finite residual component passes through unchanged,
+  // so the world still ends the episode on it.
+  JointAction Executed(const Env& env, const JointAction& residual, double scale);
+
+ private:
+  FormationBaseline baseline_;
+  WorldState perceived_;  // scratch: the world as one robot perceives it
 };
 
 // Plays `episodes` episodes of circle_crossing(humans=h,profile=...) for every h with the

@@ -13,6 +13,8 @@
 
 namespace cemrrl::sim {
 
+class ResidualController;
+
 // Per-episode metrics (docs/behaviour.md §6 uses them over successful episodes).
 struct EpisodeMetrics {
   Outcome outcome = Outcome::kRunning;
@@ -31,11 +33,12 @@ class Env {
  public:
   // Seeds the env's Rng with `seed` and starts the first episode (Reset()).
   Env(WorldModel model, uint64_t seed);
+  ~Env();
 
   // Starts a new episode (and draws its first perceptions).
   void Reset();
   // Steps the world; updates metrics and draws the next perceptions. Precondition:
-  // !done().
+  // !done(). With model().residual_scale > 0, `action` is the residual (WorldModel).
   StepResult Step(const JointAction& action);
   bool done() const { return state_.outcome != Outcome::kRunning; }
 
@@ -43,6 +46,8 @@ class Env {
   void MlpObs(int robot, std::span<float> out) const;
   void AttentionObs(int robot, std::span<float> out) const;
   void JointObs(std::span<float> out) const;
+  // What robot i perceives this step (the source of its views).
+  const Perception& perception(int robot) const { return perception_[robot]; }
   int mlp_obs_dim() const { return MlpObsDim(model_.k_nearest); }
   int attention_obs_dim() const { return kSelfDim + (2 + model_.num_humans) * kRowDim; }
 
@@ -61,6 +66,7 @@ class Env {
   OrcaSolver orca_;
   std::array<Perception, kNumRobots> perception_;
   EpisodeMetrics metrics_;
+  std::unique_ptr<ResidualController> residual_;  // residual mode only
 };
 
 // K environments; env i is seeded base_seed + i.

@@ -95,6 +95,10 @@ struct WorldModel {
 
   RewardParams rewards;
   int k_nearest = 5;  // pedestrian rows in the MLP observation view
+  // Ours, 0 (off) in both profiles: residual control. When > 0 a robot's action a is a
+  // correction to the scripted formation controller run on that robot's own perception:
+  // Env executes clip(base + residual_scale·a, −1, 1). A zero action is the controller.
+  double residual_scale = 0.0;
 };
 
 struct Agent {

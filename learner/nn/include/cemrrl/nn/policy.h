@@ -106,6 +106,9 @@ class ActorNet {
 
   // PyTorch-default init of every layer, deterministic in rng.
   void Init(ParamBuffer<T>* p, Rng* rng) const;
+  // Zeroes the last layer's mu rows (weights and biases): mu = 0, so tanh(mu) = 0, for every
+  // observation; log sigma keeps its init.
+  void ZeroMeanOutput(ParamBuffer<T>* p) const;
   // Trunk output [2A, N] (mu; raw log sigma) for obs [obs_dim, N].
   const Matrix<T>& Forward(const ParamBuffer<T>& p, const ConstMatrixRef<T>& obs,
                            ActorCache<T>* cache) const;
