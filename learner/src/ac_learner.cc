@@ -88,6 +88,13 @@ void ActorCriticLearner::SampleDemoBatch() {
   }
 }
 
+void ActorCriticLearner::AnchorAtController() {
+  for (int r = 0; r < kRobots; ++r) {
+    demo_batch_.obs[r] = batch_.obs[r];
+    demo_batch_.action[r].setZero(kActionDim, batch_.obs[r].cols());
+  }
+}
+
 AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
   CEMRRL_CHECK(!episode.steps.empty());
   // Store in D. Only `terminated` stops bootstrapping; timeouts are terminal only when
@@ -135,6 +142,11 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
     report.clone_weight = clone.weight;
     if (clone.weight > 0.0) {
       SampleDemoBatch();
+      clone.demo = &demo_batch_;
+    } else if (options_.residual_anchor > 0.0) {
+      clone.weight = options_.residual_anchor;
+      report.clone_weight = clone.weight;
+      AnchorAtController();
       clone.demo = &demo_batch_;
     }
     report.last = sac_->Update(batch_, report.lr, episode.beta, clone);

@@ -95,6 +95,10 @@ Status ValidateRanges(const RunConfig& c) {
     return FieldError("networks.log_std_min/max", "only [-20, 2] is implemented",
                       Str(c.networks().log_std_min()) + ", " + Str(c.networks().log_std_max()));
   }
+  if (!(c.sac().residual_anchor() >= 0.0 && std::isfinite(c.sac().residual_anchor()))) {
+    return FieldError("sac.residual_anchor", "must be finite and >= 0",
+                      Str(c.sac().residual_anchor()));
+  }
   if (c.sac().critic_warmup_episodes() < 0) {
     return FieldError("sac.critic_warmup_episodes", "must be >= 0",
                       Str(c.sac().critic_warmup_episodes()));
@@ -182,6 +186,11 @@ Result<sim::WorldModel> MakeWorld(const RunConfig& c) {
     return FieldError("networks.nearest_pedestrians", "must be in [0, 32]", Str(k));
   }
   world->k_nearest = k;
+  if (world->residual_scale == 0.0 && c.sac().residual_anchor() != 0.0) {
+    return FieldError("sac.residual_anchor",
+                      "applies only with residual control (the scenario's residual_scale > 0)",
+                      Str(c.sac().residual_anchor()));
+  }
   if (world->residual_scale > 0.0 && c.imitation().demo_episodes() > 0) {
     // The teacher's actions are absolute; a residual policy's are corrections to it.
     return FieldError("imitation.demo_episodes",
@@ -239,7 +248,10 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
   o.entropy_in_reward = IsCemrrlFamily(c.algorithm()) && c.ablation() != RunConfig::NF_EB;
   o.intrinsic_coef = c.sac().critic_intrinsic_coef();
   o.followers_bootstrap_at_goal = c.sac().followers_bootstrap_at_goal();
-  o.clone_objective = c.imitation().objective() == proto::ImitationConfig::SQUARED_ERROR
+  // The residual anchor is a squared error on tanh(mu) (a likelihood of a = 0 would also
+  // shrink sigma, i.e. stop exploring); cloning (refused with it) chooses its own.
+  o.clone_objective = c.imitation().objective() == proto::ImitationConfig::SQUARED_ERROR ||
+                              c.sac().residual_anchor() > 0.0
                           ? CloneObjective::kSquaredError
                           : CloneObjective::kLikelihood;
   o.seed = StreamSeed(c.seed(), kSeedSac);
@@ -350,6 +362,7 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   // Either field freezes the actors; imitation's needs demonstrations (checked above).
   o.critic_warmup_episodes = std::max<int64_t>(c.imitation().critic_warmup_episodes(),
                                                c.sac().critic_warmup_episodes());
+  o.residual_anchor = c.sac().residual_anchor();
   return o;
 }
 

@@ -4,11 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "cemrrl/idl/config.h"
 #include "cemrrl/learner/ac_learner.h"
+#include "cemrrl/nn/policy.h"
 
 namespace cemrrl::learner {
 namespace {
@@ -142,6 +145,42 @@ TEST(ActorCriticLearner, CriticWarmupHoldsTheActorsWithoutDemonstrations) {
   Feed(&il, o, 3, 4, &ep);
   ac.IngestEpisode(ep);
   EXPECT_NE(ac.Weights().robots[0], w0.robots[0]);
+}
+
+TEST(ActorCriticLearner, ResidualAnchorKeepsTheCorrectionsSmall) {
+  // The same episodes, with and without the anchor: the anchored actors' deterministic
+  // residuals stay nearer 0 (the controller) on the batch observations.
+  const auto mean_residual = [](double anchor) {
+    const std::string residual = "scenario=circle_crossing(humans=1,profile=paper,residual_scale=0.5)";
+    const TrainOptions o = SmallOptions(
+        {residual, "sac.ac_updates_per_episode=8",
+         "sac.residual_anchor=" + std::to_string(anchor), "step_size.base=0.005"});
+    EXPECT_TRUE(o.sac.zero_initial_mean);
+    IntrinsicLearner il(o);
+    ActorCriticLearner ac(o);
+    ScoredEpisode ep;
+    AcReport last;
+    for (uint64_t e = 0; e < 12; ++e) {
+      Feed(&il, o, e, 6, &ep);
+      last = ac.IngestEpisode(ep);
+    }
+    EXPECT_EQ(last.clone_weight, anchor);
+    const nn::PolicyWeights w = ac.Weights();
+    nn::Policy policy(o.actor);
+    EXPECT_TRUE(policy.LoadValues(w.robots[0], w.fingerprint).ok());
+    double sum = 0;
+    for (int t = 0; t < 6; ++t) {
+      const Step s = MakeStep(o, t, false, 0.f);
+      float action[2], log_prob = 0;
+      policy.Act(std::span<const float>(s.obs.data(), o.dims.obs_dim), nullptr, true, action,
+                 &log_prob);
+      sum += std::abs(action[0]) + std::abs(action[1]);
+    }
+    return sum;
+  };
+  const double free = mean_residual(0.0), anchored = mean_residual(50.0);
+  EXPECT_GT(free, 1e-3);  // the critic does move the unanchored residual
+  EXPECT_LT(anchored, 0.5 * free);
 }
 
 TEST(ActorCriticLearner, TimeoutsTerminalOnlyWhenConfigured) {

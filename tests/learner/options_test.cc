@@ -206,6 +206,12 @@ TEST(Options, ErrorsNameTheField) {
   c = base;
   c.mutable_sac()->set_critic_warmup_episodes(-1);
   ExpectError(c, "sac.critic_warmup_episodes");
+  c = base;
+  c.mutable_sac()->set_residual_anchor(0.3);  // no residual control to anchor
+  ExpectError(c, "sac.residual_anchor");
+  c = base;
+  c.mutable_sac()->set_residual_anchor(std::nan(""));
+  ExpectError(c, "sac.residual_anchor");
 }
 
 // Residual control: the actors start at mu = 0 and cloning the controller's absolute actions

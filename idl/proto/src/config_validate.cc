@@ -310,6 +310,8 @@ void CheckMethodFields(const proto::RunConfig& c, Checker& k) {
       {"sac.critic_warmup_episodes", num(c.sac().critic_warmup_episodes()),
        num(preset.sac().critic_warmup_episodes()),
        "MR_ATT_RL has no actor to hold back"},
+      {"sac.residual_anchor", num(c.sac().residual_anchor()), num(preset.sac().residual_anchor()),
+       "MR_ATT_RL has no actor to anchor"},
       {"imitation.demo_episodes", num(c.imitation().demo_episodes()),
        num(preset.imitation().demo_episodes()),
        "behaviour cloning trains SAC actors and MR_ATT_RL has none"},

@@ -94,6 +94,9 @@ class ActorCriticLearner {
  private:
   void SampleBatch();
   void SampleDemoBatch();
+  // The residual anchor's pairs: this update's observations, each with the controller's
+  // residual, 0.
+  void AnchorAtController();
   void Pretrain();
 
   TrainOptions options_;
