@@ -46,11 +46,6 @@ Status Export(const ExportOptions& o) {
   if (trained->attention) {
     return in_file("an attention (-Att) policy; export writes MLP policies only for now");
   }
-  if (trained->world.residual_scale > 0.0) {
-    return in_file("a residual policy (scenario residual_scale > 0): its actions correct the "
-                   "scripted controller, which the team policy library does not contain yet "
-                   "(evaluate it with `cemrrl eval --checkpoint`)");
-  }
   Result<nn::PolicyWeights> w = learner::PolicyWeightsFromCheckpoint(ck, trained->actor);
   if (!w.ok()) return in_file(w.status().message());
   std::array<std::vector<policy::Layer>, policy::kRobots> robots;
@@ -91,6 +86,12 @@ Status Export(const ExportOptions& o) {
       {"holonomic_gain", Num(world.holonomic_gain)},
       {"time_step", Num(world.time_step)},
   };
+  if (world.residual_scale > 0.0) {
+    header["residual_scale"] = Num(world.residual_scale);
+    header["controller"] =
+        "the ORCA formation controller (cemrrl::sim::FormationBaseline, default parameters) on "
+        "the robot's own perception; action = clip(controller + residual_scale * output, -1, 1)";
+  }
   policy::TeamPolicy team(std::move(robots), std::move(header));
   std::string error;
   if (!team.Write(o.out, &error)) return InvalidArgument(error);

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "cemrrl/policy/team_policy.h"
+#include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/observation.h"
 #include "eval_methods.h"
 
@@ -29,15 +30,23 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
                              " observation values, the scenario's MLP view has " +
                              std::to_string(sim::MlpObsDim(model.k_nearest)));
     }
+    if (model.residual_scale > 0.0) {
+      return InvalidArgument("the evaluation scenario sets residual_scale; leave it out (a "
+                             "residual policy file applies its own)");
+    }
     auto obs = std::make_shared<std::vector<float>>(od);
-    return EvalPolicy([team, obs](const sim::Env& env) {
+    // A residual file's corrections go onto the controller run on each robot's perception,
+    // exactly as a residual checkpoint's do, so the two give the same table.
+    std::shared_ptr<sim::ResidualController> controller;
+    if (team->residual_scale() > 0.0) controller = std::make_shared<sim::ResidualController>(model);
+    return EvalPolicy([team, obs, controller](const sim::Env& env) {
       sim::JointAction joint{};
       for (int r = 0; r < sim::kNumRobots; ++r) {
         env.MlpObs(r, *obs);
         const std::array<float, policy::kActionDim> a = team->Act(r, *obs);
         for (int k = 0; k < policy::kActionDim; ++k) joint[r * policy::kActionDim + k] = a[k];
       }
-      return joint;
+      return controller ? controller->Executed(env, joint, team->residual_scale()) : joint;
     });
   };
   return m;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -129,6 +130,54 @@ TEST_F(ExportedPolicy, BadFilesAreRefusedInOneLine) {
   const RunResult e = Cemrrl("eval --policy " + truncated + " --humans 1 --episodes 1", *dir_);
   EXPECT_EQ(e.exit_code, 2);
   EXPECT_NE(e.err.find("truncated.policy"), std::string::npos) << e.err;
+}
+
+// A residual policy (scenario residual_scale) exports as format 2 with its scale, its
+// corrections land on the controller as the checkpoint's do, and a file whose version and
+// scale disagree is refused.
+TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
+  const fs::path dir = TempDir("export-residual");
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke +
+                                 " --algo mr-sac --episodes 6 --set scenario.residual_scale=0.5"
+                                 " --out " + (dir / "run").string(), dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const std::string ckpt = (dir / "run" / "checkpoints" / "latest.ckpt").string();
+  const std::string file = (dir / "team.policy").string();
+  const RunResult e = Cemrrl("export --checkpoint " + ckpt + " --out " + file, dir);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  std::string error;
+  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
+  ASSERT_TRUE(team) << error;
+  EXPECT_EQ(team->header().at("format_version"), std::to_string(policy::kResidualFormatVersion));
+  EXPECT_EQ(team->residual_scale(), 0.5);
+  std::vector<float> obs(team->obs_dim(), 0.25f);
+  const std::array<float, 2> r = team->Act(1, obs);
+  const std::array<float, 2> a = team->ActOnController(1, obs, {0.9f, -0.2f});
+  EXPECT_FLOAT_EQ(a[0], std::clamp(0.9f + 0.5f * r[0], -1.0f, 1.0f));
+  EXPECT_FLOAT_EQ(a[1], std::clamp(-0.2f + 0.5f * r[1], -1.0f, 1.0f));
+
+  const RunResult both = Cemrrl("eval --checkpoint " + ckpt + " --policy " + file +
+                                    " --humans 3 --episodes 20", dir);
+  ASSERT_EQ(both.exit_code, 0) << both.err;
+  const size_t at_ckpt = both.out.find("| MR-SAC | 3 | 20 |");
+  const size_t at_file = both.out.find("| MR-SAC (exported) | 3 | 20 |");
+  ASSERT_NE(at_ckpt, std::string::npos) << both.out;
+  ASSERT_NE(at_file, std::string::npos) << both.out;
+  const auto row_rest = [&](size_t at) {
+    const size_t start = both.out.find("| 3 | 20 |", at);
+    return both.out.substr(start, both.out.find('\n', start) - start);
+  };
+  EXPECT_EQ(row_rest(at_ckpt), row_rest(at_file));
+
+  std::string bytes = testing::ReadFile(file);
+  const size_t v = bytes.find("format_version=2");
+  ASSERT_NE(v, std::string::npos);
+  bytes[v + std::strlen("format_version=")] = '1';  // an old reader's view of it
+  const std::string downgraded = (dir / "downgraded.policy").string();
+  std::ofstream(downgraded, std::ios::binary) << bytes;
+  EXPECT_FALSE(policy::TeamPolicy::Load(downgraded, &error));
+  EXPECT_NE(error.find("residual_scale"), std::string::npos) << error;
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 #include "cemrrl/policy/team_policy.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -68,7 +71,10 @@ TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
     : robots_(std::move(robots)),
       header_(std::move(header)),
       scratch_(std::make_shared<Scratch>()) {
-  header_["format_version"] = std::to_string(kFormatVersion);
+  const auto residual = header_.find("residual_scale");
+  if (residual != header_.end()) residual_scale_ = std::strtod(residual->second.c_str(), nullptr);
+  header_["format_version"] =
+      std::to_string(residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion);
   header_["observation_spec_version"] = std::to_string(kObservationSpecVersion);
   header_["obs_dim"] = std::to_string(robots_[0].front().in);
   header_["action_dim"] = std::to_string(kActionDim);
@@ -148,10 +154,26 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
     const auto it = header.find(k);
     return it == header.end() ? std::string() : it->second;
   };
-  if (field("format_version") != std::to_string(kFormatVersion)) {
+  const bool residual = field("format_version") == std::to_string(kResidualFormatVersion);
+  if (field("format_version") != std::to_string(kFormatVersion) && !residual) {
     Fail(error, path, "format_version '" + field("format_version") + "', this library reads " +
-                          std::to_string(kFormatVersion));
+                          std::to_string(kFormatVersion) + " and " +
+                          std::to_string(kResidualFormatVersion));
     return std::nullopt;
+  }
+  if (residual || !field("residual_scale").empty()) {
+    // Version and field must agree: a residual file that an old reader would take for a
+    // plain policy, or a plain one claiming a scale, is damaged.
+    char* end_of_number = nullptr;
+    const std::string text = field("residual_scale");
+    const double scale = std::strtod(text.c_str(), &end_of_number);
+    const bool parsed = !text.empty() && *end_of_number == '\0' && std::isfinite(scale);
+    if (!residual || !parsed || !(scale > 0.0 && scale <= 2.0)) {
+      Fail(error, path, "residual_scale '" + text + "' with format_version " +
+                            field("format_version") + " (a residual file is version " +
+                            std::to_string(kResidualFormatVersion) + " with a scale in (0, 2])");
+      return std::nullopt;
+    }
   }
   if (field("observation_spec_version") != std::to_string(kObservationSpecVersion)) {
     Fail(error, path, "observation_spec_version '" + field("observation_spec_version") +
@@ -246,6 +268,19 @@ std::array<float, kActionDim> TeamPolicy::Act(int robot, std::span<const float> 
   const Eigen::MatrixXf u = (mu.array() + std.array() * eps.array()).matrix();
   const Eigen::MatrixXf a = u.array().tanh().matrix();
   return {a(0, 0), a(1, 0)};
+}
+
+std::array<float, kActionDim> TeamPolicy::ActOnController(int robot,
+                                                         std::span<const float> observation,
+                                                         std::array<float, kActionDim> controller) {
+  const std::array<float, kActionDim> r = Act(robot, observation);
+  if (residual_scale_ <= 0.0) return r;
+  std::array<float, kActionDim> a{};
+  for (int k = 0; k < kActionDim; ++k) {
+    a[k] = static_cast<float>(
+        std::clamp(controller[k] + residual_scale_ * static_cast<double>(r[k]), -1.0, 1.0));
+  }
+  return a;
 }
 
 }  // namespace cemrrl::policy

@@ -22,6 +22,9 @@
 namespace cemrrl::policy {
 
 inline constexpr int kFormatVersion = 1;
+// A residual policy's file (header residual_scale > 0): its outputs are corrections to the
+// robot's own controller, so a library that only knows version 1 must refuse it.
+inline constexpr int kResidualFormatVersion = 2;
 // Version of the observation layout (docs/observation.md); a robot that builds another one
 // must not load the file.
 inline constexpr int kObservationSpecVersion = 1;
@@ -55,15 +58,25 @@ class TeamPolicy {
   // (obs_dim() values); each component in (-1, 1). Not thread-safe (scratch per object).
   std::array<float, kActionDim> Act(int robot, std::span<const float> observation);
 
+  // Residual policies (residual_scale() > 0, docs/observation.md): Act gives a correction r,
+  // and the robot's action is clip(controller + residual_scale · r, −1, 1), where controller
+  // is the scripted formation controller's action for that robot, computed by the robot on
+  // its own perception (the file's `controller` field names it). ActOnController does that
+  // sum; for a plain policy it returns Act and ignores `controller`.
+  double residual_scale() const { return residual_scale_; }
+  std::array<float, kActionDim> ActOnController(int robot, std::span<const float> observation,
+                                                std::array<float, kActionDim> controller);
+
   // Every header field: format_version, observation_spec_version, obs_dim, action_dim,
   // activation, layers, action_mapping, v_max, w_max, time_step, kinematics, algorithm,
-  // scenario, policy_version, source.
+  // scenario, policy_version, source; residual files add residual_scale and controller.
   const std::map<std::string, std::string>& header() const { return header_; }
   const std::vector<Layer>& layers(int robot) const { return robots_.at(robot); }
 
  private:
   std::array<std::vector<Layer>, kRobots> robots_;
   std::map<std::string, std::string> header_;
+  double residual_scale_ = 0.0;
   struct Scratch;  // activations, allocated and freed inside the library
   std::shared_ptr<Scratch> scratch_;
 };
