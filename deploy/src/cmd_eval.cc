@@ -22,6 +22,7 @@ namespace {
 
 struct EvalOptions {
   bool baseline = false;
+  bool perceived_baseline = false;
   std::vector<std::string> checkpoints;
   std::vector<std::string> runs;
   std::string policy;
@@ -33,6 +34,7 @@ struct EvalOptions {
 std::string CommandLine(const EvalOptions& o) {
   std::string s = "cemrrl eval";
   if (o.baseline) s += " --baseline";
+  if (o.perceived_baseline) s += " --perceived-baseline";
   for (const std::string& c : o.checkpoints) s += " --checkpoint " + c;
   for (const std::string& r : o.runs) s += " --runs " + r;
   if (!o.policy.empty()) s += " --policy " + o.policy;
@@ -65,9 +67,13 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
     methods.push_back(BaselineMethod());
     sources->push_back("scripted");
   }
+  if (o.perceived_baseline) {
+    methods.push_back(PerceivedBaselineMethod());
+    sources->push_back("scripted, perceived");
+  }
   if (methods.empty()) {
-    return InvalidArgument("nothing to evaluate: give --baseline, --checkpoint FILE, --runs DIR "
-                           "and/or --policy FILE");
+    return InvalidArgument("nothing to evaluate: give --baseline, --perceived-baseline, "
+                           "--checkpoint FILE, --runs DIR and/or --policy FILE");
   }
   return methods;
 }
@@ -116,7 +122,10 @@ int Run(EvalOptions o) {
 
 std::function<int()> SetUp(CLI::App* sub) {
   auto o = std::make_shared<EvalOptions>();
-  sub->add_flag("--baseline", o->baseline, "Evaluate the scripted ORCA formation baseline");
+  sub->add_flag("--baseline", o->baseline,
+                "Evaluate the scripted ORCA formation baseline (privileged: the true state)");
+  sub->add_flag("--perceived-baseline", o->perceived_baseline,
+                "Evaluate the same controller run by each robot on its own noisy perception");
   sub->add_option("--checkpoint", o->checkpoints,
                   "Evaluate the trained policies in this checkpoint (deterministic actions); "
                   "repeat it for several seeds of a method: the table gives their mean and the "

@@ -16,4 +16,16 @@ EvalMethod BaselineMethod() {
   return m;
 }
 
+EvalMethod PerceivedBaselineMethod() {
+  EvalMethod m;
+  m.name = "ORCA-formation (perceived)";
+  m.make = [](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    auto controller = std::make_shared<sim::ResidualController>(model);
+    return EvalPolicy([controller](const sim::Env& env) {
+      return controller->Executed(env, sim::JointAction{}, 0.0);
+    });
+  };
+  return m;
+}
+
 }  // namespace cemrrl::deploy

@@ -25,6 +25,10 @@ const char* MethodName(const proto::RunConfig& c);
 // The scripted ORCA formation baseline ("ORCA-formation", privileged: reads the true state).
 EvalMethod BaselineMethod();
 
+// The same controller, each robot running it on its own noisy perception (the information a
+// learned policy has; a residual policy's controller), "ORCA-formation (perceived)".
+EvalMethod PerceivedBaselineMethod();
+
 // The trained policies of a checkpoint, acting deterministically (tanh of the mean; the
 // greedy action for MR-Att-RL).
 // Errors (exit 2): missing, truncated or corrupt file; architecture mismatch.

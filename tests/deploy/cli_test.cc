@@ -1,5 +1,6 @@
 // `cemrrl eval --baseline`, `render`, `bench sim` run as a user would: exit codes, stdout,
 // files.
+#include <cstring>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -38,6 +39,34 @@ TEST(CliTest, EvalBaselinePrintsOneRowPerPedestrianCountAndWritesFiles) {
   int lines = 0;
   for (char c : csv) lines += c == '\n';
   EXPECT_EQ(lines, 3) << csv;  // header + 2 rows
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, PerceivedBaselineIsItsOwnRowAndLosesWithoutTheTruth) {
+  // The controller on each robot's noisy perception against the privileged one, on the same
+  // test episodes: its own row, and noise-free it would be the same row.
+  const fs::path dir = TempDir("eval_perceived");
+  const RunResult r = Cemrrl("eval --baseline --perceived-baseline --humans 5 --episodes 200", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const size_t truth = r.out.find("| ORCA-formation | 5 | 200 |");
+  const size_t perceived = r.out.find("| ORCA-formation (perceived) | 5 | 200 |");
+  ASSERT_NE(truth, std::string::npos) << r.out;
+  ASSERT_NE(perceived, std::string::npos) << r.out;
+  const auto success = [&](size_t at) {
+    const size_t start = r.out.find("| 200 |", at) + std::strlen("| 200 |");
+    return std::stod(r.out.substr(start, r.out.find('|', start) - start));
+  };
+  EXPECT_LT(success(perceived), success(truth));
+  const RunResult exact = Cemrrl("eval --baseline --perceived-baseline --humans 5 --episodes 20 "
+                                 "--scenario 'circle_crossing(obs_noise=0)'", dir);
+  ASSERT_EQ(exact.exit_code, 0) << exact.err;
+  const auto rest = [&](const std::string& label) {
+    const size_t at = exact.out.find(label);
+    EXPECT_NE(at, std::string::npos) << exact.out;
+    const size_t start = at + label.size();
+    return exact.out.substr(start, exact.out.find('\n', start) - start);
+  };
+  EXPECT_EQ(rest("| ORCA-formation |"), rest("| ORCA-formation (perceived) |"));
   fs::remove_all(dir);
 }
 
