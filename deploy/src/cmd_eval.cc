@@ -23,6 +23,7 @@ namespace {
 struct EvalOptions {
   bool baseline = false;
   bool perceived_baseline = false;
+  double perceived_filter = 1.0;
   std::vector<std::string> checkpoints;
   std::vector<std::string> runs;
   std::string policy;
@@ -35,6 +36,7 @@ std::string CommandLine(const EvalOptions& o) {
   std::string s = "cemrrl eval";
   if (o.baseline) s += " --baseline";
   if (o.perceived_baseline) s += " --perceived-baseline";
+  if (o.perceived_filter != 1.0) s += " --perceived-filter " + std::to_string(o.perceived_filter);
   for (const std::string& c : o.checkpoints) s += " --checkpoint " + c;
   for (const std::string& r : o.runs) s += " --runs " + r;
   if (!o.policy.empty()) s += " --policy " + o.policy;
@@ -68,7 +70,7 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
     sources->push_back("scripted");
   }
   if (o.perceived_baseline) {
-    methods.push_back(PerceivedBaselineMethod());
+    methods.push_back(PerceivedBaselineMethod(o.perceived_filter));
     sources->push_back("scripted, perceived");
   }
   if (methods.empty()) {
@@ -126,6 +128,11 @@ std::function<int()> SetUp(CLI::App* sub) {
                 "Evaluate the scripted ORCA formation baseline (privileged: the true state)");
   sub->add_flag("--perceived-baseline", o->perceived_baseline,
                 "Evaluate the same controller run by each robot on its own noisy perception");
+  sub->add_option("--perceived-filter", o->perceived_filter,
+                  "Gain of that controller's position filter, in (0, 1] (1: none; see the "
+                  "scenario parameter residual_filter)")
+      ->check(CLI::Range(1e-9, 1.0))
+      ->capture_default_str();
   sub->add_option("--checkpoint", o->checkpoints,
                   "Evaluate the trained policies in this checkpoint (deterministic actions); "
                   "repeat it for several seeds of a method: the table gives their mean and the "

@@ -88,9 +88,11 @@ Status Export(const ExportOptions& o) {
   };
   if (world.residual_scale > 0.0) {
     header["residual_scale"] = Num(world.residual_scale);
+    header["residual_filter"] = Num(world.residual_filter);
     header["controller"] =
         "the ORCA formation controller (cemrrl::sim::FormationBaseline, default parameters) on "
-        "the robot's own perception; action = clip(controller + residual_scale * output, -1, 1)";
+        "the robot's own perception, positions filtered with gain residual_filter (1: none); "
+        "action = clip(controller + residual_scale * output, -1, 1)";
   }
   policy::TeamPolicy team(std::move(robots), std::move(header));
   std::string error;

@@ -114,7 +114,8 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
     policy->attention = opts.attention;
     policy->obs.resize(config.encoder.obs_dim);
     if (opts.world.residual_scale > 0.0) {
-      policy->residual = std::make_unique<sim::ResidualController>(world);
+      policy->residual =
+          std::make_unique<sim::ResidualController>(world, opts.world.residual_filter);
       policy->residual_scale = opts.world.residual_scale;
     }
     for (int r = 0; r < sim::kNumRobots; ++r) {

@@ -1,5 +1,6 @@
 #include "eval_methods.h"
 
+#include <cstdio>
 #include <memory>
 
 #include "cemrrl/sim/baseline.h"
@@ -16,11 +17,17 @@ EvalMethod BaselineMethod() {
   return m;
 }
 
-EvalMethod PerceivedBaselineMethod() {
+EvalMethod PerceivedBaselineMethod(double position_filter) {
   EvalMethod m;
-  m.name = "ORCA-formation (perceived)";
-  m.make = [](const sim::WorldModel& model) -> Result<EvalPolicy> {
-    auto controller = std::make_shared<sim::ResidualController>(model);
+  m.name = "ORCA-formation (perceived";
+  if (position_filter != 1.0) {
+    char gain[32];
+    std::snprintf(gain, sizeof(gain), ", filter %g", position_filter);
+    m.name += gain;
+  }
+  m.name += ")";
+  m.make = [position_filter](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    auto controller = std::make_shared<sim::ResidualController>(model, position_filter);
     return EvalPolicy([controller](const sim::Env& env) {
       return controller->Executed(env, sim::JointAction{}, 0.0);
     });

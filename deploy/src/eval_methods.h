@@ -27,7 +27,8 @@ EvalMethod BaselineMethod();
 
 // The same controller, each robot running it on its own noisy perception (the information a
 // learned policy has; a residual policy's controller), "ORCA-formation (perceived)".
-EvalMethod PerceivedBaselineMethod();
+// position_filter: the controller's position-filter gain (WorldModel::residual_filter; 1: none).
+EvalMethod PerceivedBaselineMethod(double position_filter = 1.0);
 
 // The trained policies of a checkpoint, acting deterministically (tanh of the mean; the
 // greedy action for MR-Att-RL).

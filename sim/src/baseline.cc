@@ -188,20 +188,47 @@ std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state
   return RobotAction(state, robot, DesiredVelocities(state)[robot]);
 }
 
-ResidualController::ResidualController(const WorldModel& model) : baseline_(model) {}
+ResidualController::ResidualController(const WorldModel& model, double position_filter)
+    : baseline_(model), filter_(position_filter) {
+  CEMRRL_CHECK(filter_ > 0.0 && filter_ <= 1.0);
+}
 
-JointAction ResidualController::Executed(const Env& env, const JointAction& residual,
-                                         double scale) {
-  CEMRRL_CHECK(!env.done());
-  JointAction executed{};
+void ResidualController::Track(const Env& env) {
+  const int step = env.state().step;
+  if (&env == tracked_env_ && step == tracked_step_) return;
+  const bool restart = step == 0 || &env != tracked_env_ || step != tracked_step_ + 1;
+  const double dt = env.model().time_step;
+  const auto update = [&](Agent& est, const Agent& z) {
+    const Vec2 predicted = est.position + est.velocity * dt;
+    const Vec2 position = predicted + (z.position - predicted) * filter_;
+    est = z;  // velocity, heading, goal, radius: as perceived
+    est.position = position;
+  };
   for (int i = 0; i < kNumRobots; ++i) {
     // Noisy positions and velocities of everyone (itself included); headings, goals and
     // formation slots are known exactly, as in the robot's observation.
     const Perception& p = env.perception(i);
-    perceived_.robots = p.robots;
-    perceived_.humans.assign(p.humans.begin(), p.humans.end());
-    perceived_.formation_world = env.state().formation_world;
-    const std::array<double, kActionDim> base = baseline_.ActFor(perceived_, i);
+    WorldState& e = estimate_[i];
+    e.formation_world = env.state().formation_world;
+    if (restart || filter_ == 1.0 || e.humans.size() != p.humans.size()) {
+      e.robots = p.robots;
+      e.humans.assign(p.humans.begin(), p.humans.end());
+      continue;
+    }
+    for (int j = 0; j < kNumRobots; ++j) update(e.robots[j], p.robots[j]);
+    for (size_t j = 0; j < p.humans.size(); ++j) update(e.humans[j], p.humans[j]);
+  }
+  tracked_env_ = &env;
+  tracked_step_ = step;
+}
+
+JointAction ResidualController::Executed(const Env& env, const JointAction& residual,
+                                         double scale) {
+  CEMRRL_CHECK(!env.done());
+  Track(env);
+  JointAction executed{};
+  for (int i = 0; i < kNumRobots; ++i) {
+    const std::array<double, kActionDim> base = baseline_.ActFor(estimate_[i], i);
     for (int k = 0; k < kActionDim; ++k) {
       const double a = residual[i * kActionDim + k];
       executed[i * kActionDim + k] =

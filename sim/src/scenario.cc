@@ -303,6 +303,9 @@ const std::vector<ParamRow>& ParamTable() {
                           "ours: > 0 makes actions corrections of this scale to the scripted "
                           "controller run on each robot's perception (0: off)",
                           CEMRRL_FIELD(m.residual_scale)));
+    t.push_back(DoubleRow("residual_filter",
+                          "ours: gain of the residual controller's position filter (1: none)",
+                          CEMRRL_FIELD(m.residual_filter)));
     return t;
   }();
   return table;
@@ -339,6 +342,9 @@ Status Validate(const WorldModel& m) {
   if (m.obs_noise < 0.0 || m.action_noise < 0.0) return bad("noise must be >= 0");
   if (!(m.residual_scale >= 0.0 && m.residual_scale <= 2.0)) {
     return bad("residual_scale must lie in [0, 2] (0: off)");
+  }
+  if (!(m.residual_filter > 0.0 && m.residual_filter <= 1.0)) {
+    return bad("residual_filter must lie in (0, 1] (1: no filter)");
   }
   if (m.stop_ped < -1 || m.stop_ped >= m.num_humans) {
     return bad("stop_ped=" + std::to_string(m.stop_ped) + " is not -1 or a pedestrian index");

@@ -213,13 +213,40 @@ TEST(ResidualMode, TheControllerSeesThePerceptionNotTheTruth) {
   EXPECT_GT(Summarize("residual-zero", 5, eps).success, 0.6);
 }
 
+TEST(ResidualMode, TheFilterChangesTheControllerRestartsEachEpisodeAndStepsOncePerStep) {
+  const WorldModel m = MakeModel("circle_crossing(humans=5)");
+  ResidualController raw(m), filtered(m, 0.2), fresh(m, 0.2);
+  Env env(m, 41);
+  const JointAction zero{};
+  // Step 0: nothing to filter yet, so both act on the perception itself.
+  EXPECT_EQ(raw.Executed(env, zero, 1.0), filtered.Executed(env, zero, 1.0));
+  bool differed = false;
+  for (int t = 0; t < 10 && !env.done(); ++t) {
+    const JointAction a = filtered.Executed(env, zero, 1.0);
+    EXPECT_EQ(filtered.Executed(env, zero, 1.0), a);  // same step: no second filter update
+    differed = differed || a != raw.Executed(env, zero, 1.0);
+    env.Step(a);
+  }
+  EXPECT_TRUE(differed);
+  // A new episode starts the filter over: a controller that saw the last episode acts as a
+  // fresh one throughout this one.
+  env.Reset();
+  for (int t = 0; t < 20 && !env.done(); ++t) {
+    const JointAction a = filtered.Executed(env, zero, 1.0);
+    ASSERT_EQ(a, fresh.Executed(env, zero, 1.0)) << "step " << t;
+    env.Step(a);
+  }
+}
+
 TEST(ResidualMode, ScaleOutsideItsRangeIsRefused) {
   for (const char* bad : {"circle_crossing(residual_scale=-0.1)",
                           "circle_crossing(residual_scale=2.5)",
-                          "circle_crossing(residual_scale=nan)"}) {
+                          "circle_crossing(residual_scale=nan)",
+                          "circle_crossing(residual_scale=0.5,residual_filter=0)",
+                          "circle_crossing(residual_scale=0.5,residual_filter=1.5)"}) {
     const Result<WorldModel> m = MakeScenario(bad);
     ASSERT_FALSE(m.ok()) << bad;
-    EXPECT_NE(m.status().message().find("residual_scale"), std::string::npos)
+    EXPECT_NE(m.status().message().find("residual_"), std::string::npos)
         << m.status().message();
   }
 }

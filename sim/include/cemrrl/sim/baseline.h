@@ -84,15 +84,23 @@ class FormationBaseline {
 // actions in a world without it, so the policy carries its controller with it.
 class ResidualController {
  public:
-  explicit ResidualController(const WorldModel& model);
+  // position_filter: WorldModel::residual_filter of the policy's training world (1: none).
+  explicit ResidualController(const WorldModel& model, double position_filter = 1.0);
 
   // Precondition: !env.done(). A non-finite residual component passes through unchanged,
-  // so the world still ends the episode on it.
+  // so the world still ends the episode on it. The filter restarts at every episode's first
+  // step and advances once per env step (a second call in the same step reuses it).
   JointAction Executed(const Env& env, const JointAction& residual, double scale);
 
  private:
+  void Track(const Env& env);
+
   FormationBaseline baseline_;
-  WorldState perceived_;  // scratch: the world as one robot perceives it
+  double filter_;
+  // Per robot: the world as it perceives it (filtered), and the env step it was last updated.
+  std::array<WorldState, kNumRobots> estimate_;
+  int tracked_step_ = -1;
+  const Env* tracked_env_ = nullptr;
 };
 
 // Plays `episodes` episodes of circle_crossing(humans=h,profile=...) for every h with the

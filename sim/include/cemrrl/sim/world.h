@@ -99,6 +99,10 @@ struct WorldModel {
   // correction to the scripted formation controller run on that robot's own perception:
   // Env executes clip(base + residual_scale·a, −1, 1). A zero action is the controller.
   double residual_scale = 0.0;
+  // Ours, residual control only: the controller smooths each perceived position over time,
+  // estimate ← prediction + residual_filter·(measurement − prediction), the prediction moving
+  // the last estimate by its measured velocity for one step; 1 = no filter.
+  double residual_filter = 1.0;
 };
 
 struct Agent {
