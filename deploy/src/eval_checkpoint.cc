@@ -17,6 +17,7 @@
 #include "cemrrl/nn/policy.h"
 #include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/observation.h"
+#include "cemrrl/sim/scenario.h"
 #include "eval_methods.h"
 
 namespace cemrrl::deploy {
@@ -30,7 +31,9 @@ Result<std::string> RunFolderPolicy(const std::string& run_dir) {
   return newest;
 }
 
-const char* MethodName(const proto::RunConfig& c) {
+namespace {
+
+const char* AlgorithmName(const proto::RunConfig& c) {
   if (c.ablation() == proto::RunConfig::EB_PE) return "EB-PE";
   if (c.ablation() == proto::RunConfig::NF_PE) return "NF-PE";
   if (c.ablation() == proto::RunConfig::NF_EB) return "NF-EB";
@@ -41,6 +44,14 @@ const char* MethodName(const proto::RunConfig& c) {
     case proto::RunConfig::MR_ATT_RL: return "MR-Att-RL";
     default: return "CEMRRL";
   }
+}
+
+}  // namespace
+
+std::string MethodName(const proto::RunConfig& c) {
+  const Result<sim::WorldModel> world = sim::MakeScenario(c.scenario());
+  const bool residual = world.ok() && world->residual_scale > 0.0;
+  return std::string(AlgorithmName(c)) + (residual ? " (residual)" : "");
 }
 
 namespace {

@@ -19,8 +19,9 @@ struct EvalMethod {
 };
 
 // The table's name of a run's method: "MR-SAC", "CEMRRL", "CEMRRL-Att", "MR-SAC-Att",
-// "MR-Att-RL", or the ablation ("EB-PE", "NF-PE", "NF-EB").
-const char* MethodName(const proto::RunConfig& c);
+// "MR-Att-RL", or the ablation ("EB-PE", "NF-PE", "NF-EB"); " (residual)" appended for a
+// residual policy (scenario residual_scale > 0), so tables never average it with a plain one.
+std::string MethodName(const proto::RunConfig& c);
 
 // The scripted ORCA formation baseline ("ORCA-formation", privileged: reads the true state).
 EvalMethod BaselineMethod();

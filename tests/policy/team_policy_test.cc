@@ -159,8 +159,9 @@ TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
   const RunResult both = Cemrrl("eval --checkpoint " + ckpt + " --policy " + file +
                                     " --humans 3 --episodes 20", dir);
   ASSERT_EQ(both.exit_code, 0) << both.err;
-  const size_t at_ckpt = both.out.find("| MR-SAC | 3 | 20 |");
-  const size_t at_file = both.out.find("| MR-SAC (exported) | 3 | 20 |");
+  // Named apart from a plain MR-SAC, so a table over seeds never averages the two.
+  const size_t at_ckpt = both.out.find("| MR-SAC (residual) | 3 | 20 |");
+  const size_t at_file = both.out.find("| MR-SAC (residual) (exported) | 3 | 20 |");
   ASSERT_NE(at_ckpt, std::string::npos) << both.out;
   ASSERT_NE(at_file, std::string::npos) << both.out;
   const auto row_rest = [&](size_t at) {
