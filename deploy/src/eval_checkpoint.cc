@@ -107,11 +107,7 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
   EvalMethod m;
   m.name = MethodName(ck->config());
   m.make = [ck, opts, in_file](const sim::WorldModel& model) -> Result<EvalPolicy> {
-    if (model.residual_scale > 0.0) {
-      // The checkpoint says whether its policy is a residual; the test world must not add one.
-      return InvalidArgument("the evaluation scenario sets residual_scale; leave it out (a "
-                             "residual policy's checkpoint applies its own)");
-    }
+    CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
     sim::WorldModel world = model;
     world.k_nearest = opts.world.k_nearest;
     nn::ActorConfig config = opts.actor;

@@ -26,6 +26,11 @@ std::string MethodName(const proto::RunConfig& c);
 // The scripted ORCA formation baseline ("ORCA-formation", privileged: reads the true state).
 EvalMethod BaselineMethod();
 
+// Every method's make() refuses a test world with residual_scale > 0: residual checkpoints and
+// files bring their own controller, so such a world would add a second one (or, for the
+// baselines, a controller under the controller).
+Status PlainTestWorld(const sim::WorldModel& model);
+
 // The same controller, each robot running it on its own noisy perception (the information a
 // learned policy has; a residual policy's controller), "ORCA-formation (perceived)".
 // position_filter: the controller's position-filter gain (WorldModel::residual_filter; 1: none).

@@ -1,7 +1,6 @@
 // Exported-policy evaluation (`eval --policy team.policy`): the deployable library's
 // inference, fed with the simulator's MLP view, so a file is judged exactly as a robot would
 // run it.
-#include <cstdlib>
 #include <memory>
 #include <vector>
 
@@ -31,23 +30,13 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
                              " observation values, the scenario's MLP view has " +
                              std::to_string(sim::MlpObsDim(model.k_nearest)));
     }
-    if (model.residual_scale > 0.0) {
-      return InvalidArgument("the evaluation scenario sets residual_scale; leave it out (a "
-                             "residual policy file applies its own)");
-    }
+    CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
     auto obs = std::make_shared<std::vector<float>>(od);
     // A residual file's corrections go onto the controller run on each robot's perception,
     // exactly as a residual checkpoint's do, so the two give the same table.
     std::shared_ptr<sim::ResidualController> controller;
     if (team->residual_scale() > 0.0) {
-      const auto it = team->header().find("residual_filter");
-      const double filter = it == team->header().end() ? 1.0 : std::strtod(it->second.c_str(), nullptr);
-      if (!(filter > 0.0 && filter <= 1.0)) {
-        return InvalidArgument("--policy '" + path + "': residual_filter '" +
-                               (it == team->header().end() ? std::string() : it->second) +
-                               "' is not in (0, 1]");
-      }
-      controller = std::make_shared<sim::ResidualController>(model, filter);
+      controller = std::make_shared<sim::ResidualController>(model, team->residual_filter());
     }
     return EvalPolicy([team, obs, controller](const sim::Env& env) {
       sim::JointAction joint{};

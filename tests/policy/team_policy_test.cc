@@ -178,6 +178,20 @@ TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
   std::ofstream(downgraded, std::ios::binary) << bytes;
   EXPECT_FALSE(policy::TeamPolicy::Load(downgraded, &error));
   EXPECT_NE(error.find("residual_scale"), std::string::npos) << error;
+  EXPECT_EQ(team->residual_filter(), 1.0);  // trained without the filter
+  std::string filtered = testing::ReadFile(file);
+  const size_t f = filtered.find("residual_filter=1");
+  ASSERT_NE(f, std::string::npos);
+  filtered[f + std::strlen("residual_filter=")] = '7';
+  const std::string bad_filter = (dir / "bad-filter.policy").string();
+  std::ofstream(bad_filter, std::ios::binary) << filtered;
+  EXPECT_FALSE(policy::TeamPolicy::Load(bad_filter, &error));
+  EXPECT_NE(error.find("residual_filter"), std::string::npos) << error;
+  // A residual test world would put a second controller under every method.
+  const RunResult world = Cemrrl("eval --baseline --checkpoint " + ckpt + " --scenario "
+                                 "'circle_crossing(residual_scale=0.5)' --humans 3 --episodes 2", dir);
+  EXPECT_EQ(world.exit_code, 2);
+  EXPECT_NE(world.err.find("residual_scale"), std::string::npos) << world.err;
   fs::remove_all(dir);
 }
 

@@ -71,8 +71,12 @@ TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
     : robots_(std::move(robots)),
       header_(std::move(header)),
       scratch_(std::make_shared<Scratch>()) {
-  const auto residual = header_.find("residual_scale");
-  if (residual != header_.end()) residual_scale_ = std::strtod(residual->second.c_str(), nullptr);
+  const auto number = [&](const char* key, double absent) {
+    const auto it = header_.find(key);
+    return it == header_.end() ? absent : std::strtod(it->second.c_str(), nullptr);
+  };
+  residual_scale_ = number("residual_scale", 0.0);
+  residual_filter_ = number("residual_filter", 1.0);
   header_["format_version"] =
       std::to_string(residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion);
   header_["observation_spec_version"] = std::to_string(kObservationSpecVersion);
@@ -161,17 +165,25 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
                           std::to_string(kResidualFormatVersion));
     return std::nullopt;
   }
+  // A number in (lo, hi]; an absent field reads as `absent`.
+  const auto in_range = [&](const std::string& key, double absent, double lo, double hi) {
+    const std::string text = field(key);
+    if (text.empty()) return absent > lo && absent <= hi;
+    char* end_of_number = nullptr;
+    const double v = std::strtod(text.c_str(), &end_of_number);
+    return *end_of_number == '\0' && std::isfinite(v) && v > lo && v <= hi;
+  };
   if (residual || !field("residual_scale").empty()) {
     // Version and field must agree: a residual file that an old reader would take for a
     // plain policy, or a plain one claiming a scale, is damaged.
-    char* end_of_number = nullptr;
-    const std::string text = field("residual_scale");
-    const double scale = std::strtod(text.c_str(), &end_of_number);
-    const bool parsed = !text.empty() && *end_of_number == '\0' && std::isfinite(scale);
-    if (!residual || !parsed || !(scale > 0.0 && scale <= 2.0)) {
-      Fail(error, path, "residual_scale '" + text + "' with format_version " +
+    if (!residual || !in_range("residual_scale", 0.0, 0.0, 2.0)) {
+      Fail(error, path, "residual_scale '" + field("residual_scale") + "' with format_version " +
                             field("format_version") + " (a residual file is version " +
                             std::to_string(kResidualFormatVersion) + " with a scale in (0, 2])");
+      return std::nullopt;
+    }
+    if (!in_range("residual_filter", 1.0, 0.0, 1.0)) {
+      Fail(error, path, "residual_filter '" + field("residual_filter") + "' is not in (0, 1]");
       return std::nullopt;
     }
   }

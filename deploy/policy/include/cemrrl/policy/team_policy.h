@@ -64,6 +64,8 @@ class TeamPolicy {
   // its own perception (the file's `controller` field names it). ActOnController does that
   // sum; for a plain policy it returns Act and ignores `controller`.
   double residual_scale() const { return residual_scale_; }
+  // Gain of that controller's position filter in training (header residual_filter; 1: none).
+  double residual_filter() const { return residual_filter_; }
   std::array<float, kActionDim> ActOnController(int robot, std::span<const float> observation,
                                                 std::array<float, kActionDim> controller);
 
@@ -77,6 +79,7 @@ class TeamPolicy {
   std::array<std::vector<Layer>, kRobots> robots_;
   std::map<std::string, std::string> header_;
   double residual_scale_ = 0.0;
+  double residual_filter_ = 1.0;
   struct Scratch;  // activations, allocated and freed inside the library
   std::shared_ptr<Scratch> scratch_;
 };
