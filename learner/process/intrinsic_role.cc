@@ -136,6 +136,10 @@ Status IntrinsicRole::Run(const StopFn& stop) {
       scratch_ = std::move(ready_.front());
       ready_.pop_front();
       CEMRRL_RETURN_IF_ERROR(Score(&scratch_, stop));
+      // After every scored episode, not only once the backlog is empty: a backlog drains
+      // at the actor-critic learner's pace (our writes block on it), and a checkpoint it
+      // captured meanwhile waits here for our part (a kill then rolls back more).
+      if (options_.at_safe_point) options_.at_safe_point(nullptr, &learner_);
     }
     Report(false);
     if (options_.at_safe_point) options_.at_safe_point(nullptr, &learner_);

@@ -25,6 +25,33 @@ std::pair<pid_t, int> LiveProcess(const fs::path& run_dir, const std::string& na
   return {-1, 0};
 }
 
+// The episode count of the newest checkpoint the learner's first instance logged as
+// written (0 if none): the lines before its successor's "resumed".
+long long NewestCheckpointBeforeResume(const std::string& learner_log) {
+  std::istringstream in(learner_log.substr(0, learner_log.find("] resumed ")));
+  long long newest = 0;
+  for (std::string line; std::getline(in, line);) {
+    const size_t ck = line.find(".ckpt (");
+    if (line.find("] checkpoint ") != std::string::npos && ck != std::string::npos) {
+      newest = std::max(newest, std::atoll(line.c_str() + ck + 7));
+    }
+  }
+  return newest;
+}
+
+// Rows the learner's first instance wrote to learner_metrics.csv: its successor starts
+// again from its checkpoint's episode, so they end where the episode column first falls.
+long long RowsBeforeRestart(const fs::path& learner_metrics) {
+  long long rows = 0, previous = -1;
+  for (const auto& r : ReadCsv(learner_metrics)) {
+    const long long episode = std::atoll(r.at("episode").c_str());
+    if (episode <= previous) break;
+    previous = episode;
+    ++rows;
+  }
+  return rows;
+}
+
 long long EpisodesOfActor(const fs::path& run_dir, int actor) {
   long long n = 0;
   for (const auto& r : ReadCsv(run_dir / "metrics.csv")) n += std::atoi(r.at("actor").c_str()) == actor;
@@ -139,13 +166,23 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   const auto summary = ReadKeyValues(run_dir / "summary.txt");
   EXPECT_EQ(Int(summary, "restarts.learner-both"), 1);
   const long long lost = Int(summary, "episodes_lost"), rolled = Int(summary, "episodes_rolled_back");
-  // Rolled back: at most the checkpoint interval (a kill during a checkpoint write falls
-  // back to the one before). Lost: what sat in the dead learner's queues, bounded by the
-  // queue depths, not by the checkpoints; counted either way.
-  EXPECT_LE(rolled, 3 * kEvery) << log;
+  // Rolled back: exactly what the dead instance ingested after the newest checkpoint it
+  // finished. Not bounded by the interval: in the "both" role the actor-critic part taken
+  // at a multiple of kEvery is written by the intrinsic thread, and the actor-critic thread
+  // goes on meanwhile (a startup burst, or an fsync slowed by a loaded disk, lets it pass
+  // several multiples). Lost: what sat in the dead learner's queues, bounded by the queue
+  // depths, not by the checkpoints; counted either way.
+  const size_t from = log.find(".ckpt (", log.find("learner-both: restarting from"));
+  ASSERT_NE(from, std::string::npos) << log;
+  const long long restored = std::atoll(log.c_str() + from + 7);
+  EXPECT_GE(restored, NewestCheckpointBeforeResume(ReadText(run_dir / "logs" / "learner-both.log")))
+      << "the restart resumed from the newest finished checkpoint\n" << log;
+  EXPECT_EQ(rolled, RowsBeforeRestart(run_dir / "learner_metrics.csv") - restored) << log;
   EXPECT_EQ(Int(summary, "episodes_produced") - Int(summary, "episodes_ingested"), lost);
   EXPECT_EQ(rc, lost + rolled > 0 ? 3 : 0) << log;
-  if (lost + rolled > 0) EXPECT_NE(log.find("data lost: "), std::string::npos) << log;
+  if (lost + rolled > 0) {
+    EXPECT_NE(log.find("data lost: "), std::string::npos) << log;
+  }
   // The restarted learner went on from the checkpoint's policy version, not from 0.
   EXPECT_GT(Int(summary, "newest_policy_version"), 0);
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
