@@ -84,6 +84,7 @@ struct ActorProcess::Impl {
   Status TakeWeights(milliseconds timeout);
   Status WaitFor(const std::atomic<bool>& stop, int64_t version, const char* why);
   Status Gate(const std::atomic<bool>& stop);
+  Status WaitForWindow(int env, const std::atomic<bool>& stop);
   Status StepOnce(int env, const std::atomic<bool>& stop);
   void Linger(const std::atomic<bool>& stop);
   void Periodic(bool force);
@@ -188,13 +189,39 @@ Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
   return OkStatus();
 }
 
+// Before env `env` starts an episode: while its resend window is full of episodes the
+// learner has not acknowledged, wait (however long: a stalled learner holds the actors),
+// resending at once when a learner comes back.
+Status ActorProcess::Impl::WaitForWindow(int env, const std::atomic<bool>& stop) {
+  const size_t window = static_cast<size_t>(tx.resend_window_episodes);
+  if (window == 0 || tx.Unacknowledged(env) < window) return OkStatus();
+  tx.transitions.Flush();
+  const Clock::time_point t0 = Clock::now();
+  Clock::time_point since = t0;
+  while (!stop.load() && tx.Unacknowledged(env) >= window) {
+    CEMRRL_RETURN_IF_ERROR(tx.ResendIfDue(stop, &counters.backpressure_stalls));
+    CEMRRL_RETURN_IF_ERROR(TakeWeights(milliseconds(10)));
+    tx.PollStatus();
+    if (Since(since) > options.log_period_s) {
+      spdlog::info("env {}: {} episodes the learner has not acknowledged fill the resend "
+                   "window (distributed.resend_window_episodes = {}); waiting",
+                   env, tx.Unacknowledged(env), window);
+      since = Clock::now();
+    }
+    Periodic(false);
+  }
+  counters.window_wait_s += Since(t0);
+  return OkStatus();
+}
+
 Status ActorProcess::Impl::StepOnce(int env, const std::atomic<bool>& stop) {
   const bool ended_now = actor.StepEnv(env, &step, &info, &ended);
   const idl::Outcome outcome = ended_now ? ToIdl(ended.metrics.outcome) : idl::Outcome::kRunning;
   idl::ToTransitionMsg(options.run_id, info, step, outcome, &msg);
+  msg.actor_instance = tx.actor_instance;
   const Clock::time_point w0 = Clock::now();
   CEMRRL_RETURN_IF_ERROR(tx.WriteTransition(msg, stop, &counters.backpressure_stalls,
-                                            /*hold_without_reader=*/!options.throughput));
+                                            /*faithful=*/!options.throughput));
   write_s += Since(w0);
   ++counters.steps;
   if (!ended_now) return OkStatus();
@@ -223,17 +250,48 @@ void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
   std::optional<Clock::time_point> stopped;
   while (Since(since) < kLingerMaxS && !(stopped && Since(*stopped) >= kLingerS)) {
     if (!stopped && stop.load()) stopped = Clock::now();
-    // Delivered: every matched reader holds every transition we wrote.
-    if (tx.transitions.WaitForAcks(milliseconds(20)).ok()) break;
+    // Delivered: every matched reader holds every transition we wrote, and (resends on)
+    // the actor-critic learner acknowledged every finished episode: a learner with a
+    // backlog (after a stall) still holds some in its queue, which its stop would lose.
+    if (tx.transitions.WaitForAcks(milliseconds(20)).ok() && tx.AllAcknowledged()) return;
     tx.PollStatus();
+    // A learner that came back while we were stopping (a restart whose dead predecessor's
+    // reader outlived it until its lease ran out) still gets what we hold. `stop` is set by
+    // now, so the resend is bounded by the linger's own deadline instead.
+    static const std::atomic<bool> kNotStopped{false};
+    const Clock::time_point deadline = stopped ? *stopped + std::chrono::duration_cast<Clock::duration>(
+                                                                std::chrono::duration<double>(kLingerS))
+                                               : since + std::chrono::duration_cast<Clock::duration>(
+                                                             std::chrono::duration<double>(kLingerMaxS));
+    if (!tx.ResendIfDue(kNotStopped, &counters.backpressure_stalls, deadline).ok()) {
+      spdlog::warn("resend at exit gave up: the learner did not take it within the linger time");
+    }
     const int64_t ingested = LearnerIngested(tx, options);
     Result<int> readers = tx.transitions.MatchedReaders();
     const bool no_reader = readers.ok() && *readers == 0;
-    if (ingested < 0 && no_reader && Since(since) > kLingerUnknownS) break;  // nobody to wait for
+    const char* why = nullptr;
+    if (ingested < 0 && no_reader && Since(since) > kLingerUnknownS) why = "no learner";
     // The learner is gone or silent (a live one reports ~1 Hz, even when loaded): waiting
     // longer delivers nothing.
-    if (stopped && (no_reader || tx.LearnerStatusAge() > kLearnerSilentS)) break;
+    if (stopped && no_reader) why = "no transition reader";
+    if (stopped && tx.LearnerStatusAge() > kLearnerSilentS) why = "the learner is silent";
+    if (why != nullptr) {
+      size_t open = 0;
+      for (int k = 0; k < actor.num_envs(); ++k) open += tx.Unacknowledged(k);
+      if (open > 0) {
+        spdlog::warn("leaving with {} finished episode(s) the learner has not acknowledged: {}",
+                     open, why);
+      }
+      return;
+    }
     Periodic(false);
+  }
+  size_t open = 0;
+  for (int k = 0; k < actor.num_envs(); ++k) open += tx.Unacknowledged(k);
+  if (open > 0) {
+    spdlog::warn("leaving with {} finished episode(s) the learner has not acknowledged: waited "
+                 "{:.0f} s",
+                 open, Since(since));
   }
 }
 
@@ -255,15 +313,18 @@ void ActorProcess::Impl::Periodic(bool force) {
     s.episodes = static_cast<uint64_t>(counters.episodes);
     (void)tx.status.Write(s);  // best effort
   }
+  counters.resent_episodes = tx.resent_episodes;
+  counters.resent_steps = tx.resent_steps;
   if (force || Since(last_log) >= options.log_period_s) {
     const double dt = std::max(1e-9, Since(last_log));
     spdlog::info("{} steps ({:.0f}/s now, {:.0f}/s avg), {} episodes, policy v{} (max lag {}), "
                  "{} back-pressure stalls, {} in-flight waits, {} weights rejected, {:.2f}s at "
-                 "the gate, {:.2f}s writing transitions",
+                 "the gate, {:.2f}s writing transitions, {} episodes resent, {:.2f}s held by "
+                 "the resend window",
                  counters.steps, (counters.steps - steps_at_log) / dt, counters.steps / elapsed,
                  counters.episodes, actor.staged_version(), counters.max_lag_seen,
                  counters.backpressure_stalls, counters.inflight_waits, tx.validator.counters().total(),
-                 gate_s, write_s);
+                 gate_s, write_s, tx.resent_episodes, counters.window_wait_s);
     last_log = now;
     steps_at_log = counters.steps;
   }
@@ -280,6 +341,8 @@ Result<std::unique_ptr<ActorProcess>> ActorProcess::Create(const ActorProcessOpt
   CEMRRL_ASSIGN_OR_RETURN(ActorTransport tx,
                           ActorTransport::Create(o, actor.obs_dim(), actor.joint_dim(),
                                                  probe.fingerprint(), probe.values().size()));
+  tx.actor_id = static_cast<uint32_t>(o.actor.actor_id);
+  tx.SetResendWindow(o.throughput ? 0 : o.resend_window, o.actor.num_envs);
   auto impl = std::make_unique<Impl>(o, std::move(actor), std::move(tx));
   impl->at_start.assign(static_cast<size_t>(o.actor.num_envs), true);
   return std::unique_ptr<ActorProcess>(new ActorProcess(std::move(impl)));
@@ -308,6 +371,7 @@ Status ActorProcess::Run(const std::atomic<bool>& stop) {
       if (m.at_start[k]) {
         if (budget > 0 && m.started >= budget) continue;
         const Clock::time_point g0 = Clock::now();
+        CEMRRL_RETURN_IF_ERROR(m.WaitForWindow(k, stop));
         CEMRRL_RETURN_IF_ERROR(m.Gate(stop));
         m.gate_s += Since(g0);
         if (stop.load()) break;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <random>
 
 #include "cemrrl/idl/bridge.h"
 
@@ -46,6 +47,81 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
                         -1,            -1,            {},
                         {},            {},            {},
                         {}};
+}
+
+void ActorTransport::SetResendWindow(int window, int envs) {
+  resend_window_episodes = std::max(0, window);
+  retained.assign(static_cast<size_t>(std::max(0, envs)), {});
+  std::random_device entropy;
+  while (actor_instance == 0) actor_instance = (uint64_t{entropy()} << 32) | entropy();
+}
+
+size_t ActorTransport::Unacknowledged(int env) const {
+  if (env < 0 || static_cast<size_t>(env) >= retained.size()) return 0;
+  const std::deque<RetainedEpisode>& q = retained[static_cast<size_t>(env)];
+  return q.empty() ? 0 : q.size() - (q.back().finished ? 0 : 1);
+}
+
+bool ActorTransport::AllAcknowledged() const {
+  for (size_t env = 0; env < retained.size(); ++env) {
+    if (Unacknowledged(static_cast<int>(env)) > 0) return false;
+  }
+  return true;
+}
+
+void ActorTransport::Retain(const idl::TransitionMsg& msg) {
+  if (resend_window_episodes == 0 || msg.env_id >= retained.size()) return;
+  std::deque<RetainedEpisode>& q = retained[msg.env_id];
+  if (msg.step.t == 0 || q.empty() || q.back().finished) q.push_back({msg.episode_id, false, {}});
+  q.back().steps.push_back(msg);
+  q.back().finished = msg.step.last();
+}
+
+void ActorTransport::Acknowledge(uint32_t env, uint64_t episode) {
+  if (env >= retained.size()) return;
+  std::deque<RetainedEpisode>& q = retained[env];
+  while (!q.empty() && q.front().finished && q.front().episode <= episode) q.pop_front();
+}
+
+Status ActorTransport::WriteWithBackpressure(const idl::TransitionMsg& msg,
+                                             const std::atomic<bool>& stop, int64_t* stalls,
+                                             std::chrono::steady_clock::time_point deadline) {
+  for (;;) {
+    Status st = transitions.Write(msg);
+    if (st.ok() || st.code() != ErrorCode::kUnavailable) return st;
+    // The learner's reader is full: faithful back-pressure. Keep the sample, retry.
+    if (++*stalls == 1) spdlog::info("transition writer blocked by a full learner queue");
+    if (stop.load()) return OkStatus();
+    if (std::chrono::steady_clock::now() >= deadline) return st;
+  }
+}
+
+Status ActorTransport::ResendIfDue(const std::atomic<bool>& stop, int64_t* stalls,
+                                   std::chrono::steady_clock::time_point deadline) {
+  if (resend_window_episodes == 0) return OkStatus();
+  Result<uint64_t> matched = transitions.ReadersEverMatched();
+  if (!matched.ok() || *matched <= readers_matched) return OkStatus();
+  const bool first = readers_matched == 0;  // the learner we started with: nothing to resend
+  readers_matched = *matched;
+  if (first) return OkStatus();
+  int64_t episodes = 0, steps = 0;
+  for (const std::deque<RetainedEpisode>& q : retained) {
+    for (const RetainedEpisode& e : q) {
+      for (const idl::TransitionMsg& msg : e.steps) {
+        CEMRRL_RETURN_IF_ERROR(WriteWithBackpressure(msg, stop, stalls, deadline));
+        if (stop.load()) return OkStatus();
+        ++steps;
+      }
+      episodes += e.finished;
+    }
+  }
+  transitions.Flush();
+  resent_episodes += episodes;
+  resent_steps += steps;
+  spdlog::info("resent {} unacknowledged episode(s) and the open one's steps ({} steps) to "
+               "the learner that came back",
+               episodes, steps);
+  return OkStatus();
 }
 
 bool ActorTransport::FollowedAlive() const {
@@ -147,6 +223,11 @@ void ActorTransport::PollStatus() {
     }
     learner_episodes = static_cast<int64_t>(s.episodes);
     learner_seen = std::chrono::steady_clock::now();
+    for (size_t i = 0; i + idl::kAckFields <= s.acked.size(); i += idl::kAckFields) {
+      if (s.acked[i] == actor_id && s.acked[i + 2] == actor_instance) {
+        Acknowledge(static_cast<uint32_t>(s.acked[i + 1]), s.acked[i + 3]);
+      }
+    }
   }
 }
 
@@ -180,15 +261,13 @@ void ActorTransport::HoldForReader(const std::atomic<bool>& stop) {
 
 Status ActorTransport::WriteTransition(const idl::TransitionMsg& msg,
                                        const std::atomic<bool>& stop, int64_t* stalls,
-                                       bool hold_without_reader) {
-  for (;;) {
-    if (hold_without_reader) HoldForReader(stop);
-    Status st = transitions.Write(msg);
-    if (st.ok() || st.code() != ErrorCode::kUnavailable) return st;
-    // The learner's reader is full: faithful back-pressure. Keep the sample, retry.
-    if (++*stalls == 1) spdlog::info("transition writer blocked by a full learner queue");
-    if (stop.load()) return OkStatus();
-  }
+                                       bool faithful) {
+  if (!faithful) return WriteWithBackpressure(msg, stop, stalls);
+  HoldForReader(stop);
+  CEMRRL_RETURN_IF_ERROR(ResendIfDue(stop, stalls));
+  CEMRRL_RETURN_IF_ERROR(WriteWithBackpressure(msg, stop, stalls));
+  Retain(msg);
+  return OkStatus();
 }
 
 }  // namespace cemrrl::actor

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <optional>
 #include <set>
@@ -45,12 +46,33 @@ struct ActorTransport {
   // Status is best effort: an old one says nothing about what the learner holds now.
   double LearnerStatusAge() const;
   // Writes, retrying while the reliable writer is blocked by a full reader (back-pressure
-  // from a faithful learner) until `stop`; *stalls counts the retries. With
-  // `hold_without_reader` (faithful mode) it first waits while no learner reads
-  // transitions: a write to nobody succeeds and is lost, so a dead, restarting or stalled
-  // (past its lease) learner pauses the actors instead of letting them play on.
+  // from a faithful learner) until `stop`; *stalls counts the retries. `faithful` adds:
+  // - it first waits while no learner reads transitions: a write to nobody succeeds and is
+  //   lost, so a dead, restarting or stalled (past its lease) learner pauses the actors
+  //   instead of letting them play on;
+  // - the message is retained until acknowledged (below), and whatever is retained is
+  //   written again first when a learner came back (ResendIfDue).
   Status WriteTransition(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,
-                         int64_t* stalls, bool hold_without_reader);
+                         int64_t* stalls, bool faithful);
+
+  // Resends. DDS reliability ends with a reader: what sat in a crashed learner's queues, or
+  // was unacknowledged when a stalled one's lease ran out, is gone. So a faithful actor
+  // keeps each env's episodes until the actor-critic learner's status acknowledges them
+  // (StatusMsg::acked: the newest episode it holds per stream) and writes them again, in
+  // order and from step 0, when a new learner instance appears or its transition reader
+  // comes back; the learner refuses what it already holds. `window` finished episodes per
+  // env at most (0: nothing kept); Unacknowledged(env) reaching it holds that env.
+  void SetResendWindow(int window, int envs);
+  size_t Unacknowledged(int env) const;
+  bool AllAcknowledged() const;  // every env's finished episodes
+  // If a transition reader matched since the last look (a new learner instance, or the
+  // same one back after its lease ran out): every env's retained episodes, oldest first,
+  // the open one last. A new reader is the trigger, not a new instance's weights or
+  // status: those may come before its reader, and a resend before it would go to nobody.
+  // `deadline`: give up (kUnavailable) past it, even unstopped (at exit: Linger).
+  Status ResendIfDue(const std::atomic<bool>& stop, int64_t* stalls,
+                     std::chrono::steady_clock::time_point deadline =
+                         std::chrono::steady_clock::time_point::max());
 
   idl::Participant participant;
   idl::Topic<idl::TransitionMsg> transition_topic;
@@ -85,6 +107,25 @@ struct ActorTransport {
   bool FollowedAlive() const;
   void HoldForReader(const std::atomic<bool>& stop);
   double held_s = 0;  // seconds HoldForReader waited
+
+  uint32_t actor_id = 0;
+  uint64_t actor_instance = 0;  // random, nonzero: TransitionMsg::actor_instance
+  int64_t resent_episodes = 0, resent_steps = 0;
+
+  struct RetainedEpisode {
+    uint64_t episode = 0;
+    bool finished = false;
+    std::vector<idl::TransitionMsg> steps;
+  };
+  void Retain(const idl::TransitionMsg& msg);
+  void Acknowledge(uint32_t env, uint64_t episode);
+  Status WriteWithBackpressure(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,
+                               int64_t* stalls,
+                               std::chrono::steady_clock::time_point deadline =
+                                   std::chrono::steady_clock::time_point::max());
+  int resend_window_episodes = 0;
+  std::vector<std::deque<RetainedEpisode>> retained;  // [env]
+  uint64_t readers_matched = 0;  // ReadersEverMatched at the last look (0: none yet)
 };
 
 }  // namespace cemrrl::actor

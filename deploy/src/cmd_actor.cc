@@ -63,6 +63,7 @@ Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
   o.warmup_episodes = train.warmup_episodes;
   o.ac_updates_per_episode = train.ac_updates_per_episode;
   o.transition_depth = d.transition_queue_depth();
+  o.resend_window = o.throughput ? 0 : d.resend_window_episodes();
   return o;
 }
 

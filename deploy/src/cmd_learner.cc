@@ -10,6 +10,8 @@
 #include <string>
 
 #include <chrono>
+#include <functional>
+#include <cstdio>
 #include <cstdlib>
 #include <thread>
 
@@ -54,12 +56,14 @@ Status SaveFinalCheckpoint(learner::ActorCriticLearner* ac, learner::IntrinsicLe
 // for its receive thread, which keeps retrying the delivery to our full transition reader
 // for as long as actors still write to us (a learner stopped by someone else mid-run). The launcher restarts a learner once it has exited, so it must
 // exit: after `limit`, leave without the teardown, with the exit code it would have had.
-void ExitWithin(std::chrono::seconds limit, const Status& checkpoint_status) {
-  std::thread([limit, &checkpoint_status] {
+// `exit_code` is what the normal return would give: a failed write (a full disk) is exit 2
+// either way, which the launcher does not restart (it would only fail again).
+void ExitWithin(std::chrono::seconds limit, std::function<int()> exit_code) {
+  std::thread([limit, exit_code = std::move(exit_code)] {
     std::this_thread::sleep_for(limit);
     spdlog::warn("DDS teardown still running after {} s: exiting without it", limit.count());
     spdlog::default_logger()->flush();
-    std::_Exit(checkpoint_status.ok() ? 0 : 1);
+    std::_Exit(exit_code());
   }).detach();
 }
 
@@ -96,6 +100,7 @@ Result<learner::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
   o.throughput = d.mode() == proto::DistributedConfig::THROUGHPUT;
   o.transition_depth = d.transition_queue_depth();
   o.trajectory_depth = d.trajectory_queue_depth();
+  o.resend_window = d.resend_window_episodes();
   o.episodes = f.proc.episodes.value_or(c.train().episodes());
   o.metrics_path = f.metrics;
   return o;
@@ -135,12 +140,29 @@ int Run(const LearnerFlags& f) {
     if (!periodic.status().ok()) RequestStop();  // a full disk does not heal: say so, stop
   };
   Status checkpoint_status;
-  options->on_exit = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
+  const auto exit_code = [&] {
+    if (!periodic.status().ok()) return ReportError("learner", periodic.status());
+    return checkpoint_status.ok() ? 0 : ReportError("learner", checkpoint_status);
+  };
+  options->on_exit = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in,
+                         bool actors_writing) {
     // Budget reached: the launcher decides what to keep; diverged: keep the last good one.
     if (stop.load() && (ac == nullptr || ac->health().ok())) {
       checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
     }
-    ExitWithin(std::chrono::seconds(2), checkpoint_status);
+    if (actors_writing && stop.load()) {  // a signal; a failing role returns its error
+      // Stopped mid-run. The teardown would hang on our full transition reader, and after
+      // a half-done one the actors' writers stayed matched to our reader for 30 s and more
+      // (fault_suite.sh, stray SIGTERM), so their resend to our successor never went out.
+      // Gone without a word, we are to them a process that died (kill -9, which recovers):
+      // its lease runs out and they resend what our successor has not acknowledged.
+      spdlog::warn("stopped while actors still write to us: leaving without the DDS "
+                   "teardown; they notice when our lease runs out");
+      spdlog::default_logger()->flush();
+      std::fflush(nullptr);
+      std::_Exit(exit_code());
+    }
+    ExitWithin(std::chrono::seconds(2), exit_code);
   };
   // The whole cluster's ids (a multi-host run sets distributed.num_actors for every host).
   const learner::StreamRange streams{
@@ -148,8 +170,7 @@ int Run(const LearnerFlags& f) {
       static_cast<uint32_t>(config->distributed().envs_per_actor())};
   const Status st = learner::RunLearnerProcess(*options, streams, stop);
   if (!st.ok()) return ReportError("learner", st);
-  if (!periodic.status().ok()) return ReportError("learner", periodic.status());
-  return checkpoint_status.ok() ? 0 : ReportError("learner", checkpoint_status);
+  return exit_code();
 }
 
 std::function<int()> SetUp(CLI::App* sub) {

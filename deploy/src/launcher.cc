@@ -194,10 +194,13 @@ void PlanLearnerRestart(RunState& s, Slot& slot) {
   }
   const int64_t lost = std::max<int64_t>(0, at_exit - slot.restored_episodes);
   slot.rolled_back += lost;
+  // The actors resend what the dead instance had not acknowledged: those rows come again.
+  if (actor_critic && s.monitor) s.monitor->MarkRolledBack(slot.restored_episodes);
   Event(slot.spec.name + ": restarting from " +
         (ck.ok() ? *file + " (" + std::to_string(slot.restored_episodes) + " episodes)"
                  : std::string("scratch (no checkpoint yet)")) +
-        "; " + std::to_string(lost) + " ingested episode(s) since are lost (restart " +
+        "; " + std::to_string(lost) + " episode(s) ingested since are rolled back, to be " +
+        "resent by the actors that still hold them (restart " +
         std::to_string(slot.restarts) + "/" + std::to_string(s.max_restarts) + ")");
 }
 

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -145,6 +146,10 @@ struct RunMonitor::Impl {
   // again, and every stream's rows arrive in play order on both sides.
   std::map<StreamKey, std::deque<ActorRow>> actor_rows;
   std::map<StreamKey, std::deque<std::vector<std::string>>> learner_rows;
+  // The current learner instance's rows: (its episode column, stream key), and the keys of
+  // rows a restart rolled back, awaiting their resent copies.
+  std::vector<std::pair<int64_t, StreamKey>> instance_rows;
+  std::multiset<StreamKey> rolled_back;
   bool warned_bad_row = false;
   std::string status_path;
 };
@@ -186,7 +191,7 @@ Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) 
                                              std::move(wt), std::move(sr), std::move(str),
                                              std::move(wr), idl::Validator(o.layout),
                                              std::move(metrics), std::move(status), Clock::now(),
-                                             {}, {}, {}, {}, {}, 0, {}, 0, {}, {}, false, {}});
+                                             {}, {}, {}, {}, {}, 0, {}, 0, {}, {}, {}, {}, false, {}});
   impl->next_episode = o.first_episode;
   impl->status_path = o.run_dir + "/status.csv";
   impl->learner_path = o.learner_metrics;
@@ -278,7 +283,8 @@ void RunMonitor::ReadLearnerRows() {
   std::string text = std::move(m.learner_partial) + chunk;
   m.learner_partial.clear();
   static const int kActor = learner::MetricsColumn("actor"), kEnv = learner::MetricsColumn("env"),
-                   kActorEpisode = learner::MetricsColumn("actor_episode");
+                   kActorEpisode = learner::MetricsColumn("actor_episode"),
+                   kEpisodeColumn = learner::MetricsColumn("episode");
   const size_t columns = learner::MetricsColumns().size();
   size_t at = 0;
   for (size_t nl; (nl = text.find('\n', at)) != std::string::npos; at = nl + 1) {
@@ -297,7 +303,14 @@ void RunMonitor::ReadLearnerRows() {
     const StreamKey key{static_cast<uint32_t>(std::stoul(f[kActor])),
                         static_cast<uint32_t>(std::stoul(f[kEnv])),
                         static_cast<uint64_t>(std::stoull(f[kActorEpisode]))};
+    m.instance_rows.emplace_back(std::atoll(f[kEpisodeColumn].c_str()), key);
     auto it = m.actor_rows.find(key);
+    if (const auto again = m.rolled_back.find(key);
+        again != m.rolled_back.end() && it == m.actor_rows.end()) {
+      m.rolled_back.erase(again);  // joined once already, from the dead instance's row
+      ++totals_.reingested;
+      continue;
+    }
     if (it == m.actor_rows.end()) {
       m.learner_rows[key].push_back(std::move(f));
       continue;
@@ -308,6 +321,15 @@ void RunMonitor::ReadLearnerRows() {
     if (it->second.empty()) m.actor_rows.erase(it);
   }
   m.learner_partial = text.substr(at);
+}
+
+void RunMonitor::MarkRolledBack(int64_t restored) {
+  Impl& m = *impl_;
+  ReadLearnerRows();
+  for (const auto& [episode, key] : m.instance_rows) {
+    if (episode >= restored) m.rolled_back.insert(key);
+  }
+  m.instance_rows.clear();
 }
 
 void RunMonitor::FinishMetrics() {

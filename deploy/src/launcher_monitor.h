@@ -55,6 +55,9 @@ struct MonitorTotals {
   std::map<uint32_t, int64_t> ingested_by_actor;
   int64_t learner_rows_unmatched = 0;
   int64_t learner_rows = 0;  // complete rows read from the learner's file so far
+  // Rows of episodes a learner restart rolled back (MarkRolledBack) that came again: the
+  // actors resent them and the restored learner ingested them, so they are not lost.
+  int64_t reingested = 0;
   std::map<uint32_t, uint64_t> max_version_by_actor;  // newest version an actor acted with
   uint64_t first_version = 0, max_stats_version = 0;  // over EpisodeStats
   uint64_t newest_version = 0;  // newest known published version (weights or learner status)
@@ -76,6 +79,10 @@ class RunMonitor {
   // Once the learners stopped: joins their last rows, then writes the episodes still without
   // one (dropped by a learner, or a learner on another host) from EpisodeStats alone.
   void FinishMetrics();
+  // At a learner restart from a checkpoint of `restored` episodes: the rows its dead instance
+  // wrote from there on are rolled back; if they come again (resent), they count as
+  // reingested, not as rows without an EpisodeStats, and are not joined twice.
+  void MarkRolledBack(int64_t restored);
 
   const MonitorTotals& totals() const { return totals_; }
   // Last status of every process incarnation, keyed by (process_id, pid).

@@ -10,6 +10,8 @@ namespace cemrrl::deploy {
 EpisodeAccount AccountEpisodes(const MonitorTotals& t, const std::vector<ProcessRecord>& processes) {
   EpisodeAccount a;
   for (const ProcessRecord& p : processes) a.rolled_back += p.rolled_back;
+  a.reingested = t.reingested;
+  a.rolled_back = std::max<int64_t>(0, a.rolled_back - a.reingested);
   a.known = t.joined;
   for (const auto& [actor, n] : t.episodes_by_actor) {
     EpisodeAccount::Stream& x = a.by_actor[actor];
@@ -74,6 +76,7 @@ Status WriteRunSummary(const LaunchPlan& plan, const RunMonitor& monitor,
   if (account.known) {
     o << "episodes_ingested=" << account.ingested << "\nepisodes_lost=" << account.lost
       << "\nepisodes_rolled_back=" << account.rolled_back
+      << "\nepisodes_reingested=" << account.reingested
       << "\nlearner_rows_unmatched=" << account.unmatched_learner_rows << "\n";
     for (const auto& [actor, x] : account.by_actor) {
       const std::string k = "stream.actor" + std::to_string(actor) + ".";

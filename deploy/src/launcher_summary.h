@@ -32,7 +32,9 @@ struct EpisodeAccount {
     int64_t produced = 0, ingested = 0, lost = 0;
   };
   std::map<uint32_t, Stream> by_actor;
-  int64_t produced = 0, ingested = 0, lost = 0, rolled_back = 0;
+  // rolled_back: net of `reingested`, the rolled-back episodes the actors resent and the
+  // restarted learner ingested again.
+  int64_t produced = 0, ingested = 0, lost = 0, rolled_back = 0, reingested = 0;
   int64_t unmatched_learner_rows = 0;  // learner rows without the actor's EpisodeStats
 };
 EpisodeAccount AccountEpisodes(const MonitorTotals& totals,

@@ -38,6 +38,15 @@ AcRole::AcRole(const LearnerProcessOptions& o, const StreamRange& streams,
       validator_(MakeLayout(o, streams)) {}
 
 void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
+  // An actor resends what our acknowledgements (status) did not cover when a learner comes
+  // back; what we already hold from that actor process is refused here, once.
+  auto& marks = learner_.mutable_stream_marks();
+  const auto mark = marks.find({msg.actor_id, msg.env_id});
+  if (mark != marks.end() && mark->second.actor_instance == msg.actor_instance &&
+      msg.episode_id <= mark->second.episode) {
+    ++duplicates_;
+    return;
+  }
   const Status st = idl::FromTrajectoryMsg(msg, &episode_.first, &episode_.steps);
   if (!st.ok()) {
     ++dropped_;
@@ -55,6 +64,7 @@ void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   const auto t0 = std::chrono::steady_clock::now();
   const AcReport report = learner_.IngestEpisode(episode_);
   ++ingested_;
+  marks[{msg.actor_id, msg.env_id}] = {msg.actor_instance, msg.episode_id};
   // New weights leave the training thread at once (WeightsPublisher's own thread).
   // Without new weights (warm-up) only our status tells the actors' in-flight gates that
   // the episode arrived: publish it now, not at the next ~1 Hz tick.
@@ -126,13 +136,18 @@ void AcRole::Report(bool force, bool status_now) {
   s.rejects = validator_.counters();
   s.episodes = static_cast<uint64_t>(ingested_);
   s.dropped_episodes = static_cast<uint64_t>(dropped_);
+  for (const auto& [stream, mark] : learner_.stream_marks()) {
+    s.acked.insert(s.acked.end(), {stream.first, stream.second, mark.actor_instance, mark.episode});
+  }
   reporter_.Tick(s, [&](double elapsed) {
     const double ratio = received_ > 0 ? static_cast<double>(learner_.updates()) / received_ : 0;
     return fmt::format(
-        "actor-critic: {} episodes received ({:.2f}/s), {} ingested, {} dropped, {} updates "
+        "actor-critic: {} episodes received ({:.2f}/s), {} ingested, {} dropped, {} duplicates "
+        "refused, {} updates "
         "({:.3f} per received episode), published v{} ({} superseded), policy lag mean {:.1f} "
         "max {}, {} rejected, update {:.2f}s, waited {:.2f}s in Take",
-        received_, received_ / std::max(elapsed, 1e-9), ingested_, dropped_, learner_.updates(),
+        received_, received_ / std::max(elapsed, 1e-9), ingested_, dropped_, duplicates_,
+        learner_.updates(),
         ratio, publisher_.published_version(), publisher_.superseded(),
         ingested_ > 0 ? static_cast<double>(lag_sum_) / ingested_ : 0.0, lag_max_,
         validator_.counters().total(), c.update_seconds, take_s_);
@@ -174,7 +189,12 @@ Status AcRole::Run(const StopFn& stop) {
       Report(true);
       return metrics_->status();
     }
-    Report(false, ingested_unannounced_);
+    // Acknowledgements free the actors' resend windows: a quarter window ingested (per
+    // actor stream, at most) since our last status is news that cannot wait for the tick.
+    const int64_t ack_every = std::max(1, options_.resend_window / 4);
+    const bool acks_due = options_.resend_window > 0 && ingested_ - acked_published_ >= ack_every;
+    if (ingested_unannounced_ || acks_due) acked_published_ = ingested_;
+    Report(false, ingested_unannounced_ || acks_due);
     ingested_unannounced_ = false;
     if (options_.at_safe_point) options_.at_safe_point(&learner_, nullptr);
   }

@@ -25,9 +25,15 @@ bool EpisodeAssembler::Add(const idl::TransitionMsg& msg, AssembledEpisode* done
   Stream& s = it->second;
   const uint32_t t = msg.step.t;
   if (t == 0) {
-    if (s.open) Drop(&s);  // the previous episode never got its last step
+    if (s.open && s.ep.actor_instance == msg.actor_instance && msg.episode_id <= s.episode) {
+      ++counters_.resent_restarts;  // its actor resends from an earlier step 0
+      counters_.dropped_steps += static_cast<int64_t>(s.len);
+    } else if (s.open) {
+      Drop(&s);  // the previous episode never got its last step
+    }
     s.open = true;
     s.episode = msg.episode_id;
+    s.ep.actor_instance = msg.actor_instance;
     s.len = 0;
   } else if (!s.open || s.episode != msg.episode_id || t != s.len) {
     const bool already_dropped = !s.open && msg.episode_id == s.skip_episode;

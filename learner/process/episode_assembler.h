@@ -1,6 +1,8 @@
 // Orders transitions of each (actor, env) stream into whole episodes for the intrinsic
 // learner, which must see one episode at a time, steps 0, 1, 2, ... A missing or
 // out-of-order step drops the episode (counted): its episodic matrix C_t would be wrong.
+// An actor that resends (a learner came back, actor_transport.h) starts again at step 0 of
+// an episode no newer than the open one: the open one is replaced, not counted as dropped.
 // Memory is bounded: at most max_streams streams ever get state (the Validator refuses ids
 // outside the run's range before they arrive here; the cap holds even without it), and an
 // open episode grows one step per step index, which the Validator bounds by max_steps.
@@ -19,11 +21,13 @@ namespace cemrrl::learner {
 struct AssembledEpisode {
   std::vector<nn::StepInfo> infos;  // [t]
   std::vector<nn::Step> steps;      // [t], next_obs filled (bridge FillNextObs)
+  uint64_t actor_instance = 0;      // TransitionMsg::actor_instance of its steps
 };
 
 struct AssemblerCounters {
   int64_t episodes = 0;          // completed
   int64_t dropped_episodes = 0;  // a step missing / out of order / a restart mid-episode
+  int64_t resent_restarts = 0;   // an open episode replaced by its actor's resend (not lost)
   int64_t dropped_steps = 0;     // steps of dropped or never-started episodes
   int64_t refused_steps = 0;     // steps of a new stream beyond max_streams: no state made
 };

@@ -61,6 +61,7 @@ Status IntrinsicRole::Score(AssembledEpisode* ep, const StopFn& stop) {
   if (!finished) return Internal("intrinsic learner did not finish an assembled episode");
   idl::ToTrajectoryMsg(options_.run_id, scored_.first, scored_.steps, scored_.beta,
                        static_cast<uint64_t>(scored_.intrinsic_updates), &out_);
+  out_.actor_instance = ep->actor_instance;
   // The figures only this learner knows, for the actor-critic learner's per-episode metrics.
   const IntrinsicCounters& after = learner_.counters();
   out_.novelty = scored_.mean_novelty;
@@ -94,10 +95,11 @@ void IntrinsicRole::Report(bool force, bool status_now) {
     const double ratio = received_ > 0 ? static_cast<double>(c.updates) / received_ : 0.0;
     return fmt::format(
         "intrinsic: {} steps received ({:.0f}/s), {} ingested, {} updates ({:.3f} per received "
-        "step), {} episodes scored, dropped {} (order) + {} (backlog), {} rejected, score {:.2f}s "
+        "step), {} episodes scored, dropped {} (order) + {} (backlog), {} restarted by a resend, "
+        "{} rejected, score {:.2f}s "
         "update {:.2f}s, waited {:.2f}s in Take, {:.2f}s in trajectory Write",
         received_, received_ / std::max(elapsed, 1e-9), c.steps, c.updates, ratio, c.episodes,
-        a.dropped_episodes, backlog_dropped_, s.rejects.total(), c.score_seconds,
+        a.dropped_episodes, backlog_dropped_, a.resent_restarts, s.rejects.total(), c.score_seconds,
         c.update_seconds, take_s_, write_s_);
   }, force, status_now);
 }
@@ -149,6 +151,11 @@ Status IntrinsicRole::Run(const StopFn& stop) {
   // the delivery (cmd_learner's exit watchdog covers the same wait in the teardown).
   Report(true);
   return OkStatus();
+}
+
+bool IntrinsicRole::ActorsWriting() const {
+  Result<int> writers = reader_.MatchedWriters();
+  return writers.ok() && *writers > 0;
 }
 
 // Resume (cmd_learner --resume): the learner was restored before Run.

@@ -101,7 +101,10 @@ Status RunRoles(const LearnerProcessOptions& options, const StreamRange& streams
   } else {
     ac_status = ac->Run(should_stop);
   }
-  if (o.on_exit) o.on_exit(ac ? &ac->learner() : nullptr, intrinsic ? &intrinsic->learner() : nullptr);
+  if (o.on_exit) {
+    o.on_exit(ac ? &ac->learner() : nullptr, intrinsic ? &intrinsic->learner() : nullptr,
+              intrinsic && intrinsic->ActorsWriting());
+  }
   CEMRRL_RETURN_IF_ERROR(intrinsic_status);
   return ac_status;
 }

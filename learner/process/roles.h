@@ -91,6 +91,7 @@ class IntrinsicRole {
                                                        const StreamRange& streams);
   Status Run(const StopFn& stop);
   IntrinsicLearner& learner() { return learner_; }
+  bool ActorsWriting() const;  // our transition reader has matched writers
   // After a restore, before Run: status episodes and the budget count from here.
   void StartSession();
 
@@ -152,6 +153,8 @@ class AcRole {
   std::vector<idl::TrajectoryMsg> batch_;
   ScoredEpisode episode_;
   int64_t received_ = 0, dropped_ = 0, ingested_ = 0;
+  int64_t duplicates_ = 0;  // resent episodes we already held (refused)
+  int64_t acked_published_ = 0;  // ingested_ when a status last went out at once
   // Version lag at ingestion: our updates minus the version that played the episode.
   int64_t lag_sum_ = 0, lag_max_ = 0;
   double take_s_ = 0;  // seconds blocked in reader Take

@@ -152,7 +152,16 @@ proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunC
   c->set_env_steps(CheckpointCounter(ck, "env_steps"));
   c->set_ac_updates(CheckpointCounter(ck, "ac_updates"));
   c->set_intrinsic_updates(CheckpointCounter(ck, "intrinsic_updates"));
-  if (views.ac) c->set_policy_version(views.ac->updates());
+  if (views.ac) {
+    c->set_policy_version(views.ac->updates());
+    for (const auto& [stream, mark] : views.ac->stream_marks()) {
+      proto::StreamMark* m = ck.add_ingested_streams();
+      m->set_actor(stream.first);
+      m->set_env(stream.second);
+      m->set_actor_instance(mark.actor_instance);
+      m->set_episode(mark.episode);
+    }
+  }
   ck.set_created_unix_ms(std::chrono::duration_cast<std::chrono::milliseconds>(
                              std::chrono::system_clock::now().time_since_epoch())
                              .count());
@@ -198,6 +207,13 @@ Status RestoreCheckpoint(const proto::Checkpoint& ck, const TrainerViews& views)
   });
   views.visit_counters(
       [&](const std::string& name, int64_t* value) { *value = CheckpointCounter(ck, name); });
+  if (views.ac) {
+    ActorCriticLearner::StreamMarks& marks = views.ac->mutable_stream_marks();
+    marks.clear();
+    for (const proto::StreamMark& m : ck.ingested_streams()) {
+      marks[{m.actor(), m.env()}] = {m.actor_instance(), m.episode()};
+    }
+  }
   if (snaps.empty()) {
     spdlog::warn("checkpoint has no replay contents (written with train.checkpoint_replay="
                  "false): the resumed learners re-warm for train.warmup_episodes episodes "

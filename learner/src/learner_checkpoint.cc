@@ -126,6 +126,7 @@ void MergeCheckpointPart(const proto::Checkpoint& part, proto::Checkpoint* into)
   AddMissing(part.rngs(), into->mutable_rngs());
   AddMissing(part.tensors(), into->mutable_tensors());
   AddMissing(part.replays(), into->mutable_replays());
+  if (into->ingested_streams().empty()) *into->mutable_ingested_streams() = part.ingested_streams();
   if (intrinsic && ac) into->set_role("both");
   proto::Counters* c = into->mutable_counters();
   c->set_episodes(CheckpointCounter(*into, "episodes"));

@@ -153,6 +153,12 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
                 return p.first > 0 && p.first != victim && p.second == 1;
               }, seconds(15)))
       << ReadText(dir / "launcher.log");
+  // Each actor resends what the dead instance had not acknowledged, once the DDS lease of
+  // the dead reader ran out (its writer blocks on it until then).
+  ASSERT_TRUE(WaitUntil([&] {
+    return ReadText(run_dir / "logs" / "actor-0.log").find("] resent ") != std::string::npos &&
+           ReadText(run_dir / "logs" / "actor-1.log").find("] resent ") != std::string::npos;
+  }, seconds(40))) << ReadText(dir / "launcher.log");
   // Training goes on with the new instance: more episodes reach it.
   const size_t after = ReadCsv(run_dir / "metrics.csv").size();
   ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= after + 6; }, seconds(40)))
@@ -165,24 +171,25 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
 
   const auto summary = ReadKeyValues(run_dir / "summary.txt");
   EXPECT_EQ(Int(summary, "restarts.learner-both"), 1);
-  const long long lost = Int(summary, "episodes_lost"), rolled = Int(summary, "episodes_rolled_back");
+  const long long lost = Int(summary, "episodes_lost");
+  const long long rolled = Int(summary, "rolled_back.learner-both");
   // Rolled back: exactly what the dead instance ingested after the newest checkpoint it
   // finished. Not bounded by the interval: in the "both" role the actor-critic part taken
   // at a multiple of kEvery is written by the intrinsic thread, and the actor-critic thread
   // goes on meanwhile (a startup burst, or an fsync slowed by a loaded disk, lets it pass
-  // several multiples). Lost: what sat in the dead learner's queues, bounded by the queue
-  // depths, not by the checkpoints; counted either way.
+  // several multiples).
   const size_t from = log.find(".ckpt (", log.find("learner-both: restarting from"));
   ASSERT_NE(from, std::string::npos) << log;
   const long long restored = std::atoll(log.c_str() + from + 7);
   EXPECT_GE(restored, NewestCheckpointBeforeResume(ReadText(run_dir / "logs" / "learner-both.log")))
       << "the restart resumed from the newest finished checkpoint\n" << log;
   EXPECT_EQ(rolled, RowsBeforeRestart(run_dir / "learner_metrics.csv") - restored) << log;
-  EXPECT_EQ(Int(summary, "episodes_produced") - Int(summary, "episodes_ingested"), lost);
-  EXPECT_EQ(rc, lost + rolled > 0 ? 3 : 0) << log;
-  if (lost + rolled > 0) {
-    EXPECT_NE(log.find("data lost: "), std::string::npos) << log;
-  }
+  // What the actors still held comes again: the net roll-back is what they had seen
+  // acknowledged. Nothing else is lost: the dead instance's queues were resent.
+  EXPECT_EQ(Int(summary, "episodes_rolled_back"), rolled - Int(summary, "episodes_reingested"));
+  EXPECT_EQ(lost, 0) << log;
+  EXPECT_EQ(Int(summary, "episodes_produced"), Int(summary, "episodes_ingested"));
+  EXPECT_EQ(rc, Int(summary, "episodes_rolled_back") > 0 ? 3 : 0) << log;
   // The restarted learner went on from the checkpoint's policy version, not from 0.
   EXPECT_GT(Int(summary, "newest_policy_version"), 0);
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);

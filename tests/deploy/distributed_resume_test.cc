@@ -230,20 +230,17 @@ TEST(DistributedResume, LearnerRestartedWithoutResumeIsFollowed) {
   }, seconds(30))) << ReadText(dir / "launcher.log");
   first.reset();  // SIGKILL: no checkpoint, nothing to resume from
   const size_t at_kill = Versions(run_dir / "metrics.csv").size();
-  const long long before = Versions(run_dir / "metrics.csv").back();
   TestProcess second(learner, dir / "learner2.log", env);
-  // The new learner counts from 0; the actor takes its weights and goes on with them.
+  // The new learner counts from 0; the actor takes its weights, resends what the dead one
+  // had not acknowledged (so the new one's versions soon pass the old), and goes on.
   ASSERT_TRUE(WaitUntil([&] {
-    const std::vector<long long> v = Versions(run_dir / "metrics.csv");
-    long long lowest = -1;  // the first version below `before` after the kill
-    for (size_t i = at_kill; i < v.size(); ++i) {
-      if (lowest < 0 && v[i] < before) lowest = v[i];
-      if (lowest >= 0 && v[i] > lowest) return true;  // and its newer weights after them
-    }
-    return false;
+    const std::string actor_log = ReadText(run_dir / "logs" / "actor-0.log");
+    return actor_log.find("from a new learner instance") != std::string::npos &&
+           actor_log.find("] resent ") != std::string::npos &&
+           Versions(run_dir / "metrics.csv").size() >= at_kill + 5;
   }, seconds(30))) << ReadText(dir / "launcher.log") << ReadText(run_dir / "logs" / "actor-0.log");
-  EXPECT_NE(ReadText(run_dir / "logs" / "actor-0.log").find("a new learner instance"),
-            std::string::npos);
+  EXPECT_NE(ReadText(dir / "learner2.log").find("learner: run"), std::string::npos);
+  EXPECT_GT(Versions(run_dir / "metrics.csv").back(), 0) << "the new learner's weights";
   launcher.Signal(SIGTERM);
   EXPECT_EQ(launcher.Wait(seconds(30)), 0) << ReadText(dir / "launcher.log");
   second.Signal(SIGTERM);

@@ -37,6 +37,7 @@ TEST(DdsRoundTrip, TransitionAllFieldsMidAndLastStep) {
   sent[1].step.truncated = false;
   sent[1].step.outcome = Outcome::kCollision;
   sent[1].env_id = 9;  // a second instance (key = actor, env)
+  sent[1].actor_instance = 0x8000'0000'0000'0001ull;  // all 64 bits
   std::vector<TransitionMsg> got = RoundTrip(sent, run);
   ASSERT_EQ(got.size(), 2u);
   EXPECT_EQ(got[0], sent[0]);
@@ -53,6 +54,7 @@ TEST(DdsRoundTrip, Trajectory) {
   t.actor_id = 3;
   t.env_id = 1;
   t.episode_id = 77;
+  t.actor_instance = 0xfeed'beef'0000'0042ull;
   t.intrinsic_version = 4242;
   for (uint32_t i = 0; i < 40; ++i) {
     t.steps.push_back(testing::MakeStep(l, i, i == 39));
@@ -105,6 +107,7 @@ TEST(DdsRoundTrip, StatusWithRejectCounters) {
   for (int i = 0; i < kNumRejectCauses; ++i) s.rejects.by_cause[i] = 10 * i + 1;
   s.steps_per_s = 2500.5f;
   s.updates_per_s = 0.25f;
+  s.acked = {0, 0, 0xabcd'0000'0000'0001ull, 41, 2, 5, 7, UINT64_MAX};  // two streams
   std::vector<StatusMsg> got = RoundTrip(std::vector<StatusMsg>{s}, run);
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0], s);

@@ -246,6 +246,27 @@ TEST(DdsValidate, StreamIdsOutsideTheRunsRangeAreRefused) {
   EXPECT_FALSE(Check(e_actor, open).has_value());
 }
 
+TEST(DdsValidate, AcknowledgementsAreWholeAndOfTheRunsStreams) {
+  const ExpectedLayout l = RangedLayout("run-acks");  // 3 actors x 6 envs
+  StatusMsg s;
+  s.run_id = l.run_id;
+  s.role = "learner-ac";
+  s.acked = {2, 5, 99, 1000};
+  EXPECT_FALSE(Check(s, l).has_value());
+  StatusMsg torn = s;
+  torn.acked.pop_back();
+  ExpectRejected(torn, l, RejectCause::kDims, "acked has 3 words");
+  StatusMsg foreign = s;
+  foreign.acked[0] = 3;
+  ExpectRejected(foreign, l, RejectCause::kOther, "acked: actor_id 3 out of range");
+  StatusMsg wide = s;
+  wide.acked[1] = uint64_t{1} << 32;
+  ExpectRejected(wide, l, RejectCause::kOther, "beyond 32 bits");
+  StatusMsg flood = s;
+  for (int i = 0; i < 18; ++i) flood.acked.insert(flood.acked.end(), {0, 0, 1, 1});
+  ExpectRejected(flood, l, RejectCause::kDims, "acked names 19 streams, the run has 18");
+}
+
 TEST(DdsValidate, RewardsBeyondTheBoundAreRefused) {
   const ExpectedLayout l = RangedLayout("run-r");
   TransitionMsg edge = testing::MakeTransition(l, 1);

@@ -137,6 +137,13 @@ TEST(ProtoConfig, OutOfRangeValueNamesFileAndFieldPath) {
   const Result<RunConfig> batch = ParseConfig("sac { batch_size: 0 }", "b.pbtxt");
   ASSERT_FALSE(batch.ok());
   EXPECT_TRUE(Contains(batch.status().message(), "sac.batch_size")) << batch.status().message();
+  const Result<RunConfig> window =
+      ParseConfig("distributed { resend_window_episodes: -1 }", "w.pbtxt");
+  ASSERT_FALSE(window.ok());
+  EXPECT_TRUE(Contains(window.status().message(), "distributed.resend_window_episodes"))
+      << window.status().message();
+  EXPECT_TRUE(ParseConfig("distributed { resend_window_episodes: 0 }", "w0.pbtxt").ok())
+      << "0 turns resends off";
 }
 
 TEST(ProtoConfig, OverridesApplyByFieldPath) {

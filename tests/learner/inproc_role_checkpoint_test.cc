@@ -46,8 +46,13 @@ fs::path Dir(const std::string& name) {
 TEST(RoleCheckpoint, EachRolePartRoundTripsIntoFreshLearners) {
   const proto::RunConfig c = Config();
   std::unique_ptr<InProcessTrainer> a = Trained(c);
+  // What a distributed actor-critic learner holds per stream, for refusing resends.
+  a->ac().mutable_stream_marks()[{1, 0}] = {0x1234'5678'9abc'def0ull, 41};
+  a->ac().mutable_stream_marks()[{0, 2}] = {7, 3};
   const proto::Checkpoint in_part = CaptureLearnerCheckpoint(nullptr, &a->intrinsic(), c);
   const proto::Checkpoint ac_part = CaptureLearnerCheckpoint(&a->ac(), nullptr, c);
+  EXPECT_EQ(ac_part.ingested_streams_size(), 2);
+  EXPECT_EQ(in_part.ingested_streams_size(), 0);
   EXPECT_EQ(in_part.role(), "intrinsic");
   EXPECT_EQ(ac_part.role(), "actor_critic");
   EXPECT_TRUE(HasIntrinsicPart(in_part) && !HasActorCriticPart(in_part));
@@ -69,6 +74,14 @@ TEST(RoleCheckpoint, EachRolePartRoundTripsIntoFreshLearners) {
   EXPECT_EQ(b->ac().Weights().robots[0], a->ac().Weights().robots[0]);
   EXPECT_EQ(b->intrinsic().beta(), a->intrinsic().beta());
   EXPECT_EQ(b->ac().replay().size(), a->ac().replay().size());
+  ASSERT_EQ(b->ac().stream_marks().size(), 2u);
+  EXPECT_EQ(b->ac().stream_marks().at({1, 0}).actor_instance, 0x1234'5678'9abc'def0ull);
+  EXPECT_EQ(b->ac().stream_marks().at({1, 0}).episode, 41u);
+  EXPECT_EQ(b->ac().stream_marks().at({0, 2}).episode, 3u);
+  // Merged into the file of a "both" learner, the marks stay.
+  proto::Checkpoint both = ac_part;
+  MergeCheckpointPart(in_part, &both);
+  EXPECT_EQ(both.ingested_streams_size(), 2);
 }
 
 // What a restored learner does, not only what it holds: the original and a restored copy

@@ -27,6 +27,12 @@ namespace {
 
 // ---- C++ -> C (borrowing views) ----
 
+cemrrl_dds_U64Seq View(const std::vector<uint64_t>& v) {
+  CEMRRL_CHECK(v.size() <= UINT32_MAX);
+  const auto n = static_cast<uint32_t>(v.size());
+  return cemrrl_dds_U64Seq{n, n, const_cast<uint64_t*>(v.data()), false};
+}
+
 cemrrl_dds_FloatSeq View(const std::vector<float>& v) {
   CEMRRL_CHECK(v.size() <= UINT32_MAX);
   const auto n = static_cast<uint32_t>(v.size());
@@ -87,6 +93,14 @@ void Assign(const cemrrl_dds_FloatSeq& s, std::vector<float>* v) {
   v->assign(s._buffer, s._buffer + s._length);
 }
 
+void Assign(const cemrrl_dds_U64Seq& s, std::vector<uint64_t>* v) {
+  if (s._length == 0 || s._buffer == nullptr) {
+    v->clear();
+    return;
+  }
+  v->assign(s._buffer, s._buffer + s._length);
+}
+
 void Assign(const char* s, std::string* out) { out->assign(s != nullptr ? s : ""); }
 
 // Unpacks Step.data by lengths. Lengths that do not add up to the data (a foreign or
@@ -116,6 +130,7 @@ void FromC(const cemrrl_dds_Transition& c, TransitionMsg* m) {
   m->actor_id = c.actor_id;
   m->env_id = c.env_id;
   m->episode_id = c.episode_id;
+  m->actor_instance = c.actor_instance;
   FromC(c.step, &m->step);
 }
 
@@ -124,6 +139,7 @@ void FromC(const cemrrl_dds_Trajectory& c, TrajectoryMsg* m) {
   m->actor_id = c.actor_id;
   m->env_id = c.env_id;
   m->episode_id = c.episode_id;
+  m->actor_instance = c.actor_instance;
   m->intrinsic_version = c.intrinsic_version;
   m->steps.resize(c.steps._length);
   for (uint32_t i = 0; i < c.steps._length; ++i) FromC(c.steps._buffer[i], &m->steps[i]);
@@ -179,6 +195,7 @@ void FromC(const cemrrl_dds_Status& c, StatusMsg* m) {
   m->episodes = c.episodes;
   m->dropped_episodes = c.dropped_episodes;
   m->instance = c.instance;
+  Assign(c.acked, &m->acked);
 }
 
 Status Write(dds_entity_t writer, const void* sample, const char* topic) {
@@ -228,6 +245,7 @@ Status WriteSample(dds_entity_t writer, InstanceCache* instances, const Transiti
   c.actor_id = m.actor_id;
   c.env_id = m.env_id;
   c.episode_id = m.episode_id;
+  c.actor_instance = m.actor_instance;
   instances->packed.clear();
   instances->packed.reserve(PackedSize(m.step));  // no-op after the first write
   c.step = ToC(m.step, &instances->packed);
@@ -256,6 +274,7 @@ Status WriteSample(dds_entity_t writer, const TrajectoryMsg& m) {
   c.actor_id = m.actor_id;
   c.env_id = m.env_id;
   c.episode_id = m.episode_id;
+  c.actor_instance = m.actor_instance;
   c.intrinsic_version = m.intrinsic_version;
   const auto n = static_cast<uint32_t>(steps.size());
   c.steps = dds_sequence_cemrrl_dds_Step{n, n, steps.data(), false};
@@ -318,6 +337,7 @@ Status WriteSample(dds_entity_t writer, const StatusMsg& m) {
   c.episodes = m.episodes;
   c.dropped_episodes = m.dropped_episodes;
   c.instance = m.instance;
+  c.acked = View(m.acked);
   return Write(writer, &c, TopicTraits<StatusMsg>::kName);
 }
 

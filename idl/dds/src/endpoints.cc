@@ -139,6 +139,15 @@ Result<int> Writer<T>::MatchedReaders() const {
 }
 
 template <typename T>
+Result<uint64_t> Writer<T>::ReadersEverMatched() const {
+  dds_publication_matched_status_t status;
+  CEMRRL_RETURN_IF_ERROR(
+      detail::FromDds(dds_get_publication_matched_status(writer_.get(), &status),
+                      std::string("publication matched status of ") + TopicTraits<T>::kName));
+  return static_cast<uint64_t>(status.total_count);
+}
+
+template <typename T>
 Status Writer<T>::WaitForReaders(int n, std::chrono::milliseconds timeout) const {
   return WaitForCount([this] { return MatchedReaders(); }, n, timeout, "readers",
                       TopicTraits<T>::kName);

@@ -230,6 +230,26 @@ std::optional<Rejection> Check(const EpisodeStatsMsg& msg, const ExpectedLayout&
 
 std::optional<Rejection> Check(const StatusMsg& msg, const ExpectedLayout& layout) {
   if (Verdict v = CheckRun(msg.run_id, layout)) return v;
+  // Acknowledgements: whole quadruples, each of a stream of this run, at most one per stream.
+  if (msg.acked.size() % kAckFields != 0) {
+    return Fail(RejectCause::kDims, "acked has " + std::to_string(msg.acked.size()) +
+                                        " words, not a multiple of " + std::to_string(kAckFields));
+  }
+  const uint64_t streams = uint64_t{layout.num_actors} * layout.envs_per_actor;
+  if (streams > 0 && msg.acked.size() / kAckFields > streams) {
+    return Fail(RejectCause::kDims, "acked names " + std::to_string(msg.acked.size() / kAckFields) +
+                                        " streams, the run has " + std::to_string(streams));
+  }
+  for (size_t i = 0; i < msg.acked.size(); i += kAckFields) {
+    if (msg.acked[i] > UINT32_MAX || msg.acked[i + 1] > UINT32_MAX) {
+      return Fail(RejectCause::kOther, "acked stream id beyond 32 bits");
+    }
+    if (Verdict v = CheckStream(static_cast<uint32_t>(msg.acked[i]),
+                                static_cast<uint32_t>(msg.acked[i + 1]), layout)) {
+      v->detail = "acked: " + v->detail;
+      return v;
+    }
+  }
   if (Verdict v = CheckScalar(msg.steps_per_s, "steps_per_s")) return v;
   return CheckScalar(msg.updates_per_s, "updates_per_s");
 }

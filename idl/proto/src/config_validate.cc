@@ -350,6 +350,7 @@ void CheckEvalAndDistributed(const proto::RunConfig& c, Checker& k) {
   k.Positive(d.transition_queue_depth(), "distributed.transition_queue_depth");
   k.Positive(d.trajectory_queue_depth(), "distributed.trajectory_queue_depth");
   k.Positive(d.stats_queue_depth(), "distributed.stats_queue_depth");
+  k.NonNegative(d.resend_window_episodes(), "distributed.resend_window_episodes");
   // Only that the folder exists: its files are checked, naming each one, when a
   // participant loads them (idl/security.h CheckSecurity).
   const std::string& sec = d.security().dir();

@@ -51,6 +51,37 @@ TEST(EpisodeAssembler, NewStreamsBeyondTheCapAreRefusedWithoutState) {
   EXPECT_EQ(a.counters().dropped_episodes, 0);
 }
 
+// An actor that resends starts again at step 0 of an episode no newer than its open one:
+// that replaces the open episode without counting it dropped. The same from another actor
+// process (a restarted actor numbering from 0 again) is a real loss and counted.
+TEST(EpisodeAssembler, AResendRestartsTheOpenEpisodeWithoutADrop) {
+  EpisodeAssembler a;
+  AssembledEpisode done;
+  auto step = [](uint64_t episode, uint32_t t, bool last, uint64_t instance) {
+    idl::TransitionMsg m = Step(0, 0, episode, t, last);
+    m.actor_instance = instance;
+    return m;
+  };
+  EXPECT_FALSE(a.Add(step(5, 0, false, 7), &done));
+  EXPECT_FALSE(a.Add(step(5, 1, false, 7), &done));
+  // The resend: episode 4 whole, then 5 from step 0.
+  EXPECT_FALSE(a.Add(step(4, 0, false, 7), &done));
+  ASSERT_TRUE(a.Add(step(4, 1, true, 7), &done));
+  EXPECT_EQ(done.actor_instance, 7u);
+  EXPECT_EQ(done.steps.size(), 2u);
+  EXPECT_FALSE(a.Add(step(5, 0, false, 7), &done));
+  EXPECT_FALSE(a.Add(step(5, 1, false, 7), &done));
+  ASSERT_TRUE(a.Add(step(5, 2, true, 7), &done));
+  EXPECT_EQ(done.steps.size(), 3u);
+  EXPECT_EQ(a.counters().dropped_episodes, 0);
+  EXPECT_EQ(a.counters().resent_restarts, 1);
+  // A new actor process on the stream: its step 0 drops the open episode of the old one.
+  EXPECT_FALSE(a.Add(step(6, 0, false, 7), &done));
+  EXPECT_FALSE(a.Add(step(0, 0, false, 8), &done));
+  EXPECT_EQ(a.counters().dropped_episodes, 1);
+  EXPECT_EQ(a.counters().resent_restarts, 1);
+}
+
 TEST(EpisodeAssembler, AFloodOfNewIdsStopsAtTheDefaultCap) {
   EpisodeAssembler a;
   ASSERT_EQ(a.max_streams(), EpisodeAssembler::kDefaultMaxStreams);

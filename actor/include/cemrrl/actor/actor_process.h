@@ -33,6 +33,9 @@ struct ActorProcessOptions {
   int64_t warmup_episodes = 10;
   int ac_updates_per_episode = 1;
   int32_t transition_depth = 0;  // writer keep-all limit; 0 = topic default
+  // Finished episodes per env kept until the learner acknowledges them, and resent to a
+  // learner that comes back (actor_transport.h); a full window holds the env. 0: off.
+  int32_t resend_window = 0;
   double status_period_s = 1.0;  // cemrrl/status
   double log_period_s = 5.0;     // spdlog progress line
 };
@@ -47,6 +50,9 @@ struct ActorProcessCounters {
   int64_t weight_updates = 0;       // accepted weight messages
   int64_t max_lag_seen = 0;         // newest known - version acted with, at episode starts
   int64_t inflight_waits = 0;       // 20 ms waits for the learner to catch up (max_policy_lag)
+  int64_t resent_episodes = 0;      // episodes written again to a learner that came back
+  int64_t resent_steps = 0;
+  double window_wait_s = 0;         // seconds held by a full resend window
 };
 
 class ActorProcess {

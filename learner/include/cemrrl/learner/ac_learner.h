@@ -7,7 +7,9 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "cemrrl/base/rng.h"
@@ -58,6 +60,17 @@ class ActorCriticLearner {
   const AcCounters& counters() const { return counters_; }
   AcCounters& mutable_counters() { return counters_; }  // restore
 
+  // Distributed runs: per (actor_id, env_id) stream, the newest episode ingested, so that a
+  // resent episode is refused once held; part of the learner's state, so checkpointed with
+  // it (the in-process trainer leaves it empty).
+  struct StreamMark {
+    uint64_t actor_instance = 0;
+    uint64_t episode = 0;
+  };
+  using StreamMarks = std::map<std::pair<uint32_t, uint32_t>, StreamMark>;
+  const StreamMarks& stream_marks() const { return stream_marks_; }
+  StreamMarks& mutable_stream_marks() { return stream_marks_; }
+
   // What the metrics' alpha_<i> columns show for an episode played with weights of
   // `played_version`: each robot's current SAC temperature, or MR-Att-RL's epsilon then.
   std::array<double, kRobots> ReportedAlpha(int64_t played_version) const;
@@ -106,6 +119,7 @@ class ActorCriticLearner {
   replay::TransitionBuffer replay_;
   Rng rng_;
   AcCounters counters_;
+  StreamMarks stream_marks_;
   int64_t ingested_since_start_ = 0;
   std::vector<float> records_;
   std::vector<size_t> slots_;

@@ -50,6 +50,10 @@ struct LearnerProcessOptions {
   size_t backlog_episodes = 4;
   int32_t transition_depth = 0;  // reader keep-all limits; 0 = topic default
   int32_t trajectory_depth = 0;
+  // The actors' resend window (distributed.resend_window_episodes): the actor-critic role
+  // publishes its acknowledgements (status) at least every quarter window of ingested
+  // episodes, so a window never fills while the learner keeps up.
+  int32_t resend_window = 0;
   int64_t episodes = 0;          // each role stops after ingesting this many; 0 = never
   // The actor-critic role appends a metrics row (cemrrl/learner/metrics_csv.h) per ingested
   // episode here: its losses, temperatures and the intrinsic learner's r_int terms, which
@@ -58,8 +62,9 @@ struct LearnerProcessOptions {
   double status_period_s = 1.0;  // cemrrl/status
   double log_period_s = 5.0;     // spdlog progress line
   // Called once on the way out with the live learners (null for a role not run), e.g. to
-  // write a checkpoint on SIGTERM. May be empty.
-  std::function<void(ActorCriticLearner*, IntrinsicLearner*)> on_exit;
+  // write a checkpoint on SIGTERM, and whether actors still write transitions to us (a stop
+  // mid-run rather than at its end). May be empty.
+  std::function<void(ActorCriticLearner*, IntrinsicLearner*, bool actors_writing)> on_exit;
   // Called once the learners exist, before any sample is taken (--resume restores here);
   // an error ends the process before it runs. Counters reported on cemrrl/status (episodes
   // ingested) then count from this point. May be empty.

@@ -46,6 +46,9 @@ class Writer {
 
   // Number of readers currently matched (same topic and partition).
   Result<int> MatchedReaders() const;
+  // Readers matched since the writer was made (cumulative: a reader that left and one that
+  // came back count twice).
+  Result<uint64_t> ReadersEverMatched() const;
   // Waits until at least n readers matched; kUnavailable on timeout.
   Status WaitForReaders(int n, std::chrono::milliseconds timeout) const;
 

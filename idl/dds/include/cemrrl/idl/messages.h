@@ -40,6 +40,7 @@ struct TransitionMsg {
   uint32_t actor_id = 0;
   uint32_t env_id = 0;
   uint64_t episode_id = 0;
+  uint64_t actor_instance = 0;  // random per actor process
   StepMsg step;
   bool operator==(const TransitionMsg&) const = default;
 };
@@ -50,6 +51,7 @@ struct TrajectoryMsg {
   uint32_t actor_id = 0;
   uint32_t env_id = 0;
   uint64_t episode_id = 0;
+  uint64_t actor_instance = 0;  // its Transitions'
   uint64_t intrinsic_version = 0;
   std::vector<StepMsg> steps;
   std::vector<float> r_int;  // [step], aligned with steps
@@ -111,6 +113,8 @@ struct RejectCounters {
 };
 
 // cemrrl/status, keyed by process_id; ~1 Hz.
+inline constexpr size_t kAckFields = 4;  // StatusMsg::acked words per stream
+
 struct StatusMsg {
   std::string run_id;
   std::string process_id;  // unique per process, e.g. "actor-2"
@@ -125,6 +129,9 @@ struct StatusMsg {
   uint64_t episodes = 0;          // episodes produced (actor) / ingested (learner)
   uint64_t dropped_episodes = 0;  // dropped whole: a missing / out-of-order step, or backlog
   uint64_t instance = 0;          // learner processes: as PolicyWeightsMsg::instance; else 0
+  // learner-ac: (actor_id, env_id, actor_instance, episode_id) per stream, the newest
+  // episode it holds (kAckFields words each); empty from other roles.
+  std::vector<uint64_t> acked;
   bool operator==(const StatusMsg&) const = default;
 };
 
