@@ -129,21 +129,27 @@ Status Writer<T>::WaitForAcks(std::chrono::milliseconds timeout) const {
   return detail::FromDds(rc, std::string("wait for acks on ") + TopicTraits<T>::kName);
 }
 
+namespace {
+
+Result<dds_publication_matched_status_t> PublicationMatched(dds_entity_t writer,
+                                                            const char* topic) {
+  dds_publication_matched_status_t status;
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(dds_get_publication_matched_status(writer, &status),
+                                         std::string("publication matched status of ") + topic));
+  return status;
+}
+
+}  // namespace
+
 template <typename T>
 Result<int> Writer<T>::MatchedReaders() const {
-  dds_publication_matched_status_t status;
-  CEMRRL_RETURN_IF_ERROR(
-      detail::FromDds(dds_get_publication_matched_status(writer_.get(), &status),
-                      std::string("publication matched status of ") + TopicTraits<T>::kName));
+  CEMRRL_ASSIGN_OR_RETURN(auto status, PublicationMatched(writer_.get(), TopicTraits<T>::kName));
   return static_cast<int>(status.current_count);
 }
 
 template <typename T>
 Result<uint64_t> Writer<T>::ReadersEverMatched() const {
-  dds_publication_matched_status_t status;
-  CEMRRL_RETURN_IF_ERROR(
-      detail::FromDds(dds_get_publication_matched_status(writer_.get(), &status),
-                      std::string("publication matched status of ") + TopicTraits<T>::kName));
+  CEMRRL_ASSIGN_OR_RETURN(auto status, PublicationMatched(writer_.get(), TopicTraits<T>::kName));
   return static_cast<uint64_t>(status.total_count);
 }
 
