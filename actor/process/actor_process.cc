@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include "actor_transport.h"
@@ -31,6 +32,9 @@ constexpr double kLingerUnknownS = 2.5;
 constexpr double kLearnerSilentS = 5.0;
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+Clock::duration Seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
 
 idl::Outcome ToIdl(sim::Outcome o) {
   switch (o) {
@@ -87,6 +91,7 @@ struct ActorProcess::Impl {
   Status WaitForWindow(int env, const std::atomic<bool>& stop);
   Status StepOnce(int env, const std::atomic<bool>& stop);
   void Linger(const std::atomic<bool>& stop);
+  void WarnUnacknowledged(const std::string& why) const;
   void Periodic(bool force);
 };
 
@@ -253,16 +258,14 @@ void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
     // Delivered: every matched reader holds every transition we wrote, and (resends on)
     // the actor-critic learner acknowledged every finished episode: a learner with a
     // backlog (after a stall) still holds some in its queue, which its stop would lose.
-    if (tx.transitions.WaitForAcks(milliseconds(20)).ok() && tx.AllAcknowledged()) return;
+    if (tx.transitions.WaitForAcks(milliseconds(20)).ok() && tx.UnacknowledgedTotal() == 0) return;
     tx.PollStatus();
     // A learner that came back while we were stopping (a restart whose dead predecessor's
     // reader outlived it until its lease ran out) still gets what we hold. `stop` is set by
     // now, so the resend is bounded by the linger's own deadline instead.
     static const std::atomic<bool> kNotStopped{false};
-    const Clock::time_point deadline = stopped ? *stopped + std::chrono::duration_cast<Clock::duration>(
-                                                                std::chrono::duration<double>(kLingerS))
-                                               : since + std::chrono::duration_cast<Clock::duration>(
-                                                             std::chrono::duration<double>(kLingerMaxS));
+    const Clock::time_point deadline =
+        stopped ? *stopped + Seconds(kLingerS) : since + Seconds(kLingerMaxS);
     if (!tx.ResendIfDue(kNotStopped, &counters.backpressure_stalls, deadline).ok()) {
       spdlog::warn("resend at exit gave up: the learner did not take it within the linger time");
     }
@@ -275,24 +278,17 @@ void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
     // longer delivers nothing.
     if (stopped && no_reader) why = "no transition reader";
     if (stopped && tx.LearnerStatusAge() > kLearnerSilentS) why = "the learner is silent";
-    if (why != nullptr) {
-      size_t open = 0;
-      for (int k = 0; k < actor.num_envs(); ++k) open += tx.Unacknowledged(k);
-      if (open > 0) {
-        spdlog::warn("leaving with {} finished episode(s) the learner has not acknowledged: {}",
-                     open, why);
-      }
-      return;
-    }
+    if (why != nullptr) return WarnUnacknowledged(why);
     Periodic(false);
   }
-  size_t open = 0;
-  for (int k = 0; k < actor.num_envs(); ++k) open += tx.Unacknowledged(k);
-  if (open > 0) {
-    spdlog::warn("leaving with {} finished episode(s) the learner has not acknowledged: waited "
-                 "{:.0f} s",
-                 open, Since(since));
-  }
+  WarnUnacknowledged(fmt::format("waited {:.0f} s", Since(since)));
+}
+
+void ActorProcess::Impl::WarnUnacknowledged(const std::string& why) const {
+  const size_t open = tx.UnacknowledgedTotal();
+  if (open == 0) return;
+  spdlog::warn("leaving with {} finished episode(s) the learner has not acknowledged: {}", open,
+               why);
 }
 
 void ActorProcess::Impl::Periodic(bool force) {
@@ -313,8 +309,6 @@ void ActorProcess::Impl::Periodic(bool force) {
     s.episodes = static_cast<uint64_t>(counters.episodes);
     (void)tx.status.Write(s);  // best effort
   }
-  counters.resent_episodes = tx.resent_episodes;
-  counters.resent_steps = tx.resent_steps;
   if (force || Since(last_log) >= options.log_period_s) {
     const double dt = std::max(1e-9, Since(last_log));
     spdlog::info("{} steps ({:.0f}/s now, {:.0f}/s avg), {} episodes, policy v{} (max lag {}), "

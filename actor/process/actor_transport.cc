@@ -62,11 +62,10 @@ size_t ActorTransport::Unacknowledged(int env) const {
   return q.empty() ? 0 : q.size() - (q.back().finished ? 0 : 1);
 }
 
-bool ActorTransport::AllAcknowledged() const {
-  for (size_t env = 0; env < retained.size(); ++env) {
-    if (Unacknowledged(static_cast<int>(env)) > 0) return false;
-  }
-  return true;
+size_t ActorTransport::UnacknowledgedTotal() const {
+  size_t n = 0;
+  for (size_t env = 0; env < retained.size(); ++env) n += Unacknowledged(static_cast<int>(env));
+  return n;
 }
 
 void ActorTransport::Retain(const idl::TransitionMsg& msg) {

@@ -64,7 +64,7 @@ struct ActorTransport {
   // env at most (0: nothing kept); Unacknowledged(env) reaching it holds that env.
   void SetResendWindow(int window, int envs);
   size_t Unacknowledged(int env) const;
-  bool AllAcknowledged() const;  // every env's finished episodes
+  size_t UnacknowledgedTotal() const;  // over every env
   // If a transition reader matched since the last look (a new learner instance, or the
   // same one back after its lease ran out): every env's retained episodes, oldest first,
   // the open one last. A new reader is the trigger, not a new instance's weights or

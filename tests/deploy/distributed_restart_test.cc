@@ -147,17 +147,23 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
   ASSERT_GT(victim, 0);
   ASSERT_EQ(restarts_before, 0);
+  // Actors that played before the kill wrote to the dead instance (one slow to start on a
+  // loaded machine may not have: its first reader is the new one, nothing to resend).
+  const bool played[2] = {EpisodesOfActor(run_dir, 0) > 0, EpisodesOfActor(run_dir, 1) > 0};
   ASSERT_EQ(::kill(victim, SIGKILL), 0);
   ASSERT_TRUE(WaitUntil([&, victim = victim] {
                 const auto p = LiveProcess(run_dir, "learner-both");
                 return p.first > 0 && p.first != victim && p.second == 1;
               }, seconds(15)))
       << ReadText(dir / "launcher.log");
-  // Each actor resends what the dead instance had not acknowledged, once the DDS lease of
-  // the dead reader ran out (its writer blocks on it until then).
+  // Each of them resends what the dead instance had not acknowledged, once the DDS lease
+  // of the dead reader ran out (its writer blocks on it until then).
   ASSERT_TRUE(WaitUntil([&] {
-    return ReadText(run_dir / "logs" / "actor-0.log").find("] resent ") != std::string::npos &&
-           ReadText(run_dir / "logs" / "actor-1.log").find("] resent ") != std::string::npos;
+    for (int a = 0; a < 2; ++a) {
+      const std::string log = ReadText(run_dir / "logs" / ("actor-" + std::to_string(a) + ".log"));
+      if (played[a] && log.find("] resent ") == std::string::npos) return false;
+    }
+    return true;
   }, seconds(40))) << ReadText(dir / "launcher.log");
   // Training goes on with the new instance: more episodes reach it.
   const size_t after = ReadCsv(run_dir / "metrics.csv").size();

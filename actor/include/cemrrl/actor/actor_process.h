@@ -50,8 +50,6 @@ struct ActorProcessCounters {
   int64_t weight_updates = 0;       // accepted weight messages
   int64_t max_lag_seen = 0;         // newest known - version acted with, at episode starts
   int64_t inflight_waits = 0;       // 20 ms waits for the learner to catch up (max_policy_lag)
-  int64_t resent_episodes = 0;      // episodes written again to a learner that came back
-  int64_t resent_steps = 0;
   double window_wait_s = 0;         // seconds held by a full resend window
 };
 
