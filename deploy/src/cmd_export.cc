@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "cemrrl/base/check.h"
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/learner/checkpointing.h"
 #include "cemrrl/learner/options.h"
@@ -24,6 +25,45 @@ struct ExportOptions {
   std::string checkpoint;
   std::string out = "team.policy";
 };
+
+std::string MlpLayer(int l) { return "actor.mlp.l" + std::to_string(l); }
+
+// The named tensor of a trained actor, column-major as the policy file stores it.
+std::vector<float> Values(const nn::ParamBuffer<float>& p, const std::string& name) {
+  const int i = p.layout().Find(name);
+  CEMRRL_CHECK_MSG(i >= 0, "%s not in the actor's layout", name.c_str());
+  const auto v = p.value(i);
+  return std::vector<float>(v.data(), v.data() + v.size());
+}
+
+policy::Layer LayerOf(const nn::ParamBuffer<float>& p, const std::string& name) {
+  policy::Layer layer;
+  const auto weight = p.value(p.layout().Find(name + ".weight"));
+  layer.in = static_cast<int>(weight.cols());
+  layer.out = static_cast<int>(weight.rows());
+  layer.weight = Values(p, name + ".weight");
+  layer.bias = Values(p, name + ".bias");
+  return layer;
+}
+
+// The actor's encoder ("actor.enc.*", nn::AttentionEncoder's names).
+policy::AttentionEncoder EncoderOf(const nn::ParamBuffer<float>& p, const nn::EncoderConfig& c) {
+  const std::string e = "actor.enc";
+  policy::AttentionEncoder enc;
+  enc.self_dim = c.self_dim;
+  enc.row_dim = c.row_dim;
+  enc.heads = c.shape.heads;
+  enc.embed = LayerOf(p, e + ".embed");
+  enc.qkv = LayerOf(p, e + ".attn.in_proj");
+  enc.out = LayerOf(p, e + ".attn.out_proj");
+  enc.ffn1 = LayerOf(p, e + ".ffn1");
+  enc.ffn2 = LayerOf(p, e + ".ffn2");
+  enc.norm1_gain = Values(p, e + ".norm1.gain");
+  enc.norm1_bias = Values(p, e + ".norm1.bias");
+  enc.norm2_gain = Values(p, e + ".norm2.gain");
+  enc.norm2_bias = Values(p, e + ".norm2.bias");
+  return enc;
+}
 
 std::string Num(double v) {
   char buf[64];
@@ -43,31 +83,20 @@ Status Export(const ExportOptions& o) {
                    "action set, and the team policy file holds squashed-Gaussian MLP actors "
                    "only (evaluate it with `cemrrl eval --checkpoint`)");
   }
-  if (trained->attention) {
-    return in_file("an attention (-Att) policy; export writes MLP policies only for now");
-  }
   Result<nn::PolicyWeights> w = learner::PolicyWeightsFromCheckpoint(ck, trained->actor);
   if (!w.ok()) return in_file(w.status().message());
   std::array<std::vector<policy::Layer>, policy::kRobots> robots;
+  std::array<policy::AttentionEncoder, policy::kRobots> encoders;
   for (int r = 0; r < policy::kRobots; ++r) {
     nn::Policy p(trained->actor);
     CEMRRL_RETURN_IF_ERROR(p.LoadValues(w->robots[r], w->fingerprint));
     if (!p.params().values().allFinite()) {
       return in_file("robot " + std::to_string(r) + "'s policy has non-finite weights");
     }
-    for (int l = 0;; ++l) {
-      const std::string name = "actor.mlp.l" + std::to_string(l);
-      const int wi = p.params().layout().Find(name + ".weight");
-      if (wi < 0) break;
-      const auto weight = p.params().value(wi);
-      const auto bias = p.params().value(p.params().layout().Find(name + ".bias"));
-      policy::Layer layer;
-      layer.in = static_cast<int>(weight.cols());
-      layer.out = static_cast<int>(weight.rows());
-      layer.weight.assign(weight.data(), weight.data() + weight.size());  // column-major
-      layer.bias.assign(bias.data(), bias.data() + bias.size());
-      robots[r].push_back(std::move(layer));
+    for (int l = 0; p.params().layout().Find(MlpLayer(l) + ".weight") >= 0; ++l) {
+      robots[r].push_back(LayerOf(p.params(), MlpLayer(l)));
     }
+    if (trained->attention) encoders[r] = EncoderOf(p.params(), trained->actor.encoder);
   }
   const sim::WorldModel& world = trained->world;
   std::map<std::string, std::string> header = {
@@ -94,7 +123,12 @@ Status Export(const ExportOptions& o) {
         "the robot's own perception, positions filtered with gain residual_filter (1: none); "
         "action = clip(controller + residual_scale * output, -1, 1)";
   }
-  policy::TeamPolicy team(std::move(robots), std::move(header));
+  if (trained->attention) {
+    header["attention_rows"] = std::to_string(trained->actor.encoder.rows);
+    header["nearest_pedestrians"] = "all (attention reads every perceived agent)";
+  }
+  policy::TeamPolicy team(std::move(robots), std::move(header),
+                          trained->attention ? std::optional(encoders) : std::nullopt);
   std::string error;
   if (!team.Write(o.out, &error)) return InvalidArgument(error);
   spdlog::info("exported {} (policy version {}, {} layers, obs_dim {}) to {}", o.checkpoint,

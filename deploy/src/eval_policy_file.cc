@@ -1,6 +1,6 @@
 // Exported-policy evaluation (`eval --policy team.policy`): the deployable library's
-// inference, fed with the simulator's MLP view, so a file is judged exactly as a robot would
-// run it.
+// inference, fed with the simulator's MLP view (or, for an attention file, the view of every
+// perceived agent), so a file is judged exactly as a robot would run it.
 #include <memory>
 #include <vector>
 
@@ -17,31 +17,41 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
   if (!loaded) return InvalidArgument("--policy: " + error);
   auto team = std::make_shared<policy::TeamPolicy>(std::move(*loaded));
   const int od = team->obs_dim();
-  if ((od - sim::kSelfDim) % sim::kRowDim != 0 || (od - sim::kSelfDim) / sim::kRowDim < 2) {
+  if (team->attention() ? team->self_dim() != sim::kSelfDim || team->row_dim() != sim::kRowDim
+                        : (od - sim::kSelfDim) % sim::kRowDim != 0 ||
+                              (od - sim::kSelfDim) / sim::kRowDim < 2) {
     return InvalidArgument("--policy '" + path + "': obs_dim " + std::to_string(od) +
-                           " is not an MLP view (9 + 10 (2 + K))");
+                           " is not an observation of spec " +
+                           std::to_string(policy::kObservationSpecVersion) +
+                           " (MLP: 9 + 10 (2 + K); attention: self 9, rows of 10)");
   }
   EvalMethod m;
   const auto it = team->header().find("algorithm");
   m.name = (it != team->header().end() ? it->second : std::string("policy")) + " (exported)";
   m.make = [team, od, path](const sim::WorldModel& model) -> Result<EvalPolicy> {
-    if (sim::MlpObsDim(model.k_nearest) != od) {
+    const bool attention = team->attention();
+    if (!attention && sim::MlpObsDim(model.k_nearest) != od) {
       return InvalidArgument("--policy '" + path + "': reads " + std::to_string(od) +
                              " observation values, the scenario's MLP view has " +
                              std::to_string(sim::MlpObsDim(model.k_nearest)));
     }
     CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
-    auto obs = std::make_shared<std::vector<float>>(od);
+    auto obs = std::make_shared<std::vector<float>>(
+        attention ? sim::kSelfDim + (2 + model.num_humans) * sim::kRowDim : od);
     // A residual file's corrections go onto the controller run on each robot's perception,
     // exactly as a residual checkpoint's do, so the two give the same table.
     std::shared_ptr<sim::ResidualController> controller;
     if (team->residual_scale() > 0.0) {
       controller = std::make_shared<sim::ResidualController>(model, team->residual_filter());
     }
-    return EvalPolicy([team, obs, controller](const sim::Env& env) {
+    return EvalPolicy([team, obs, controller, attention](const sim::Env& env) {
       sim::JointAction joint{};
       for (int r = 0; r < sim::kNumRobots; ++r) {
-        env.MlpObs(r, *obs);
+        if (attention) {
+          env.AttentionObs(r, *obs);
+        } else {
+          env.MlpObs(r, *obs);
+        }
         const std::array<float, policy::kActionDim> a = team->Act(r, *obs);
         for (int k = 0; k < policy::kActionDim; ++k) joint[r * policy::kActionDim + k] = a[k];
       }

@@ -35,17 +35,22 @@ inline std::filesystem::path TempDir(const std::string& name) {
   return dir;
 }
 
-// Runs `cemrrl args` through the shell; stdout and stderr go to files in `dir`.
-inline RunResult Cemrrl(const std::string& args, const std::filesystem::path& dir) {
+// Runs `program args` through the shell; stdout and stderr go to files in `dir`.
+inline RunResult Run(const std::string& program, const std::string& args,
+                     const std::filesystem::path& dir) {
   const std::filesystem::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(CEMRRL_BIN) + " " + args + " >" + out.string() + " 2>" +
-                          err.string();
+  const std::string cmd = program + " " + args + " >" + out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = ReadFile(out);
   r.err = ReadFile(err);
   return r;
+}
+
+// Runs `cemrrl args` (the built binary).
+inline RunResult Cemrrl(const std::string& args, const std::filesystem::path& dir) {
+  return Run(CEMRRL_BIN, args, dir);
 }
 
 }  // namespace cemrrl::testing

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -192,6 +194,116 @@ TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
                                  "'circle_crossing(residual_scale=0.5)' --humans 3 --episodes 2", dir);
   EXPECT_EQ(world.exit_code, 2);
   EXPECT_NE(world.err.find("residual_scale"), std::string::npos) << world.err;
+  fs::remove_all(dir);
+}
+
+// An attention (-Att) policy exports as format 3 with its encoders, acts as its checkpoint
+// to float round-off (the library's encoder is a plain re-implementation of the training
+// kernels) at any number of observation rows, evaluates, and refuses a downgraded header.
+TEST(ExportedAttentionPolicy, ActsAsItsCheckpointAtAnyCrowdSize) {
+  const fs::path dir = TempDir("export-attention");
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo mr-sac-att --episodes 4"
+                                 " --set scenario.residual_scale=0.5 --out " + (dir / "run").string(),
+                             dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const std::string ckpt = (dir / "run" / "checkpoints" / "latest.ckpt").string();
+  const std::string file = (dir / "team.policy").string();
+  const RunResult e = Cemrrl("export --checkpoint " + ckpt + " --out " + file, dir);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  std::string error;
+  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
+  ASSERT_TRUE(team) << error;
+  ASSERT_TRUE(team->attention());
+  EXPECT_EQ(team->header().at("format_version"), std::to_string(policy::kAttentionFormatVersion));
+  EXPECT_EQ(team->residual_scale(), 0.5);
+  EXPECT_EQ(team->self_dim(), sim::kSelfDim);
+  EXPECT_EQ(team->row_dim(), sim::kRowDim);
+  EXPECT_FALSE(team->Reads(sim::kSelfDim + sim::kRowDim / 2));
+  EXPECT_FALSE(team->Reads(sim::kSelfDim));
+
+  Result<proto::Checkpoint> ck = idl::ReadCheckpoint(ckpt);
+  ASSERT_TRUE(ck.ok()) << ck.status().ToString();
+  Result<learner::TrainOptions> o = learner::MakeTrainOptions(ck->config());
+  ASSERT_TRUE(o.ok());
+  ASSERT_TRUE(o->attention);
+  Rng rng(7);
+  double largest_gap = 0.0, largest_action = 0.0;
+  for (int humans : {1, 4, 9}) {  // rows = 2 robots + humans: crowds training never saw
+    nn::ActorConfig config = o->actor;
+    config.encoder.rows = 2 + humans;
+    config.encoder.obs_dim = sim::kSelfDim + config.encoder.rows * sim::kRowDim;
+    Result<nn::PolicyWeights> w = learner::PolicyWeightsFromCheckpoint(*ck, config);
+    ASSERT_TRUE(w.ok()) << w.status().ToString();
+    sim::WorldModel world = o->world;
+    world.num_humans = humans;
+    sim::Env env(world, 5);
+    std::vector<float> obs(config.encoder.obs_dim);
+    ASSERT_TRUE(team->Reads(obs.size()));
+    for (int r = 0; r < policy::kRobots; ++r) {
+      nn::Policy trained(config);
+      ASSERT_TRUE(trained.LoadValues(w->robots[r], w->fingerprint).ok());
+      for (int k = 0; k < 60; ++k) {
+        if (k % 2 == 0) {
+          for (float& x : obs) x = static_cast<float>(rng.Uniform(-5.0, 5.0));
+        } else {
+          if (env.done()) env.Reset();
+          env.AttentionObs(r, obs);
+          env.Step({});
+        }
+        std::array<float, 2> want{};
+        float lp = 0;
+        trained.Act(obs, nullptr, /*deterministic=*/true, want, &lp);
+        const std::array<float, 2> got = team->Act(r, obs);
+        for (int a = 0; a < 2; ++a) {
+          largest_gap = std::max(largest_gap, static_cast<double>(std::abs(got[a] - want[a])));
+          largest_action = std::max(largest_action, static_cast<double>(std::abs(want[a])));
+        }
+      }
+    }
+  }
+  // A residual policy starts with small corrections, so the bound is relative: round-off
+  // is ~1e-7 of the actions, an encoder without the 1/sqrt(d_h) score scale ~3e-2.
+  EXPECT_GT(largest_action, 1e-3);  // the comparison saw actions that are not all zero
+  EXPECT_LE(largest_gap, 1e-4 * largest_action) << "largest action " << largest_action;
+
+  const RunResult both = Cemrrl("eval --checkpoint " + ckpt + " --policy " + file +
+                                    " --humans 3 --episodes 10", dir);
+  ASSERT_EQ(both.exit_code, 0) << both.err;
+  EXPECT_NE(both.out.find("| MR-SAC-Att (residual) (exported) | 3 | 10 |"), std::string::npos)
+      << both.out;
+
+  const RunResult drive = testing::Run(CEMRRL_DRIVE_TEAM,
+                                       file + " 'circle_crossing(humans=6)' 2", dir);
+  EXPECT_EQ(drive.exit_code, 0) << drive.err;
+  EXPECT_NE(drive.out.find("of 2 episodes reached the goal"), std::string::npos) << drive.out;
+
+  std::string bytes = testing::ReadFile(file);
+  const size_t v = bytes.find("format_version=3");
+  ASSERT_NE(v, std::string::npos);
+  bytes[v + std::strlen("format_version=")] = '2';  // a residual MLP reader's view of it
+  const std::string downgraded = (dir / "downgraded.policy").string();
+  std::ofstream(downgraded, std::ios::binary) << bytes;
+  EXPECT_FALSE(policy::TeamPolicy::Load(downgraded, &error));
+  EXPECT_NE(error.find("encoder"), std::string::npos) << error;
+  fs::remove_all(dir);
+}
+
+// The library's example, run on the shipped residual policy: it must put the corrections on
+// the controller (driving with them as commands reached the goal in 0 of 50 episodes; the
+// shipped file reaches it in about 80 %).
+TEST(DriveTeamExample, DrivesTheShippedResidualPolicyToTheGoal) {
+  const fs::path dir = TempDir("drive-team");
+  const std::string shipped =
+      std::string(CEMRRL_SOURCE_DIR) + "/deploy/policies/mr-sac-residual.policy";
+  const RunResult r = testing::Run(CEMRRL_DRIVE_TEAM, shipped + " 'circle_crossing(humans=5)' 20", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int reached = -1, episodes = 0;
+  const size_t at = r.out.find(" of 20 episodes reached the goal");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const size_t line = r.out.rfind('\n', at);
+  ASSERT_EQ(std::sscanf(r.out.c_str() + (line == std::string::npos ? 0 : line + 1), "%d of %d",
+                        &reached, &episodes), 2);
+  EXPECT_GE(reached, 10) << r.out;
   fs::remove_all(dir);
 }
 

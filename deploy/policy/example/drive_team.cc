@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cemrrl/policy/team_policy.h"
+#include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/env.h"
 #include "cemrrl/sim/scenario.h"
 
@@ -32,12 +33,18 @@ int main(int argc, char** argv) {
     return 2;
   }
   cemrrl::sim::Env env(*model, seed);
-  if (env.mlp_obs_dim() != team->obs_dim()) {
+  // An attention policy reads every agent the robot perceives; an MLP one the K nearest.
+  const int obs_dim = team->attention() ? env.attention_obs_dim() : env.mlp_obs_dim();
+  if (!team->Reads(obs_dim)) {
     std::fprintf(stderr, "error: the scenario's observation has %d values, the policy reads %d\n",
-                 env.mlp_obs_dim(), team->obs_dim());
+                 obs_dim, team->obs_dim());
     return 2;
   }
-  std::vector<float> obs(team->obs_dim());
+  // A residual policy corrects the formation controller, which the robot runs itself on its
+  // own perception; here it is the simulator's (docs/observation.md, "Residual policies").
+  std::optional<cemrrl::sim::ResidualController> controller;
+  if (team->residual_scale() > 0.0) controller.emplace(*model, team->residual_filter());
+  std::vector<float> obs(obs_dim);
   int success = 0;
   for (int e = 0; e < episodes; ++e) {
     env.rng().Seed(seed + e);
@@ -45,12 +52,16 @@ int main(int argc, char** argv) {
     while (!env.done()) {
       cemrrl::sim::JointAction action{};
       for (int r = 0; r < cemrrl::policy::kRobots; ++r) {
-        env.MlpObs(r, obs);
+        if (team->attention()) {
+          env.AttentionObs(r, obs);
+        } else {
+          env.MlpObs(r, obs);
+        }
         const std::array<float, 2> a = team->Act(r, obs);
         action[2 * r] = a[0];
         action[2 * r + 1] = a[1];
       }
-      env.Step(action);
+      env.Step(controller ? controller->Executed(env, action, team->residual_scale()) : action);
     }
     const cemrrl::sim::EpisodeMetrics& m = env.metrics();
     success += m.outcome == cemrrl::sim::Outcome::kSuccess;

@@ -16,6 +16,10 @@ namespace cemrrl::policy {
 
 struct TeamPolicy::Scratch {
   Eigen::MatrixXf a, b;  // ping-pong activations, [width, 1]
+  // Attention: per-row activations [width, rows], one head's softmax [rows, rows], and the
+  // MLP's input [self ‖ pooled]; sized on the first call and reused while rows stay equal.
+  Eigen::MatrixXf e, qkv, o, h1, f1, u2, probs;
+  Eigen::MatrixXf features;
 };
 
 namespace {
@@ -64,23 +68,111 @@ bool Fail(std::string* error, const std::string& path, const std::string& what) 
   return false;
 }
 
+Layer ShapedLayer(int in, int out) {
+  Layer l;
+  l.in = in;
+  l.out = out;
+  l.weight.resize(static_cast<size_t>(in) * out);
+  l.bias.resize(out);
+  return l;
+}
+
+// An encoder of the given widths with zero weights: the shape every stored one must have.
+AttentionEncoder ShapedEncoder(int self_dim, int row_dim, int model_dim, int heads, int ffn_dim) {
+  AttentionEncoder enc;
+  enc.self_dim = self_dim;
+  enc.row_dim = row_dim;
+  enc.heads = heads;
+  enc.embed = ShapedLayer(row_dim, model_dim);
+  enc.qkv = ShapedLayer(model_dim, 3 * model_dim);
+  enc.out = ShapedLayer(model_dim, model_dim);
+  enc.ffn1 = ShapedLayer(model_dim, ffn_dim);
+  enc.ffn2 = ShapedLayer(ffn_dim, model_dim);
+  for (auto* v : {&enc.norm1_gain, &enc.norm1_bias, &enc.norm2_gain, &enc.norm2_bias}) {
+    v->resize(model_dim);
+  }
+  return enc;
+}
+
+// The encoder's tensors in file order.
+template <typename Encoder>
+auto Tensors(Encoder& e) {
+  return std::array{&e.embed.weight, &e.embed.bias, &e.qkv.weight,  &e.qkv.bias,
+                    &e.out.weight,   &e.out.bias,   &e.norm1_gain,  &e.norm1_bias,
+                    &e.ffn1.weight,  &e.ffn1.bias,  &e.ffn2.weight, &e.ffn2.bias,
+                    &e.norm2_gain,   &e.norm2_bias};
+}
+
+bool SameShape(const AttentionEncoder& a, const AttentionEncoder& b) {
+  const auto ta = Tensors(a);
+  const auto tb = Tensors(b);
+  for (size_t k = 0; k < ta.size(); ++k) {
+    if (ta[k]->size() != tb[k]->size()) return false;
+  }
+  return a.self_dim == b.self_dim && a.row_dim == b.row_dim && a.heads == b.heads &&
+         a.embed.in == b.embed.in && a.embed.out == b.embed.out && a.ffn1.out == b.ffn1.out;
+}
+
+AttentionEncoder ShapeOf(const AttentionEncoder& e) {
+  return ShapedEncoder(e.self_dim, e.row_dim, e.embed.out, e.heads, e.ffn1.out);
+}
+
+bool AllFinite(const std::vector<float>& v) {
+  return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()))
+      .allFinite();
+}
+
+using ConstMap = Eigen::Map<const Eigen::MatrixXf>;
+ConstMap Weight(const Layer& l) { return ConstMap(l.weight.data(), l.out, l.in); }
+Eigen::Map<const Eigen::VectorXf> Vec(const std::vector<float>& v) {
+  return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+// Column-wise LayerNorm, biased variance, eps 1e-5, as the training code's.
+void LayerNormColumns(const std::vector<float>& gain, const std::vector<float>& bias,
+                      Eigen::MatrixXf* x) {
+  for (Eigen::Index j = 0; j < x->cols(); ++j) {
+    auto c = x->col(j);
+    c.array() -= c.mean();
+    const float rstd = 1.0f / std::sqrt(c.squaredNorm() / static_cast<float>(c.size()) + 1e-5f);
+    c = (c * rstd).cwiseProduct(Vec(gain)) + Vec(bias);
+  }
+}
+
 }  // namespace
 
 TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
-                       std::map<std::string, std::string> header)
+                       std::map<std::string, std::string> header,
+                       std::optional<std::array<AttentionEncoder, kRobots>> encoders)
     : robots_(std::move(robots)),
       header_(std::move(header)),
       scratch_(std::make_shared<Scratch>()) {
+  if (encoders) encoders_.assign(encoders->begin(), encoders->end());
   const auto number = [&](const char* key, double absent) {
     const auto it = header_.find(key);
     return it == header_.end() ? absent : std::strtod(it->second.c_str(), nullptr);
   };
   residual_scale_ = number("residual_scale", 0.0);
   residual_filter_ = number("residual_filter", 1.0);
-  header_["format_version"] =
-      std::to_string(residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion);
+  header_["format_version"] = std::to_string(
+      attention() ? kAttentionFormatVersion
+                  : (residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion));
   header_["observation_spec_version"] = std::to_string(kObservationSpecVersion);
-  header_["obs_dim"] = std::to_string(robots_[0].front().in);
+  obs_dim_ = robots_[0].front().in;
+  if (attention()) {
+    const AttentionEncoder& e = encoders_[0];
+    // The trained row count, when the exporter names it; the encoder reads any.
+    const int rows = static_cast<int>(number("attention_rows", 1.0));
+    obs_dim_ = e.self_dim + std::max(rows, 1) * e.row_dim;
+    header_["encoder"] = "attention";
+    header_["attention_self_dim"] = std::to_string(e.self_dim);
+    header_["attention_row_dim"] = std::to_string(e.row_dim);
+    header_["attention_model_dim"] = std::to_string(e.embed.out);
+    header_["attention_heads"] = std::to_string(e.heads);
+    header_["attention_ffn_dim"] = std::to_string(e.ffn1.out);
+    header_["attention_rows"] = std::to_string(std::max(rows, 1));
+  }
+  header_["obs_dim"] = std::to_string(obs_dim_);
   header_["action_dim"] = std::to_string(kActionDim);
   header_["activation"] = "relu";
   header_["output"] = "tanh of the first action_dim outputs (the Gaussian mean)";
@@ -97,9 +189,21 @@ bool TeamPolicy::Write(const std::string& path, std::string* error) const {
     body += k + "=" + v + "\n";
   }
   body += kHeaderEnd;
-  for (const std::vector<Layer>& layers : robots_) {
+  for (int r = 0; r < kRobots; ++r) {
+    const std::vector<Layer>& layers = robots_[r];
     if (LayerShapes(layers) != header_.at("layers")) {
       return Fail(error, path, "the robots' networks differ in shape");
+    }
+    if (attention()) {
+      const AttentionEncoder& enc = encoders_[r];
+      if (!SameShape(enc, ShapeOf(encoders_[0])) || enc.heads <= 0 ||
+          enc.embed.out % enc.heads != 0 || layers.front().in != enc.self_dim + enc.embed.out) {
+        return Fail(error, path, "robot " + std::to_string(r) + "'s attention encoder does not "
+                                 "match the others or its MLP");
+      }
+      for (const std::vector<float>* t : Tensors(enc)) {
+        body.append(reinterpret_cast<const char*>(t->data()), t->size() * sizeof(float));
+      }
     }
     for (const Layer& l : layers) {
       if (l.weight.size() != static_cast<size_t>(l.in) * l.out ||
@@ -158,11 +262,13 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
     const auto it = header.find(k);
     return it == header.end() ? std::string() : it->second;
   };
-  const bool residual = field("format_version") == std::to_string(kResidualFormatVersion);
-  if (field("format_version") != std::to_string(kFormatVersion) && !residual) {
-    Fail(error, path, "format_version '" + field("format_version") + "', this library reads " +
-                          std::to_string(kFormatVersion) + " and " +
-                          std::to_string(kResidualFormatVersion));
+  const std::string version = field("format_version");
+  const bool residual_version = version == std::to_string(kResidualFormatVersion);
+  const bool attention = version == std::to_string(kAttentionFormatVersion);
+  if (version != std::to_string(kFormatVersion) && !residual_version && !attention) {
+    Fail(error, path, "format_version '" + version + "', this library reads " +
+                          std::to_string(kFormatVersion) + " to " +
+                          std::to_string(kAttentionFormatVersion));
     return std::nullopt;
   }
   // A number in (lo, hi]; an absent field reads as `absent`.
@@ -173,19 +279,44 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
     const double v = std::strtod(text.c_str(), &end_of_number);
     return *end_of_number == '\0' && std::isfinite(v) && v > lo && v <= hi;
   };
-  if (residual || !field("residual_scale").empty()) {
+  if (residual_version || !field("residual_scale").empty()) {
     // Version and field must agree: a residual file that an old reader would take for a
-    // plain policy, or a plain one claiming a scale, is damaged.
-    if (!residual || !in_range("residual_scale", 0.0, 0.0, 2.0)) {
+    // plain policy, or a plain one claiming a scale, is damaged. Version 3 may be either.
+    if (!(residual_version || attention) || !in_range("residual_scale", 0.0, 0.0, 2.0)) {
       Fail(error, path, "residual_scale '" + field("residual_scale") + "' with format_version " +
-                            field("format_version") + " (a residual file is version " +
-                            std::to_string(kResidualFormatVersion) + " with a scale in (0, 2])");
+                            version + " (a residual file is version " +
+                            std::to_string(kResidualFormatVersion) + ", or " +
+                            std::to_string(kAttentionFormatVersion) +
+                            " with attention, with a scale in (0, 2])");
       return std::nullopt;
     }
     if (!in_range("residual_filter", 1.0, 0.0, 1.0)) {
       Fail(error, path, "residual_filter '" + field("residual_filter") + "' is not in (0, 1]");
       return std::nullopt;
     }
+  }
+  std::optional<AttentionEncoder> shape;
+  if (attention || !field("encoder").empty()) {
+    // A whole positive width, at most 2^16.
+    const auto width = [&](const std::string& key) {
+      const std::string text = field(key);
+      char* end_of_number = nullptr;
+      const long v = std::strtol(text.c_str(), &end_of_number, 10);
+      return !text.empty() && *end_of_number == '\0' && v > 0 && v <= 1 << 16 ? static_cast<int>(v)
+                                                                            : 0;
+    };
+    const int self_dim = width("attention_self_dim"), row_dim = width("attention_row_dim");
+    const int d = width("attention_model_dim"), heads = width("attention_heads");
+    const int ffn = width("attention_ffn_dim");
+    if (!attention || field("encoder") != "attention" || self_dim == 0 || row_dim == 0 ||
+        d == 0 || heads == 0 || ffn == 0 || d % heads != 0 || width("attention_rows") == 0) {
+      Fail(error, path, "encoder '" + field("encoder") + "' with format_version " + version +
+                            " (an attention file is version " +
+                            std::to_string(kAttentionFormatVersion) +
+                            " with whole attention_* widths, model_dim a multiple of heads)");
+      return std::nullopt;
+    }
+    shape = ShapedEncoder(self_dim, row_dim, d, heads, ffn);
   }
   if (field("observation_spec_version") != std::to_string(kObservationSpecVersion)) {
     Fail(error, path, "observation_spec_version '" + field("observation_spec_version") +
@@ -204,7 +335,15 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
       return std::nullopt;
     }
   }
+  if (shape && shapes.front().first != shape->self_dim + shape->embed.out) {
+    Fail(error, path, "layers '" + field("layers") + "' do not start at attention_self_dim + "
+                      "attention_model_dim");
+    return std::nullopt;
+  }
   size_t floats = 0;
+  if (shape) {
+    for (const std::vector<float>* t : Tensors(*shape)) floats += t->size();
+  }
   for (const auto& [in, out] : shapes) floats += static_cast<size_t>(in) * out + out;
   const size_t weights_at = end + 1 + std::strlen(kHeaderEnd);
   const size_t want = weights_at + kRobots * floats * sizeof(float) + sizeof(uint64_t);
@@ -221,42 +360,110 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
     return std::nullopt;
   }
   std::array<std::vector<Layer>, kRobots> robots;
+  std::array<AttentionEncoder, kRobots> encoders;
   const char* p = data.data() + weights_at;
-  for (auto& layers : robots) {
+  // Copies the next floats of the file into t; false when they are not all finite.
+  const auto read = [&p](std::vector<float>* t) {
+    std::memcpy(t->data(), p, t->size() * sizeof(float));
+    p += t->size() * sizeof(float);
+    return AllFinite(*t);
+  };
+  for (int r = 0; r < kRobots; ++r) {
+    bool finite = true;
+    if (shape) {
+      encoders[r] = *shape;
+      for (std::vector<float>* t : Tensors(encoders[r])) finite = read(t) && finite;
+    }
     for (const auto& [in, out] : shapes) {
-      Layer l;
-      l.in = in;
-      l.out = out;
-      l.weight.resize(static_cast<size_t>(in) * out);
-      l.bias.resize(out);
-      std::memcpy(l.weight.data(), p, l.weight.size() * sizeof(float));
-      p += l.weight.size() * sizeof(float);
-      std::memcpy(l.bias.data(), p, l.bias.size() * sizeof(float));
-      p += l.bias.size() * sizeof(float);
-      const auto finite = [](const std::vector<float>& v) {
-        return Eigen::Map<const Eigen::VectorXf>(v.data(), v.size()).allFinite();
-      };
-      if (!finite(l.weight) || !finite(l.bias)) {
-        Fail(error, path, "non-finite weights");
-        return std::nullopt;
-      }
-      layers.push_back(std::move(l));
+      Layer l = ShapedLayer(in, out);
+      finite = read(&l.weight) && finite;
+      finite = read(&l.bias) && finite;
+      robots[r].push_back(std::move(l));
+    }
+    if (!finite) {
+      Fail(error, path, "robot " + std::to_string(r) + " has non-finite weights");
+      return std::nullopt;
     }
   }
+  if (shape) return TeamPolicy(std::move(robots), std::move(header), encoders);
   return TeamPolicy(std::move(robots), std::move(header));
+}
+
+int TeamPolicy::self_dim() const { return attention() ? encoders_[0].self_dim : obs_dim_; }
+int TeamPolicy::row_dim() const { return attention() ? encoders_[0].row_dim : 0; }
+
+bool TeamPolicy::Reads(size_t n) const {
+  if (!attention()) return n == static_cast<size_t>(obs_dim_);
+  const size_t self = self_dim(), row = row_dim();
+  return n >= self + row && (n - self) % row == 0;
+}
+
+void TeamPolicy::Encode(int robot, std::span<const float> observation) {
+  // The equations of the training code's encoder (post-norm block, mean over rows), written
+  // plainly for one sample: it agrees with the checkpoint to float round-off, not bit for
+  // bit, as the training kernels sum in another order.
+  const AttentionEncoder& enc = encoders_.at(robot);
+  Scratch& s = *scratch_;
+  const int rows = static_cast<int>((observation.size() - enc.self_dim) / enc.row_dim);
+  const int d = enc.embed.out, dh = d / enc.heads;
+  const ConstMap x(observation.data() + enc.self_dim, enc.row_dim, rows);
+  s.e.resize(d, rows);
+  s.e.noalias() = Weight(enc.embed) * x;
+  s.e = (s.e.colwise() + Vec(enc.embed.bias)).cwiseMax(0.0f);
+  s.qkv.resize(3 * d, rows);
+  s.qkv.noalias() = Weight(enc.qkv) * s.e;
+  s.qkv.colwise() += Vec(enc.qkv.bias);
+  s.o.resize(d, rows);
+  const float scale = 1.0f / std::sqrt(static_cast<float>(dh));
+  for (int h = 0; h < enc.heads; ++h) {
+    const auto q = s.qkv.middleRows(h * dh, dh);
+    const auto k = s.qkv.middleRows(d + h * dh, dh);
+    const auto v = s.qkv.middleRows(2 * d + h * dh, dh);
+    // probs(j, i): query i's weight on key j, a softmax over each column.
+    s.probs.resize(rows, rows);
+    s.probs.noalias() = k.transpose() * q;
+    for (int i = 0; i < rows; ++i) {
+      auto c = s.probs.col(i);
+      c = ((c.array() - c.maxCoeff()) * scale).exp().matrix();
+      c /= c.sum();
+    }
+    s.o.middleRows(h * dh, dh).noalias() = v * s.probs;
+  }
+  s.h1 = s.e;
+  s.h1.noalias() += Weight(enc.out) * s.o;
+  s.h1.colwise() += Vec(enc.out.bias);
+  LayerNormColumns(enc.norm1_gain, enc.norm1_bias, &s.h1);
+  s.f1.resize(enc.ffn1.out, rows);
+  s.f1.noalias() = Weight(enc.ffn1) * s.h1;
+  s.f1 = (s.f1.colwise() + Vec(enc.ffn1.bias)).cwiseMax(0.0f);
+  s.u2 = s.h1;
+  s.u2.noalias() += Weight(enc.ffn2) * s.f1;
+  s.u2.colwise() += Vec(enc.ffn2.bias);
+  LayerNormColumns(enc.norm2_gain, enc.norm2_bias, &s.u2);
+  s.features.resize(enc.self_dim + d, 1);
+  s.features.topRows(enc.self_dim) = ConstMap(observation.data(), enc.self_dim, 1);
+  s.features.bottomRows(d) = s.u2.rowwise().mean();
 }
 
 std::array<float, kActionDim> TeamPolicy::Act(int robot, std::span<const float> observation) {
   const std::vector<Layer>& layers = robots_.at(robot);
-  if (static_cast<int>(observation.size()) != obs_dim()) {
-    std::fprintf(stderr, "TeamPolicy::Act: observation has %zu values, the policy reads %d\n",
-                 observation.size(), obs_dim());
+  if (!Reads(observation.size())) {
+    std::fprintf(stderr, "TeamPolicy::Act: observation has %zu values, the policy reads %s\n",
+                 observation.size(),
+                 attention() ? (std::to_string(self_dim()) + " + R x " +
+                                std::to_string(row_dim()) + " (R >= 1)").c_str()
+                             : std::to_string(obs_dim()).c_str());
     std::abort();
+  }
+  if (attention()) {
+    Encode(robot, observation);
+    observation = std::span<const float>(scratch_->features.data(),
+                                         static_cast<size_t>(scratch_->features.size()));
   }
   // The same Eigen expressions, shapes and order as the training code's batch-1 forward
   // (Linear: y = W x, y += b; ReLU: max(y, 0); head: tanh(mu + sigma * 0)), so an exported
-  // policy acts bit for bit as its checkpoint does.
-  const Eigen::Map<const Eigen::MatrixXf> x(observation.data(), obs_dim(), 1);
+  // MLP policy acts bit for bit as its checkpoint does.
+  const Eigen::Map<const Eigen::MatrixXf> x(observation.data(), layers.front().in, 1);
   const Eigen::MatrixXf* in = nullptr;
   for (size_t k = 0; k < layers.size(); ++k) {
     Eigen::MatrixXf& y = (k % 2 == 0) ? scratch_->a : scratch_->b;

@@ -1,6 +1,6 @@
 // A trained team policy for deployment: the three robots' actor networks in one small,
 // versioned, self-describing file (`cemrrl export` writes it), and deterministic inference
-// a = tanh(mu(o)). Depends on nothing of the training system (no DDS, learner or protobuf):
+// a = tanh(mu(o)). The actors are MLPs, optionally behind an attention encoder (-Att). Depends on nothing of the training system (no DDS, learner or protobuf):
 // feed each robot's observation (layout: docs/observation.md) and get its action in [-1, 1]^2,
 // which the robot maps to a command as the file's `action_mapping` says.
 //
@@ -25,6 +25,9 @@ inline constexpr int kFormatVersion = 1;
 // A residual policy's file (header residual_scale > 0): its outputs are corrections to the
 // robot's own controller, so a library that only knows version 1 must refuse it.
 inline constexpr int kResidualFormatVersion = 2;
+// An attention (-Att) policy's file, residual or not: it holds an encoder per robot before
+// the MLP and reads a variable number of observation rows, which older readers cannot do.
+inline constexpr int kAttentionFormatVersion = 3;
 // Version of the observation layout (docs/observation.md); a robot that builds another one
 // must not load the file.
 inline constexpr int kObservationSpecVersion = 1;
@@ -40,6 +43,21 @@ struct Layer {
   std::vector<float> bias;    // out
 };
 
+// The encoder of an attention policy: one post-norm transformer block over the observation's
+// rows, mean-pooled (docs/observation.md, "Attention policies"). The first self_dim values of
+// the observation bypass it; the MLP reads [self ‖ pooled].
+struct AttentionEncoder {
+  int self_dim = 0;
+  int row_dim = 0;
+  int heads = 0;  // model width embed.out is split into heads of embed.out / heads
+  Layer embed;    // row_dim → d, then ReLU
+  Layer qkv;      // d → 3d: Q, K and V stacked
+  Layer out;      // d → d: the heads' output projection
+  Layer ffn1;     // d → f, then ReLU
+  Layer ffn2;     // f → d
+  std::vector<float> norm1_gain, norm1_bias, norm2_gain, norm2_bias;  // d each
+};
+
 class TeamPolicy {
  public:
   // Reads and checks a file: magic, format and observation-spec versions, header fields,
@@ -47,15 +65,25 @@ class TeamPolicy {
   // line naming the file and the problem (missing, truncated, damaged, unsupported).
   static std::optional<TeamPolicy> Load(const std::string& path, std::string* error);
 
-  // Builds a policy from layers (robot-major) and header fields; Write stores it.
+  // Builds a policy from layers (robot-major) and header fields, with an attention encoder
+  // per robot for a -Att policy; Write stores it (and checks the shapes).
   TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
-             std::map<std::string, std::string> header);
+             std::map<std::string, std::string> header,
+             std::optional<std::array<AttentionEncoder, kRobots>> encoders = std::nullopt);
   // Writes the file (temporary + rename). False with *error on failure.
   bool Write(const std::string& path, std::string* error) const;
 
-  int obs_dim() const { return robots_[0].front().in; }
+  // Observation size: an MLP policy reads exactly obs_dim() values. An attention policy
+  // reads self_dim() + R · row_dim() for any R >= 1 rows (every agent the robot perceives);
+  // obs_dim() is then the size it was trained with.
+  int obs_dim() const { return obs_dim_; }
+  bool attention() const { return !encoders_.empty(); }
+  int self_dim() const;
+  int row_dim() const;
+  // True when Act accepts an observation of n values.
+  bool Reads(size_t n) const;
   // Deterministic action of `robot` (0 = leader, 1, 2 = followers) for its observation
-  // (obs_dim() values); each component in (-1, 1). Not thread-safe (scratch per object).
+  // (Reads(size) must hold); each component in (-1, 1). Not thread-safe (scratch per object).
   std::array<float, kActionDim> Act(int robot, std::span<const float> observation);
 
   // Residual policies (residual_scale() > 0, docs/observation.md): Act gives a correction r,
@@ -71,13 +99,19 @@ class TeamPolicy {
 
   // Every header field: format_version, observation_spec_version, obs_dim, action_dim,
   // activation, layers, action_mapping, v_max, w_max, time_step, kinematics, algorithm,
-  // scenario, policy_version, source; residual files add residual_scale and controller.
+  // scenario, policy_version, source; residual files add residual_scale and controller,
+  // attention files encoder=attention and attention_{self_dim,row_dim,model_dim,heads,ffn_dim}.
   const std::map<std::string, std::string>& header() const { return header_; }
   const std::vector<Layer>& layers(int robot) const { return robots_.at(robot); }
 
  private:
+  // Writes [self ‖ pooled encoder output] of the observation into the scratch's features.
+  void Encode(int robot, std::span<const float> observation);
+
   std::array<std::vector<Layer>, kRobots> robots_;
+  std::vector<AttentionEncoder> encoders_;  // empty, or one per robot
   std::map<std::string, std::string> header_;
+  int obs_dim_ = 0;
   double residual_scale_ = 0.0;
   double residual_filter_ = 1.0;
   struct Scratch;  // activations, allocated and freed inside the library
