@@ -65,10 +65,13 @@ bool IntrinsicLearner::Ingest(const StepInfo& info, const Step& step, ScoredEpis
 
     // Fast timescale: updates per ingested step once warm-up is over, step size kappa_f(e)
     // with e = the number of actor-critic updates behind the step's policy.
-    if (completed_since_start_ >= options_.warmup_episodes && replay_->size() > 0) {
+    // A rate limit thins the rounds out within each episode; keeping the last step's round
+    // keeps beta_per_episode's one step per episode.
+    const bool episode_end = s.terminated || s.truncated;
+    const bool due = episode_end || open_len_ % options_.intrinsic_steps_per_update == 0;
+    if (due && completed_since_start_ >= options_.warmup_episodes && replay_->size() > 0) {
       const auto t1 = std::chrono::steady_clock::now();
       const double lr = options_.fast.LearningRate(info.policy_version);
-      const bool episode_end = s.terminated || s.truncated;
       for (int u = 0; u < options_.intrinsic_updates_per_step; ++u) {
         UpdateOnce(lr, episode_end && u == 0);
       }

@@ -62,6 +62,8 @@ Status ValidateRanges(const RunConfig& c) {
   CEMRRL_RETURN_IF_ERROR(CheckPositive("intrinsic.batch_size", c.intrinsic().batch_size()));
   CEMRRL_RETURN_IF_ERROR(
       CheckPositive("intrinsic.replay_capacity", c.intrinsic().replay_capacity()));
+  CEMRRL_RETURN_IF_ERROR(
+      CheckPositive("intrinsic.steps_per_update", c.intrinsic().steps_per_update()));
   if (c.intrinsic().updates_per_step() < 0) {
     return FieldError("intrinsic.updates_per_step", "must be >= 0",
                       Str(c.intrinsic().updates_per_step()));
@@ -349,6 +351,7 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.timeouts_terminal = c.sac().timeouts_terminal();
   o.ac_replay_capacity = c.sac().replay_capacity();
   o.intrinsic_updates_per_step = c.intrinsic().updates_per_step();
+  o.intrinsic_steps_per_update = c.intrinsic().steps_per_update();
   o.intrinsic_batch = c.intrinsic().batch_size();
   o.intrinsic_replay_capacity = c.intrinsic().replay_capacity();
   o.seed = c.seed();

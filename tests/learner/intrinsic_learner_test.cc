@@ -78,6 +78,28 @@ TEST(IntrinsicLearner, ScoresEveryStepAndWarmsUp) {
   EXPECT_EQ(l.replay()->num_episodes(), 2u);
 }
 
+// A rate limit of one round per 4 steps: rounds at steps 3, 7 and the last of a 10-step
+// episode, every step still scored; an episode shorter than the limit keeps its last round.
+TEST(IntrinsicLearner, StepsPerUpdateThinsTheRoundsNotTheScoring) {
+  const TrainOptions o = SmallOptions({"intrinsic.steps_per_update=4"});
+  IntrinsicLearner l(o);
+  ScoredEpisode ep;
+  ASSERT_TRUE(Feed(&l, o, 0, 5, &ep));  // warm-up
+  ASSERT_TRUE(Feed(&l, o, 1, 10, &ep));
+  EXPECT_EQ(l.counters().updates, 3);
+  EXPECT_EQ(l.counters().steps, 15);
+  for (const Step& s : ep.steps) EXPECT_GT(s.r_int, 0.0f);
+  ASSERT_TRUE(Feed(&l, o, 2, 2, &ep));
+  EXPECT_EQ(l.counters().updates, 4);
+  ASSERT_TRUE(Feed(&l, o, 3, 8, &ep));  // steps 3 and 7 (the last): two rounds
+  EXPECT_EQ(l.counters().updates, 6);
+  const std::vector<std::string> zero = {"intrinsic.steps_per_update=0"};
+  const Result<proto::RunConfig> bad = idl::ParseConfig("", "intrinsic_learner_test", zero);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("intrinsic.steps_per_update"), std::string::npos)
+      << bad.status().ToString();
+}
+
 TEST(IntrinsicLearner, DropsOutOfOrderSteps) {
   const TrainOptions o = SmallOptions();
   IntrinsicLearner l(o);

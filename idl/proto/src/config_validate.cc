@@ -221,6 +221,7 @@ void CheckLearners(const proto::RunConfig& c, Checker& k) {
   k.NonNegative(i.novelty_alpha(), "intrinsic.novelty_alpha");
   k.Positive(i.lambda(), "intrinsic.lambda");
   k.NonNegative(i.updates_per_step(), "intrinsic.updates_per_step");
+  k.Positive(i.steps_per_update(), "intrinsic.steps_per_update");
   k.Positive(i.batch_size(), "intrinsic.batch_size");
   k.Require(i.replay_capacity() >= i.batch_size(), "intrinsic.replay_capacity",
             "must be >= intrinsic.batch_size", i.replay_capacity());

@@ -1,6 +1,7 @@
 // The fast-timescale learner (docs/architecture.md §1): ingests env steps in order, scores r_int per
 // step with the CEMRRL intrinsic reward, performs intrinsic_updates_per_step updates of f^,
-// h, g and beta per ingested step on transition-uniform batches from its own replay, and
+// h, g and beta per ingested step (or per intrinsic_steps_per_update steps, a rate limit)
+// on transition-uniform batches from its own replay, and
 // hands every finished episode on as a scored trajectory. For MR-SAC (intrinsic disabled)
 // it only passes episodes through with r_int = 0.
 #pragma once

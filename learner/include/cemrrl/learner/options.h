@@ -38,6 +38,7 @@ struct TrainOptions {
   bool timeouts_terminal = false;     // reference: truncated steps are terminal too
   int64_t ac_replay_capacity = 200000;
   int intrinsic_updates_per_step = 1;
+  int intrinsic_steps_per_update = 1;  // rounds at every N-th step of an episode and its last
   int intrinsic_batch = 256;
   int64_t intrinsic_replay_capacity = 200000;
   uint64_t seed = 1;              // run seed (training env seeds start here)
