@@ -29,22 +29,33 @@ using testing::TempDir;
 
 const std::string kSmoke = std::string(CEMRRL_SOURCE_DIR) + "/deploy/configs/smoke.pbtxt";
 
+std::string LatestCkpt(const fs::path& dir) {
+  return (dir / "run" / "checkpoints" / "latest.ckpt").string();
+}
+std::string PolicyFile(const fs::path& dir) { return (dir / "team.policy").string(); }
+
+// Trains the smoke config with `train_args` into dir/run, then exports its newest
+// checkpoint to PolicyFile(dir).
+void TrainAndExport(const fs::path& dir, const std::string& train_args) {
+  const RunResult t = Cemrrl("train --inproc --config " + kSmoke + " " + train_args + " --out " +
+                                 (dir / "run").string(), dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const RunResult e = Cemrrl("export --checkpoint " + LatestCkpt(dir) + " --out " + PolicyFile(dir), dir);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+}
+
 class ExportedPolicy : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new fs::path(TempDir("export"));
-    const RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo mr-sac --episodes 6 --out " +
-                                   (*dir_ / "run").string(), *dir_);
-    ASSERT_EQ(t.exit_code, 0) << t.err;
-    const RunResult e = Cemrrl("export --checkpoint " + Ckpt() + " --out " + File(), *dir_);
-    ASSERT_EQ(e.exit_code, 0) << e.err;
+    TrainAndExport(*dir_, "--algo mr-sac --episodes 6");
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
     delete dir_;
   }
-  static std::string Ckpt() { return (*dir_ / "run" / "checkpoints" / "latest.ckpt").string(); }
-  static std::string File() { return (*dir_ / "team.policy").string(); }
+  static std::string Ckpt() { return LatestCkpt(*dir_); }
+  static std::string File() { return PolicyFile(*dir_); }
   static fs::path* dir_;
 };
 fs::path* ExportedPolicy::dir_ = nullptr;
@@ -139,14 +150,10 @@ TEST_F(ExportedPolicy, BadFilesAreRefusedInOneLine) {
 // scale disagree is refused.
 TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
   const fs::path dir = TempDir("export-residual");
-  const RunResult t = Cemrrl("train --inproc --config " + kSmoke +
-                                 " --algo mr-sac --episodes 6 --set scenario.residual_scale=0.5"
-                                 " --out " + (dir / "run").string(), dir);
-  ASSERT_EQ(t.exit_code, 0) << t.err;
-  const std::string ckpt = (dir / "run" / "checkpoints" / "latest.ckpt").string();
-  const std::string file = (dir / "team.policy").string();
-  const RunResult e = Cemrrl("export --checkpoint " + ckpt + " --out " + file, dir);
-  ASSERT_EQ(e.exit_code, 0) << e.err;
+  ASSERT_NO_FATAL_FAILURE(
+      TrainAndExport(dir, "--algo mr-sac --episodes 6 --set scenario.residual_scale=0.5"));
+  const std::string ckpt = LatestCkpt(dir);
+  const std::string file = PolicyFile(dir);
   std::string error;
   std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
   ASSERT_TRUE(team) << error;
@@ -202,14 +209,10 @@ TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
 // kernels) at any number of observation rows, evaluates, and refuses a downgraded header.
 TEST(ExportedAttentionPolicy, ActsAsItsCheckpointAtAnyCrowdSize) {
   const fs::path dir = TempDir("export-attention");
-  const RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo mr-sac-att --episodes 4"
-                                 " --set scenario.residual_scale=0.5 --out " + (dir / "run").string(),
-                             dir);
-  ASSERT_EQ(t.exit_code, 0) << t.err;
-  const std::string ckpt = (dir / "run" / "checkpoints" / "latest.ckpt").string();
-  const std::string file = (dir / "team.policy").string();
-  const RunResult e = Cemrrl("export --checkpoint " + ckpt + " --out " + file, dir);
-  ASSERT_EQ(e.exit_code, 0) << e.err;
+  ASSERT_NO_FATAL_FAILURE(
+      TrainAndExport(dir, "--algo mr-sac-att --episodes 4 --set scenario.residual_scale=0.5"));
+  const std::string ckpt = LatestCkpt(dir);
+  const std::string file = PolicyFile(dir);
   std::string error;
   std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
   ASSERT_TRUE(team) << error;
