@@ -16,3 +16,5 @@ cemrrl_optional_subdirectory(procs)
 # Five multi-process scenarios (a secured launch, two run-id clashes): more than a minute
 # on a loaded 2-core host.
 set_tests_properties(deploy_distributed_security_test PROPERTIES TIMEOUT 150)
+# Two multi-host scenarios in network namespaces (one secured discovery across three hosts).
+set_tests_properties(deploy_distributed_netns_test PROPERTIES TIMEOUT 150)

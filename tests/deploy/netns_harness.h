@@ -221,4 +221,54 @@ class NetnsPair {
   bool ok_ = false;
 };
 
+// Hosts on one switch: namespace `switch_ns` holds a bridge, and each host namespace joins it
+// with a veth pair, address 10.231.<subnet>.<k + 1>/24 for host k (created inside the
+// namespaces: nothing is added to the host's stack), lo up. Every process in them is killed
+// and all are deleted on destruction.
+class NetnsLan {
+ public:
+  NetnsLan(std::string switch_ns, std::vector<std::string> hosts, int subnet)
+      : switch_(std::move(switch_ns)), hosts_(std::move(hosts)) {
+    Remove();
+    ok_ = Shell("ip netns add " + switch_) == 0 &&
+          NetnsPair::In(switch_, "ip link add br0 type bridge") == 0 &&
+          NetnsPair::In(switch_, "ip link set br0 up") == 0;
+    for (size_t k = 0; k < hosts_.size() && ok_; ++k) {
+      const std::string h = hosts_[k];
+      const std::string addr = "10.231." + std::to_string(subnet) + "." + std::to_string(k + 1);
+      const std::string vh = "cl" + std::to_string(subnet) + "h" + std::to_string(k);
+      const std::string vs = "cl" + std::to_string(subnet) + "s" + std::to_string(k);
+      ok_ = Shell("ip netns add " + h) == 0 &&
+            Shell("ip link add " + vh + " netns " + h + " type veth peer name " + vs + " netns " +
+                  switch_) == 0 &&
+            NetnsPair::In(switch_, "ip link set " + vs + " master br0") == 0 &&
+            NetnsPair::In(switch_, "ip link set " + vs + " up") == 0 &&
+            NetnsPair::In(h, "ip addr add " + addr + "/24 dev " + vh) == 0 &&
+            NetnsPair::In(h, "ip link set " + vh + " up") == 0 &&
+            NetnsPair::In(h, "ip link set lo up") == 0;
+      addrs_.push_back(addr);
+    }
+  }
+  NetnsLan(const NetnsLan&) = delete;
+  NetnsLan& operator=(const NetnsLan&) = delete;
+  ~NetnsLan() { Remove(); }
+
+  bool ok() const { return ok_; }
+  const std::string& host(size_t k) const { return hosts_.at(k); }
+  const std::string& addr(size_t k) const { return addrs_.at(k); }
+
+ private:
+  void Remove() {
+    std::vector<std::string> all = hosts_;
+    all.push_back(switch_);
+    for (const std::string& ns : all) {
+      Shell("ip netns pids " + ns + " | xargs -r kill -9");
+      Shell("ip netns del " + ns);
+    }
+  }
+  std::string switch_;
+  std::vector<std::string> hosts_, addrs_;
+  bool ok_ = false;
+};
+
 }  // namespace cemrrl::testing
