@@ -111,7 +111,10 @@ std::vector<ChildProcess> SpawnActors(const DistBenchOptions& o, const std::stri
               "--actor-id", std::to_string(a), "--run-id", run, "--episodes", "0", "--set",
               "distributed.num_actors=" + std::to_string(o.actors), "--set",
               "distributed.domain_id=" + std::to_string(o.domain), "--set",
-              "distributed.weight_swap=STEP", "--set", "distributed.max_policy_lag=1000000"};
+              "distributed.weight_swap=STEP", "--set", "distributed.max_policy_lag=1000000",
+              // The probe never acknowledges episodes: with a resend window the actors
+              // would hold their envs after 64 episodes and the pushes would go unseen.
+              "--set", "distributed.resend_window_episodes=0"};
           for (const std::string& s : SecurityArgs(o)) argv.push_back(s);
           return argv;
         }(),
