@@ -89,6 +89,7 @@ struct ActorProcess::Impl {
   Status WaitFor(const std::atomic<bool>& stop, int64_t version, const char* why);
   Status Gate(const std::atomic<bool>& stop);
   Status WaitForWindow(int env, const std::atomic<bool>& stop);
+  void WaitForMonitor(const std::atomic<bool>& stop);
   Status StepOnce(int env, const std::atomic<bool>& stop);
   void Linger(const std::atomic<bool>& stop);
   void WarnUnacknowledged(const std::string& why) const;
@@ -346,6 +347,29 @@ ActorProcess::ActorProcess(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) 
 ActorProcess::~ActorProcess() = default;
 const ActorProcessCounters& ActorProcess::counters() const { return impl_->counters; }
 
+// The monitor, if any, should get every EpisodeStats: volatile samples written before its
+// reader matched are lost to it. A launcher names its own monitor; with security, discovery
+// across hosts takes seconds and another host's monitor may match long before ours.
+void ActorProcess::Impl::WaitForMonitor(const std::atomic<bool>& stop) {
+  if (options.monitor_participant.empty()) {
+    (void)tx.stats.WaitForReaders(1, milliseconds(2000));
+    return;
+  }
+  constexpr double kMonitorWaitS = 20.0;
+  const Clock::time_point deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                        std::chrono::duration<double>(kMonitorWaitS));
+  while (!stop.load() && Clock::now() < deadline) {
+    const Result<bool> matched = tx.stats.MatchedReaderOf(options.monitor_participant);
+    if (matched.ok() && *matched) return;
+    std::this_thread::sleep_for(milliseconds(5));
+  }
+  if (!stop.load()) {
+    spdlog::warn("actor {}: the launcher's monitor has not matched our episode stats after {:.0f} "
+                 "s; its metrics.csv will miss the episodes played before it does",
+                 options.actor.actor_id, kMonitorWaitS);
+  }
+}
+
 Status ActorProcess::Run(const std::atomic<bool>& stop) {
   Impl& m = *impl_;
   // A learner is up once its weights (transient-local: the newest at once) and its
@@ -355,7 +379,7 @@ Status ActorProcess::Run(const std::atomic<bool>& stop) {
   CEMRRL_RETURN_IF_ERROR(m.WaitFor(stop, 0, "first weights"));
   while (!stop.load() && !m.tx.transitions.WaitForReaders(1, milliseconds(100)).ok()) {
   }
-  (void)m.tx.stats.WaitForReaders(1, milliseconds(2000));  // a monitor, if any, gets all
+  m.WaitForMonitor(stop);
   m.t0 = m.last_log = m.last_status = Clock::now();
   const int64_t budget = m.options.episodes;
   while (!stop.load()) {

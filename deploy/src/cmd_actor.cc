@@ -2,6 +2,7 @@
 // process of a distributed run (actor::ActorProcess). K = distributed.envs_per_actor envs,
 // env k seeded seed + actor_id * K + k; it steps until SIGINT/SIGTERM or its share of
 // train.episodes (or --episodes) is done.
+#include <cstdlib>
 #include <string>
 
 #include "cemrrl/actor/actor_process.h"
@@ -64,6 +65,7 @@ Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
   o.ac_updates_per_episode = train.ac_updates_per_episode;
   o.transition_depth = d.transition_queue_depth();
   o.resend_window = o.throughput ? 0 : d.resend_window_episodes();
+  if (const char* monitor = std::getenv(kMonitorParticipantEnv)) o.monitor_participant = monitor;
   return o;
 }
 

@@ -21,6 +21,7 @@
 #include "eval_table.h"
 #include "launcher_eval.h"
 #include "launcher_monitor.h"
+#include "proc_common.h"
 #include "launcher_plan.h"
 #include "launcher_process.h"
 #include "launcher_summary.h"
@@ -506,6 +507,8 @@ int RunDistributedTrain(const LaunchOptions& options) {
   Result<std::unique_ptr<RunMonitor>> monitor = RunMonitor::Create(mo);
   if (!monitor.ok()) return ReportError(s.command, monitor.status());
   s.monitor = std::move(*monitor);
+  s.plan.child_env.push_back(std::string(kMonitorParticipantEnv) + "=" +
+                             s.monitor->participant_guid());
   Event("run " + s.plan.run_id + ": " + std::to_string(s.plan.learners.size()) + " learner and " +
         std::to_string(s.plan.actors.size()) + " actor processes, DDS domain " +
         std::to_string(s.plan.domain_id) + " (" + s.plan.dds_config + "), files in " +

@@ -155,6 +155,8 @@ struct RunMonitor::Impl {
 };
 
 RunMonitor::RunMonitor(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+std::string RunMonitor::participant_guid() const { return impl_->participant.Guid(); }
 RunMonitor::~RunMonitor() = default;
 
 Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) {

@@ -85,6 +85,9 @@ class RunMonitor {
   void MarkRolledBack(int64_t restored);
 
   const MonitorTotals& totals() const { return totals_; }
+  // The GUID of the monitor's DDS participant: the launcher's actors wait for its
+  // EpisodeStats reader before their first episode (kMonitorParticipantEnv).
+  std::string participant_guid() const;
   // Last status of every process incarnation, keyed by (process_id, pid).
   const std::map<std::pair<std::string, uint32_t>, idl::StatusMsg>& statuses() const {
     return statuses_;

@@ -22,6 +22,12 @@ const std::atomic<bool>& InstallStopSignals();
 void RequestStop();
 
 // What the distributed processes read from flags.
+// Set by a launcher for the processes it starts: the GUID of its monitor's DDS participant
+// (RunMonitor::participant_guid). Its actors wait for that monitor's EpisodeStats reader
+// before their first episode, so the launcher's metrics.csv misses none of them even when
+// another host's monitor matched first.
+inline constexpr char kMonitorParticipantEnv[] = "CEMRRL_MONITOR_PARTICIPANT";
+
 struct ProcFlags {
   std::string config;
   std::vector<std::string> sets;

@@ -175,11 +175,13 @@ TEST(DistributedNetns, TwoActorHostsAndALateJoinerLoseNothing) {
     learner.Signal(SIGTERM);
     ASSERT_EQ(learner.Wait(seconds(20)), 0) << ReadText(dir / "learner.log");
   }
-  // What each actor played, from its own last line, and that it left nothing unacknowledged.
+  // What each actor played, from its own last line, and that it left nothing unacknowledged;
+  // its own host's metrics.csv has a row for every one of those episodes (the actors waited
+  // for their launcher's monitor, not just for the first monitor to match).
   long long played = 0;
   for (int a = 0; a < 4; ++a) {
-    const fs::path log = dir / ("host" + std::to_string(a < 2 ? 1 : 2)) / run / "logs" /
-                         ("actor-" + std::to_string(a) + ".log");
+    const fs::path host = dir / ("host" + std::to_string(a < 2 ? 1 : 2)) / run;
+    const fs::path log = host / "logs" / ("actor-" + std::to_string(a) + ".log");
     const std::string text = ReadText(log);
     const std::string tag = "actor " + std::to_string(a) + ": stopped after ";
     const size_t at = text.rfind(tag);
@@ -187,6 +189,11 @@ TEST(DistributedNetns, TwoActorHostsAndALateJoinerLoseNothing) {
     const long long episodes = std::atoll(text.c_str() + at + tag.size());
     EXPECT_GT(episodes, 0) << log;
     EXPECT_EQ(text.find("leaving with"), std::string::npos) << log << "\n" << text;
+    long long rows_here = 0;
+    for (const auto& row : ReadCsv(host / "metrics.csv")) {
+      rows_here += row.count("actor") && row.at("actor") == std::to_string(a);
+    }
+    EXPECT_EQ(rows_here, episodes) << "actor " << a << " in " << host / "metrics.csv";
     played += episodes;
   }
   // The learner, across the switch, ingested exactly those: one row per episode, no stream

@@ -160,6 +160,22 @@ Status Writer<T>::WaitForReaders(int n, std::chrono::milliseconds timeout) const
 }
 
 template <typename T>
+Result<bool> Writer<T>::MatchedReaderOf(const std::string& participant_guid) const {
+  std::vector<dds_instance_handle_t> handles(64);
+  const dds_return_t n = dds_get_matched_subscriptions(writer_.get(), handles.data(), handles.size());
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(n, std::string("matched readers of ") + TopicTraits<T>::kName));
+  for (dds_return_t k = 0; k < std::min<dds_return_t>(n, static_cast<dds_return_t>(handles.size()));
+       ++k) {
+    dds_builtintopic_endpoint_t* reader = dds_get_matched_subscription_data(writer_.get(), handles[k]);
+    if (reader == nullptr) continue;  // unmatched meanwhile
+    const bool theirs = detail::GuidHex(reader->participant_key.v) == participant_guid;
+    dds_builtintopic_free_endpoint(reader);
+    if (theirs) return true;
+  }
+  return false;
+}
+
+template <typename T>
 Result<Reader<T>> Reader<T>::Create(const Participant& participant, const Topic<T>& topic,
                                     const std::string& run_id, const EndpointOptions& options) {
   CEMRRL_RETURN_IF_ERROR(CheckRunId(run_id));

@@ -21,6 +21,16 @@ void Entity::Reset() {
   handle_ = 0;
 }
 
+std::string GuidHex(const uint8_t (&bytes)[16]) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string hex;
+  for (const uint8_t b : bytes) {
+    hex += kDigits[b >> 4];
+    hex += kDigits[b & 15];
+  }
+  return hex;
+}
+
 Status FromDds(int32_t rc, std::string_view what) {
   if (rc >= 0) return OkStatus();
   std::string message = std::string(what) + ": " + dds_strretcode(rc);

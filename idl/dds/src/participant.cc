@@ -77,6 +77,12 @@ std::string ResolveDdsConfig(const std::string& config) {
   return "file://" + chosen;
 }
 
+std::string Participant::Guid() const {
+  dds_guid_t guid{};
+  if (dds_get_guid(participant_.get(), &guid) != DDS_RETCODE_OK) return {};
+  return detail::GuidHex(guid.v);
+}
+
 Result<Participant> Participant::Create(const ParticipantOptions& options) {
   if (options.domain_id > 230) {
     return InvalidArgument("ParticipantOptions.domain_id " + std::to_string(options.domain_id) +

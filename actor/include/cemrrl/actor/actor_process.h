@@ -36,6 +36,10 @@ struct ActorProcessOptions {
   // Finished episodes per env kept until the learner acknowledges them, and resent to a
   // learner that comes back (actor_transport.h); a full window holds the env. 0: off.
   int32_t resend_window = 0;
+  // A launcher's monitor (its participant's GUID, idl::Participant::Guid): the first episode
+  // waits until that monitor's EpisodeStats reader matched (up to kMonitorWaitS), not just
+  // any reader. Empty: any one, for up to 2 s.
+  std::string monitor_participant;
   double status_period_s = 1.0;  // cemrrl/status
   double log_period_s = 5.0;     // spdlog progress line
 };

@@ -51,6 +51,8 @@ class Writer {
   Result<uint64_t> ReadersEverMatched() const;
   // Waits until at least n readers matched; kUnavailable on timeout.
   Status WaitForReaders(int n, std::chrono::milliseconds timeout) const;
+  // Whether a matched reader belongs to the participant with this GUID (Participant::Guid).
+  Result<bool> MatchedReaderOf(const std::string& participant_guid) const;
 
  private:
   Writer() = default;

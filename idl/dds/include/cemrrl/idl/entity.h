@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 #include "cemrrl/base/result.h"
@@ -32,5 +33,8 @@ class Entity {
 // OK for rc >= 0; else a Status "<what>: <dds_strretcode>" with timeouts as kUnavailable,
 // bad parameters as kInvalidArgument and the rest as kInternal.
 Status FromDds(int32_t rc, std::string_view what);
+
+// A DDS GUID's 16 bytes as 32 lowercase hex digits.
+std::string GuidHex(const uint8_t (&bytes)[16]);
 
 }  // namespace cemrrl::idl::detail

@@ -48,6 +48,8 @@ class Participant {
 
   int32_t handle() const { return participant_.get(); }
   uint32_t domain_id() const { return domain_id_; }
+  // The participant's DDS GUID as 32 hex digits (what Writer::MatchedReaderOf looks for).
+  std::string Guid() const;
 
  private:
   Participant() = default;
