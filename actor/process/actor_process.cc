@@ -355,18 +355,17 @@ void ActorProcess::Impl::WaitForMonitor(const std::atomic<bool>& stop) {
     (void)tx.stats.WaitForReaders(1, milliseconds(2000));
     return;
   }
-  constexpr double kMonitorWaitS = 20.0;
-  const Clock::time_point deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                        std::chrono::duration<double>(kMonitorWaitS));
+  constexpr std::chrono::seconds kMonitorWait{20};
+  const Clock::time_point deadline = Clock::now() + kMonitorWait;
   while (!stop.load() && Clock::now() < deadline) {
     const Result<bool> matched = tx.stats.MatchedReaderOf(options.monitor_participant);
     if (matched.ok() && *matched) return;
     std::this_thread::sleep_for(milliseconds(5));
   }
   if (!stop.load()) {
-    spdlog::warn("actor {}: the launcher's monitor has not matched our episode stats after {:.0f} "
+    spdlog::warn("actor {}: the launcher's monitor has not matched our episode stats after {} "
                  "s; its metrics.csv will miss the episodes played before it does",
-                 options.actor.actor_id, kMonitorWaitS);
+                 options.actor.actor_id, kMonitorWait.count());
   }
 }
 

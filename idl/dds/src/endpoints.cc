@@ -161,9 +161,13 @@ Status Writer<T>::WaitForReaders(int n, std::chrono::milliseconds timeout) const
 
 template <typename T>
 Result<bool> Writer<T>::MatchedReaderOf(const std::string& participant_guid) const {
-  std::vector<dds_instance_handle_t> handles(64);
+  const std::string what = std::string("matched readers of ") + TopicTraits<T>::kName;
+  // Sized by a first call (readers may come and go between the two: the second is capped).
+  const dds_return_t count = dds_get_matched_subscriptions(writer_.get(), nullptr, 0);
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(count, what));
+  std::vector<dds_instance_handle_t> handles(static_cast<size_t>(count) + 8);
   const dds_return_t n = dds_get_matched_subscriptions(writer_.get(), handles.data(), handles.size());
-  CEMRRL_RETURN_IF_ERROR(detail::FromDds(n, std::string("matched readers of ") + TopicTraits<T>::kName));
+  CEMRRL_RETURN_IF_ERROR(detail::FromDds(n, what));
   for (dds_return_t k = 0; k < std::min<dds_return_t>(n, static_cast<dds_return_t>(handles.size()));
        ++k) {
     dds_builtintopic_endpoint_t* reader = dds_get_matched_subscription_data(writer_.get(), handles[k]);

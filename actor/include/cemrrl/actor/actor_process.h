@@ -37,7 +37,7 @@ struct ActorProcessOptions {
   // learner that comes back (actor_transport.h); a full window holds the env. 0: off.
   int32_t resend_window = 0;
   // A launcher's monitor (its participant's GUID, idl::Participant::Guid): the first episode
-  // waits until that monitor's EpisodeStats reader matched (up to kMonitorWaitS), not just
+  // waits until that monitor's EpisodeStats reader matched (up to 20 s), not just
   // any reader. Empty: any one, for up to 2 s.
   std::string monitor_participant;
   double status_period_s = 1.0;  // cemrrl/status
