@@ -307,6 +307,8 @@ void ActorProcess::Impl::Periodic(bool force) {
     s.policy_version = static_cast<uint64_t>(std::max<int64_t>(0, actor.staged_version()));
     s.rejects = tx.validator.counters();
     s.steps_per_s = static_cast<float>(counters.steps / elapsed);
+    s.wait_s = static_cast<float>(gate_s + counters.window_wait_s);
+    s.blocked_s = static_cast<float>(write_s);
     s.episodes = static_cast<uint64_t>(counters.episodes);
     (void)tx.status.Write(s);  // best effort
   }

@@ -33,20 +33,19 @@ struct LearnerFlags {
   std::string role;
   std::string resume;
   std::string metrics;  // --metrics: the actor-critic role's per-episode rows
+  int keep = 5;         // numbered files per prefix besides <prefix>-latest (0 = all)
 };
-
-constexpr int kKeepCheckpoints = 3;  // numbered files per prefix besides <prefix>-latest
 
 // The final checkpoint of the role(s) run (no actor RNGs: actors are separate processes).
 Status SaveFinalCheckpoint(learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in,
-                           const proto::RunConfig& config) {
+                           const proto::RunConfig& config, int keep) {
   const proto::Checkpoint ck = learner::CaptureLearnerCheckpoint(ac, in, config);
   const std::string dir = config.train().checkpoint_dir();
   CEMRRL_RETURN_IF_ERROR(EnsureWritableDir(dir));
   const std::string prefix = learner::CheckpointPrefix(in != nullptr, ac != nullptr);
   const int64_t episodes = learner::CheckpointCounter(ck, "episodes");
   CEMRRL_RETURN_IF_ERROR(
-      learner::WriteLearnerCheckpoint(dir, prefix, episodes, ck, kKeepCheckpoints));
+      learner::WriteLearnerCheckpoint(dir, prefix, episodes, ck, keep));
   spdlog::info("checkpoint {}/{}-latest.ckpt ({} episodes, policy version {})", dir, prefix,
                episodes, learner::CheckpointCounter(ck, "ac_updates"));
   return OkStatus();
@@ -110,6 +109,10 @@ int Run(const LearnerFlags& f) {
   const std::atomic<bool>& stop = InstallStopSignals();
   Result<proto::RunConfig> config = LoadProcConfig(f.proc);
   if (!config.ok()) return ReportError("learner", config.status());
+  if (f.keep < 0) {
+    return ReportError("learner", InvalidArgument("--keep-checkpoints " + std::to_string(f.keep) +
+                                                  ": must be >= 0 (0 = all)"));
+  }
   Result<learner::LearnerProcessOptions> options = BuildOptions(f, *config);
   if (!options.ok()) return ReportError("learner", options.status());
   std::string resume_path;
@@ -133,7 +136,7 @@ int Run(const LearnerFlags& f) {
   const bool run_ac = options->role != learner::LearnerRole::kIntrinsic;
   learner::PeriodicCheckpointer periodic(*config, config->train().checkpoint_dir(),
                                          config->train().checkpoint_every_episodes(), run_in,
-                                         run_ac, kKeepCheckpoints);
+                                         run_ac, f.keep);
   options->at_safe_point = [&](learner::ActorCriticLearner* ac, learner::IntrinsicLearner* in) {
     if (ac) periodic.OnActorCritic(ac);
     if (in) periodic.OnIntrinsic(in);
@@ -148,7 +151,7 @@ int Run(const LearnerFlags& f) {
                          bool actors_writing) {
     // Budget reached: the launcher decides what to keep; diverged: keep the last good one.
     if (stop.load() && (ac == nullptr || ac->health().ok())) {
-      checkpoint_status = SaveFinalCheckpoint(ac, in, *config);
+      checkpoint_status = SaveFinalCheckpoint(ac, in, *config, f.keep);
     }
     if (actors_writing && stop.load()) {  // a signal; a failing role returns its error
       // Stopped mid-run. The teardown would hang on our full transition reader, and after
@@ -189,6 +192,9 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--resume", f->resume,
                   "Restore this role's part from a checkpoint file, or the newest fitting one "
                   "in a folder (checkpoints/ or a run folder)");
+  sub->add_option("--keep-checkpoints", f->keep,
+                  "Numbered checkpoints kept per role besides the -latest one (0 = all)")
+      ->capture_default_str();
   sub->add_option("--metrics", f->metrics,
                   "Append a metrics.csv row per ingested episode (losses, temperatures, r_int "
                   "terms; role actor-critic or both) to this file");

@@ -209,7 +209,12 @@ int RunDistributed(const TrainFlags& f) {
                                                 "runs/<run id>/ (see --runs-dir)"));
   }
   if (f.config.empty()) return ReportError("train", InvalidArgument("--config is required"));
+  if (f.keep < 0) {
+    return ReportError("train", InvalidArgument("--keep-checkpoints " + std::to_string(f.keep) +
+                                                ": must be >= 0 (0 = all)"));
+  }
   LaunchOptions o = f.launch;
+  o.keep_checkpoints = f.keep;
   o.config_path = f.config;
   o.algo = f.algo;
   o.overrides = f.sets;

@@ -37,6 +37,7 @@ struct LaunchOptions {
   double max_seconds = 0;              // > 0: stop after this wall time (safety net)
   int max_restarts = 5;                // per actor id; one more crash ends the run (exit 1)
   std::optional<int> eval_episodes;    // unset = config.eval.episodes; 0 = no evaluation
+  int keep_checkpoints = 5;            // numbered learner checkpoints kept (0 = all)
   // A previous run folder or its checkpoints/ (or a checkpoint file): the learners resume
   // from its newest checkpoint(s); `episodes` stays the total, counted from the restored one.
   std::string resume;

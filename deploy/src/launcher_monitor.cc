@@ -188,7 +188,7 @@ Result<std::unique_ptr<RunMonitor>> RunMonitor::Create(const MonitorOptions& o) 
       "wall_s,process_id,role,pid,steps,updates,policy_version,episodes,dropped_episodes,"
       "rejects_total,rejects_run_id,"
       "rejects_dims,rejects_non_finite,rejects_fingerprint,rejects_checksum,rejects_other,"
-      "steps_per_s,updates_per_s\n"));
+      "steps_per_s,updates_per_s,wait_s,blocked_s\n"));
   auto impl = std::unique_ptr<Impl>(new Impl{std::move(p), std::move(st), std::move(stt),
                                              std::move(wt), std::move(sr), std::move(str),
                                              std::move(wr), idl::Validator(o.layout),
@@ -381,7 +381,7 @@ void RunMonitor::OnStatus(const idl::StatusMsg& s) {
   }
   const auto& c = s.rejects.by_cause;
   std::fprintf(impl_->status_csv.get(),
-               "%.3f,%s,%s,%u,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%.2f,%.2f\n",
+               "%.3f,%s,%s,%u,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%.2f,%.2f,%.3f,%.3f\n",
                elapsed_seconds(), s.process_id.c_str(), s.role.c_str(), s.pid,
                static_cast<unsigned long long>(s.steps), static_cast<unsigned long long>(s.updates),
                static_cast<unsigned long long>(s.policy_version),
@@ -391,7 +391,7 @@ void RunMonitor::OnStatus(const idl::StatusMsg& s) {
                static_cast<unsigned long long>(c[0]), static_cast<unsigned long long>(c[1]),
                static_cast<unsigned long long>(c[2]), static_cast<unsigned long long>(c[3]),
                static_cast<unsigned long long>(c[4]), static_cast<unsigned long long>(c[5]),
-               s.steps_per_s, s.updates_per_s);
+               s.steps_per_s, s.updates_per_s, s.wait_s, s.blocked_s);
 }
 
 void RunMonitor::OnWeights(idl::PolicyWeightsMsg&& w) {

@@ -212,7 +212,8 @@ void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
     // the learners accept every host's actors.
     std::vector<std::string> extra = {
         "--set", "distributed.num_actors=" + std::to_string(p->cluster_actors),
-        "--role", role, "--episodes", "0"};
+        "--role", role, "--episodes", "0", "--keep-checkpoints",
+        std::to_string(o.keep_checkpoints)};
     if (!resume.empty()) extra.insert(extra.end(), {"--resume", resume});
     // The actor-critic side writes the learner half of metrics.csv (RunMonitor joins it).
     if (std::string(role) != "intrinsic") {

@@ -136,6 +136,8 @@ void AcRole::Report(bool force, bool status_now) {
   s.rejects = validator_.counters();
   s.episodes = static_cast<uint64_t>(ingested_);
   s.dropped_episodes = static_cast<uint64_t>(dropped_);
+  s.wait_s = static_cast<float>(take_s_);  // no output to block on: weights go out on
+                                           // the publisher's own thread
   for (const auto& [stream, mark] : learner_.stream_marks()) {
     s.acked.insert(s.acked.end(), {stream.first, stream.second, mark.actor_instance, mark.episode});
   }

@@ -91,6 +91,8 @@ void IntrinsicRole::Report(bool force, bool status_now) {
   s.rejects = Rejects();
   s.episodes = static_cast<uint64_t>(c.episodes - episodes_base_);  // this process's
   s.dropped_episodes = static_cast<uint64_t>(a.dropped_episodes + backlog_dropped_);
+  s.wait_s = static_cast<float>(take_s_);
+  s.blocked_s = static_cast<float>(write_s_);  // the actor-critic learner's reader was full
   reporter_.Tick(s, [&](double elapsed) {
     const double ratio = received_ > 0 ? static_cast<double>(c.updates) / received_ : 0.0;
     return fmt::format(

@@ -83,12 +83,17 @@ TEST(RunFolder, InprocAndDistributedWriteTheSameFilesAndColumns) {
   ASSERT_EQ(in.exit_code, 0) << in.err;
   TestProcess dist({CEMRRL_BIN, "train", "--config", Smoke(), "--episodes", "6", "--actors", "1",
                     "--run-id", "dist", "--runs-dir", runs.string(), "--domain",
-                    std::to_string(TestDomain(41)), "--max-seconds", "40"},
+                    std::to_string(TestDomain(41)), "--max-seconds", "40",
+                    "--keep-checkpoints", "1"},
                    dir / "dist.log");
   ASSERT_EQ(dist.Wait(seconds(55)), 0) << ReadText(dir / "dist.log");
   ExpectRunFolder(runs / "inproc");
   ExpectRunFolder(runs / "dist");
   EXPECT_TRUE(fs::is_regular_file(runs / "dist" / "learner_metrics.csv"));
+  // The learner keeps the launcher's --keep-checkpoints numbered files (smoke: one every 2).
+  EXPECT_TRUE(fs::is_regular_file(runs / "dist" / "checkpoints" / "learner-6.ckpt"));
+  EXPECT_TRUE(fs::is_regular_file(runs / "dist" / "checkpoints" / "learner-latest.ckpt"));
+  EXPECT_FALSE(fs::exists(runs / "dist" / "checkpoints" / "learner-4.ckpt")) << "pruned";
   EXPECT_EQ(ReadKeyValues(runs / "inproc" / "run.txt")["mode"], "inproc");
   EXPECT_EQ(ReadKeyValues(runs / "dist" / "run.txt")["mode"], "distributed");
   EXPECT_EQ(Int(ReadKeyValues(runs / "inproc" / "summary.txt"), "episodes"), 4);
@@ -123,6 +128,21 @@ TEST(RunFolder, InprocAndDistributedWriteTheSameFilesAndColumns) {
   EXPECT_GE(trained, 4) << "every episode after the warm-up one trains";
   EXPECT_EQ(with_r_int, 6);
   EXPECT_EQ(with_terms, 6);
+
+  // status.csv says how long each side waited: the learners start before the actor, so the
+  // intrinsic learner's cumulative wait for transitions is positive and never decreases.
+  double last_wait = -1;
+  int intrinsic_rows = 0;
+  for (const auto& r : ReadCsv(runs / "dist" / "status.csv")) {
+    ASSERT_EQ(r.count("wait_s") + r.count("blocked_s"), 2u);
+    EXPECT_GE(Num(r, "blocked_s"), 0.0);
+    if (r.at("role") != "learner-intrinsic") continue;
+    ++intrinsic_rows;
+    EXPECT_GE(Num(r, "wait_s"), last_wait);
+    last_wait = Num(r, "wait_s");
+  }
+  EXPECT_GT(intrinsic_rows, 1);
+  EXPECT_GT(last_wait, 0.0);
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 

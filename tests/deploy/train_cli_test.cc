@@ -317,6 +317,12 @@ TEST(TrainCli, BadInputsExitTwoWithOneLineNamingTheProblem) {
   EXPECT_NE(r.err.find((dir / "x").string()), std::string::npos) << r.err;
   EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
 
+  // A negative --keep-checkpoints is refused in both modes (the learners' pruning uses it).
+  r = Cemrrl("train --config " + kSmoke + " --keep-checkpoints -1", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--keep-checkpoints -1"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
+
   r = Cemrrl("train --inproc --config " + kSmoke + " --algo sac-9000", dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("sac-9000"), std::string::npos) << r.err;

@@ -107,6 +107,8 @@ TEST(DdsRoundTrip, StatusWithRejectCounters) {
   for (int i = 0; i < kNumRejectCauses; ++i) s.rejects.by_cause[i] = 10 * i + 1;
   s.steps_per_s = 2500.5f;
   s.updates_per_s = 0.25f;
+  s.wait_s = 12.5f;
+  s.blocked_s = 0.75f;
   s.acked = {0, 0, 0xabcd'0000'0000'0001ull, 41, 2, 5, 7, UINT64_MAX};  // two streams
   std::vector<StatusMsg> got = RoundTrip(std::vector<StatusMsg>{s}, run);
   ASSERT_EQ(got.size(), 1u);

@@ -375,6 +375,12 @@ TEST(DdsValidate, NonFiniteEpisodeStatsAndStatusFieldsAreRefused) {
   StatusMsg updates = s;
   updates.updates_per_s = kNaN;
   ExpectRejected(updates, l, RejectCause::kNonFinite, "updates_per_s");
+  StatusMsg wait = s;
+  wait.wait_s = kNaN;
+  ExpectRejected(wait, l, RejectCause::kNonFinite, "wait_s");
+  StatusMsg blocked = s;
+  blocked.blocked_s = -std::numeric_limits<float>::infinity();
+  ExpectRejected(blocked, l, RejectCause::kNonFinite, "blocked_s");
 }
 
 TEST(DdsValidate, StepOutcomeAndNextJointObsSizeAreChecked) {

@@ -192,6 +192,8 @@ void FromC(const cemrrl_dds_Status& c, StatusMsg* m) {
   std::copy(std::begin(c.rejects), std::end(c.rejects), m->rejects.by_cause.begin());
   m->steps_per_s = c.steps_per_s;
   m->updates_per_s = c.updates_per_s;
+  m->wait_s = c.wait_s;
+  m->blocked_s = c.blocked_s;
   m->episodes = c.episodes;
   m->dropped_episodes = c.dropped_episodes;
   m->instance = c.instance;
@@ -334,6 +336,8 @@ Status WriteSample(dds_entity_t writer, const StatusMsg& m) {
   std::copy(m.rejects.by_cause.begin(), m.rejects.by_cause.end(), std::begin(c.rejects));
   c.steps_per_s = m.steps_per_s;
   c.updates_per_s = m.updates_per_s;
+  c.wait_s = m.wait_s;
+  c.blocked_s = m.blocked_s;
   c.episodes = m.episodes;
   c.dropped_episodes = m.dropped_episodes;
   c.instance = m.instance;

@@ -251,6 +251,8 @@ std::optional<Rejection> Check(const StatusMsg& msg, const ExpectedLayout& layou
     }
   }
   if (Verdict v = CheckScalar(msg.steps_per_s, "steps_per_s")) return v;
+  if (Verdict v = CheckScalar(msg.wait_s, "wait_s")) return v;
+  if (Verdict v = CheckScalar(msg.blocked_s, "blocked_s")) return v;
   return CheckScalar(msg.updates_per_s, "updates_per_s");
 }
 

@@ -126,6 +126,8 @@ struct StatusMsg {
   RejectCounters rejects;
   float steps_per_s = 0.0f;
   float updates_per_s = 0.0f;
+  float wait_s = 0.0f;     // cumulative: waited for input (gates, empty Take)
+  float blocked_s = 0.0f;  // cumulative: held by back-pressure on output
   uint64_t episodes = 0;          // episodes produced (actor) / ingested (learner)
   uint64_t dropped_episodes = 0;  // dropped whole: a missing / out-of-order step, or backlog
   uint64_t instance = 0;          // learner processes: as PolicyWeightsMsg::instance; else 0
