@@ -99,10 +99,12 @@ Status ActorTransport::ResendIfDue(const std::atomic<bool>& stop, int64_t* stall
                                    std::chrono::steady_clock::time_point deadline) {
   if (resend_window_episodes == 0) return OkStatus();
   Result<uint64_t> matched = transitions.ReadersEverMatched();
-  if (!matched.ok() || *matched <= readers_matched) return OkStatus();
-  const bool first = readers_matched == 0;  // the learner we started with: nothing to resend
-  readers_matched = *matched;
-  if (first) return OkStatus();
+  if (matched.ok() && *matched > readers_matched) {
+    // The learner we started with has nothing to be resent.
+    resend_due |= readers_matched != 0;
+    readers_matched = *matched;
+  }
+  if (!resend_due) return OkStatus();
   int64_t episodes = 0, steps = 0;
   for (const std::deque<RetainedEpisode>& q : retained) {
     for (const RetainedEpisode& e : q) {
@@ -115,6 +117,7 @@ Status ActorTransport::ResendIfDue(const std::atomic<bool>& stop, int64_t* stall
     }
   }
   transitions.Flush();
+  resend_due = false;
   resent_episodes += episodes;
   resent_steps += steps;
   spdlog::info("resent {} unacknowledged episode(s) and the open one's steps ({} steps) to "

@@ -69,7 +69,9 @@ struct ActorTransport {
   // same one back after its lease ran out): every env's retained episodes, oldest first,
   // the open one last. A new reader is the trigger, not a new instance's weights or
   // status: those may come before its reader, and a resend before it would go to nobody.
-  // `deadline`: give up (kUnavailable) past it, even unstopped (at exit: Linger).
+  // A resend cut short by `stop` stays due: the next call starts it again (the learner
+  // refuses the episodes it already took). `deadline`: give up (kUnavailable) past it, even
+  // unstopped (at exit: Linger).
   Status ResendIfDue(const std::atomic<bool>& stop, int64_t* stalls,
                      std::chrono::steady_clock::time_point deadline =
                          std::chrono::steady_clock::time_point::max());
@@ -126,6 +128,9 @@ struct ActorTransport {
   int resend_window_episodes = 0;
   std::vector<std::deque<RetainedEpisode>> retained;  // [env]
   uint64_t readers_matched = 0;  // ReadersEverMatched at the last look (0: none yet)
+  // A reader came and its resend has not been written whole yet: a stop (or the deadline)
+  // that cut it short leaves it due, so the exit's Linger writes it again from the start.
+  bool resend_due = false;
 };
 
 }  // namespace cemrrl::actor

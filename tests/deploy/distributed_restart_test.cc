@@ -201,5 +201,46 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
+// A learner stopped by a stray SIGTERM leaves without the DDS teardown, so its dead reader
+// stays matched to the actors' writers until its lease runs out, and their resend to its
+// successor blocks on it. The launcher is stopped inside that window: the actors' exit still
+// delivers what the successor had not acknowledged (a resend cut short by the stop is
+// written again at exit), so nothing is lost and the run exits 0.
+TEST(DistributedRestart, StrayLearnerSigtermThenStopInsideTheLeaseLosesNothing) {
+  const fs::path dir = FreshDir("learner-sigterm");
+  const std::string run = UniqueRunId("lsigterm");
+  const fs::path run_dir = dir / "runs" / run;
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--actors", "2", "--episodes", "3000", "--run-id", run, "--runs-dir",
+                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(19)),
+                        "--eval-episodes", "0", "--max-seconds", "90", "--set",
+                        "train.checkpoint_every_episodes=5"},
+                       dir / "launcher.log");
+  ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 20; }, seconds(40)))
+      << ReadText(dir / "launcher.log");
+  const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(restarts_before, 0);
+  ASSERT_EQ(::kill(victim, SIGTERM), 0);
+  // Both actors took the successor's weights: its reader has matched theirs.
+  ASSERT_TRUE(WaitUntil([&] {
+    for (int a = 0; a < 2; ++a) {
+      const std::string log = ReadText(run_dir / "logs" / ("actor-" + std::to_string(a) + ".log"));
+      if (log.find("from a new learner instance") == std::string::npos) return false;
+    }
+    return true;
+  }, seconds(30))) << ReadText(dir / "launcher.log");
+  launcher.Signal(SIGTERM);
+  const int rc = launcher.Wait(seconds(60));
+  const std::string log = ReadText(dir / "launcher.log");
+  EXPECT_NE(log.find("learner-both: restarting from"), std::string::npos) << log;
+  const auto summary = ReadKeyValues(run_dir / "summary.txt");
+  EXPECT_EQ(Int(summary, "restarts.learner-both"), 1);
+  EXPECT_EQ(Int(summary, "episodes_lost"), 0) << log;
+  EXPECT_EQ(Int(summary, "episodes_produced"), Int(summary, "episodes_ingested")) << log;
+  EXPECT_EQ(rc, Int(summary, "episodes_rolled_back") > 0 ? 3 : 0) << log;
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace cemrrl::testing
