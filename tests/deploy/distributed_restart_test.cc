@@ -58,16 +58,22 @@ long long EpisodesOfActor(const fs::path& run_dir, int actor) {
   return n;
 }
 
+// `cemrrl launch` of smoke.pbtxt into dir/runs/<run>, bounded in episodes and time.
+TestProcess LaunchSmoke(const fs::path& dir, const std::string& run, int actors, int domain_salt,
+                        int max_seconds, const std::string& set) {
+  return TestProcess({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                      "--actors", std::to_string(actors), "--episodes", "3000", "--run-id", run,
+                      "--runs-dir", (dir / "runs").string(), "--domain",
+                      std::to_string(TestDomain(domain_salt)), "--eval-episodes", "0",
+                      "--max-seconds", std::to_string(max_seconds), "--set", set},
+                     dir / "launcher.log");
+}
+
 TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
   const fs::path dir = FreshDir("restart");
   const std::string run = UniqueRunId("restart");
   const fs::path run_dir = dir / "runs" / run;
-  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
-                        "--actors", "3", "--episodes", "3000", "--run-id", run, "--runs-dir",
-                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(2)),
-                        "--eval-episodes", "0", "--max-seconds", "60", "--set",
-                        "distributed.max_policy_lag=1000000"},
-                       dir / "launcher.log");
+  TestProcess launcher = LaunchSmoke(dir, run, 3, 2, 60, "distributed.max_policy_lag=1000000");
   // Two kills, each once actor 1 is producing: an actor blocked at an episode boundary has
   // no partial episode, so the lag gate is lifted (actors then wait only inside episodes, on
   // back-pressure) and two kills make "both at a boundary" vanishingly unlikely.
@@ -134,12 +140,8 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   const std::string run = UniqueRunId("lrestart");
   const fs::path run_dir = dir / "runs" / run;
   constexpr int kEvery = 2;  // smoke.pbtxt's checkpoint_every_episodes
-  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
-                        "--actors", "2", "--episodes", "3000", "--run-id", run, "--runs-dir",
-                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(3)),
-                        "--eval-episodes", "0", "--max-seconds", "90", "--set",
-                        "train.checkpoint_every_episodes=" + std::to_string(kEvery)},
-                       dir / "launcher.log");
+  TestProcess launcher = LaunchSmoke(dir, run, 2, 3, 90,
+                                     "train.checkpoint_every_episodes=" + std::to_string(kEvery));
   const fs::path latest = run_dir / "checkpoints" / "learner-latest.ckpt";
   ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 8 && fs::exists(latest); },
                         seconds(40)))
@@ -210,12 +212,7 @@ TEST(DistributedRestart, StrayLearnerSigtermThenStopInsideTheLeaseLosesNothing) 
   const fs::path dir = FreshDir("learner-sigterm");
   const std::string run = UniqueRunId("lsigterm");
   const fs::path run_dir = dir / "runs" / run;
-  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
-                        "--actors", "2", "--episodes", "3000", "--run-id", run, "--runs-dir",
-                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(19)),
-                        "--eval-episodes", "0", "--max-seconds", "90", "--set",
-                        "train.checkpoint_every_episodes=5"},
-                       dir / "launcher.log");
+  TestProcess launcher = LaunchSmoke(dir, run, 2, 19, 90, "train.checkpoint_every_episodes=5");
   ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 20; }, seconds(40)))
       << ReadText(dir / "launcher.log");
   const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
