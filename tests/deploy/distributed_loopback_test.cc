@@ -17,7 +17,9 @@ using std::chrono::seconds;
 TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) {
   const fs::path dir = FreshDir("loopback");
   const std::string run = UniqueRunId("loopback");
-  constexpr int kActors = 3, kEpisodes = 45;
+  // A budget the actors cannot split evenly (16 + 16 + 15), with the lag gate on (smoke's
+  // distributed.max_policy_lag is the default 2).
+  constexpr int kActors = 3, kEpisodes = 47;
   TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
                         "--actors", std::to_string(kActors), "--episodes", std::to_string(kEpisodes),
                         "--run-id", run, "--runs-dir", (dir / "runs").string(), "--domain",
@@ -30,14 +32,16 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
   const auto summary = ReadKeyValues(run_dir / "summary.txt");
   ASSERT_FALSE(summary.empty());
 
-  // Actors play train.episodes split in shares, so the run produces exactly kEpisodes.
+  // Actors play train.episodes split in shares (the first kEpisodes % kActors one more), so
+  // the run produces exactly kEpisodes.
   EXPECT_EQ(Int(summary, "episodes"), kEpisodes);
   EXPECT_EQ(Int(summary, "restarts_total"), 0);
   EXPECT_GT(Int(summary, "newest_policy_version"), 0);
   const auto rows = ReadCsv(run_dir / "metrics.csv");
   ASSERT_EQ(rows.size(), static_cast<size_t>(kEpisodes));
   for (int a = 0; a < kActors; ++a) {
-    EXPECT_EQ(Int(summary, "episodes.actor" + std::to_string(a)), kEpisodes / kActors) << a;
+    EXPECT_EQ(Int(summary, "episodes.actor" + std::to_string(a)),
+              kEpisodes / kActors + (a < kEpisodes % kActors ? 1 : 0)) << a;
     // Each actor's versions never go back and rise during the run (new weights reached it).
     std::vector<long long> versions;
     for (const auto& r : rows) {
