@@ -154,4 +154,9 @@ std::string FormatDuration(double seconds) {
   return buf;
 }
 
+Status CheckKeepCheckpoints(int keep) {
+  if (keep >= 0) return OkStatus();
+  return InvalidArgument("--keep-checkpoints " + std::to_string(keep) + ": must be >= 0 (0 = all)");
+}
+
 }  // namespace cemrrl::deploy

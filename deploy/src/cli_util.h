@@ -33,6 +33,9 @@ Result<std::FILE*> OpenCsvForAppend(const std::string& path, const char* header,
 // the status (2 for bad input / configuration / data, 1 for runtime failures).
 int ReportError(std::string_view command, const Status& status);
 
+// --keep-checkpoints N: refused when negative (0 keeps every numbered checkpoint).
+Status CheckKeepCheckpoints(int keep);
+
 // A single live status line on stderr, redrawn in place at most `max_hz` times per second
 // (on a terminal; otherwise one plain line every few seconds so logs stay readable).
 class ProgressLine {

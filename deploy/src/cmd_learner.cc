@@ -109,10 +109,7 @@ int Run(const LearnerFlags& f) {
   const std::atomic<bool>& stop = InstallStopSignals();
   Result<proto::RunConfig> config = LoadProcConfig(f.proc);
   if (!config.ok()) return ReportError("learner", config.status());
-  if (f.keep < 0) {
-    return ReportError("learner", InvalidArgument("--keep-checkpoints " + std::to_string(f.keep) +
-                                                  ": must be >= 0 (0 = all)"));
-  }
+  if (Status st = CheckKeepCheckpoints(f.keep); !st.ok()) return ReportError("learner", st);
   Result<learner::LearnerProcessOptions> options = BuildOptions(f, *config);
   if (!options.ok()) return ReportError("learner", options.status());
   std::string resume_path;

@@ -209,10 +209,7 @@ int RunDistributed(const TrainFlags& f) {
                                                 "runs/<run id>/ (see --runs-dir)"));
   }
   if (f.config.empty()) return ReportError("train", InvalidArgument("--config is required"));
-  if (f.keep < 0) {
-    return ReportError("train", InvalidArgument("--keep-checkpoints " + std::to_string(f.keep) +
-                                                ": must be >= 0 (0 = all)"));
-  }
+  if (Status st = CheckKeepCheckpoints(f.keep); !st.ok()) return ReportError("train", st);
   LaunchOptions o = f.launch;
   o.keep_checkpoints = f.keep;
   o.config_path = f.config;
@@ -240,10 +237,7 @@ int Run(const TrainFlags& f) {
                                                 std::to_string(*f.launch.eval_episodes) +
                                                 ": must be >= 0 (0 = no evaluation)"));
   }
-  if (f.keep < 0) {
-    return ReportError("train", InvalidArgument("--keep-checkpoints " + std::to_string(f.keep) +
-                                                ": must be >= 0 (0 = all)"));
-  }
+  if (Status st = CheckKeepCheckpoints(f.keep); !st.ok()) return ReportError("train", st);
   std::unique_ptr<proto::Checkpoint> resume;
   if (!f.resume.empty()) {
     // A run folder or its checkpoints/ stands for its latest.ckpt, as the distributed
