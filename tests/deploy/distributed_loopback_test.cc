@@ -77,6 +77,45 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
+// The lag each ingested episode was learned at (metrics.csv version_lag: the learner's
+// updates at ingest minus the version that played it) over a one-actor run whose learner is
+// far slower than its actor (16 batch-256 updates per episode against 1 pedestrian).
+long long MaxVersionLag(const std::string& name, int domain_salt, long long max_policy_lag) {
+  const fs::path dir = FreshDir(name);
+  const std::string run = UniqueRunId(name);
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--actors", "1", "--episodes", "30", "--run-id", run, "--runs-dir",
+                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(domain_salt)),
+                        "--eval-episodes", "0", "--max-seconds", "60", "--set",
+                        "distributed.max_policy_lag=" + std::to_string(max_policy_lag), "--set",
+                        "sac.ac_updates_per_episode=16", "--set", "sac.batch_size=256"},
+                       dir / "launcher.log");
+  EXPECT_EQ(launcher.Wait(seconds(90)), 0) << ReadText(dir / "launcher.log");
+  const auto rows = ReadCsv(dir / "runs" / run / "metrics.csv");
+  EXPECT_EQ(rows.size(), 30u);
+  long long max_lag = -1;
+  for (const auto& r : rows) max_lag = std::max(max_lag, std::atoll(r.at("version_lag").c_str()));
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+  return max_lag;
+}
+
+// The staleness gates' bound, docs/architecture.md §5. With one actor and max_policy_lag L
+// below one episode's U = 16 updates, at most 1 episode may be produced and not yet
+// ingested when the next starts, and its weights are at most L behind the newest announced;
+// so when the learner ingests it, it has learnt from at most that episode and the one whose
+// weights were still on their way: lag ≤ L + 2U. Here the in-flight count is what binds
+// (the slow learner announces little, so its newest weights are the actor's own); lifted,
+// the actor runs ahead by up to its resend window, and the check below shows it does.
+TEST(DistributedLoopback, LagGateBoundsTheVersionLagOfEveryIngestedEpisode) {
+  constexpr long long kU = 16, kLag = 8;
+  const long long gated = MaxVersionLag("lag-gated", 8, kLag);
+  EXPECT_GE(gated, 0);
+  EXPECT_LE(gated, kLag + 2 * kU);
+  const long long lifted = MaxVersionLag("lag-lifted", 9, 1000000);
+  EXPECT_GT(lifted, kLag + 2 * kU) << "without the gate the actor should have run ahead; "
+                                      "the bound above then says nothing";
+}
+
 // One process per learner role: each writes its own part's checkpoint on stop, and the final
 // table comes from the actor-critic learner's (the intrinsic one holds no policy).
 TEST(DistributedLoopback, SplitLearnersCheckpointTheirPartsAndTheirPolicyIsEvaluated) {
