@@ -52,6 +52,7 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
 void ActorTransport::SetResendWindow(int window, int envs) {
   resend_window_episodes = std::max(0, window);
   retained.assign(static_cast<size_t>(std::max(0, envs)), {});
+  held_acked.assign(retained.size(), std::nullopt);
   std::random_device entropy;
   while (actor_instance == 0) actor_instance = (uint64_t{entropy()} << 32) | entropy();
 }
@@ -59,7 +60,10 @@ void ActorTransport::SetResendWindow(int window, int envs) {
 size_t ActorTransport::Unacknowledged(int env) const {
   if (env < 0 || static_cast<size_t>(env) >= retained.size()) return 0;
   const std::deque<RetainedEpisode>& q = retained[static_cast<size_t>(env)];
-  return q.empty() ? 0 : q.size() - (q.back().finished ? 0 : 1);
+  const std::optional<uint64_t>& held = held_acked[static_cast<size_t>(env)];
+  size_t n = 0;
+  for (auto e = q.rbegin(); e != q.rend() && !(held && e->episode <= *held); ++e) n += e->finished;
+  return n;
 }
 
 size_t ActorTransport::UnacknowledgedTotal() const {
@@ -74,12 +78,27 @@ void ActorTransport::Retain(const idl::TransitionMsg& msg) {
   if (msg.step.t == 0 || q.empty() || q.back().finished) q.push_back({msg.episode_id, false, {}});
   q.back().steps.push_back(msg);
   q.back().finished = msg.step.last();
+  const std::optional<uint64_t>& held = held_acked[msg.env_id];
+  const size_t keep = static_cast<size_t>(kKeepPerWindow) * static_cast<size_t>(resend_window_episodes);
+  while (q.size() > keep + 1 && q.front().finished && held && q.front().episode <= *held) {
+    if (unprotected_episodes++ == 0) {
+      spdlog::warn("env {}: more than {} episodes the learner holds but has not checkpointed; "
+                   "the oldest are no longer kept for a resend (checkpoint more often, or "
+                   "raise distributed.resend_window_episodes)",
+                   msg.env_id, keep);
+    }
+    q.pop_front();
+  }
 }
 
-void ActorTransport::Acknowledge(uint32_t env, uint64_t episode) {
+void ActorTransport::Acknowledge(uint32_t env, uint64_t held, uint64_t checkpointed_plus_one) {
   if (env >= retained.size()) return;
+  held_acked[env] = held;  // a restarted learner holds less than its predecessor did
   std::deque<RetainedEpisode>& q = retained[env];
-  while (!q.empty() && q.front().finished && q.front().episode <= episode) q.pop_front();
+  while (checkpointed_plus_one > 0 && !q.empty() && q.front().finished &&
+         q.front().episode < checkpointed_plus_one) {
+    q.pop_front();
+  }
 }
 
 Status ActorTransport::WriteWithBackpressure(const idl::TransitionMsg& msg,
@@ -227,7 +246,7 @@ void ActorTransport::PollStatus() {
     learner_seen = std::chrono::steady_clock::now();
     for (size_t i = 0; i + idl::kAckFields <= s.acked.size(); i += idl::kAckFields) {
       if (s.acked[i] == actor_id && s.acked[i + 2] == actor_instance) {
-        Acknowledge(static_cast<uint32_t>(s.acked[i + 1]), s.acked[i + 3]);
+        Acknowledge(static_cast<uint32_t>(s.acked[i + 1]), s.acked[i + 3], s.acked[i + 4]);
       }
     }
   }

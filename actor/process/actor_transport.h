@@ -56,12 +56,17 @@ struct ActorTransport {
                          int64_t* stalls, bool faithful);
 
   // Resends. DDS reliability ends with a reader: what sat in a crashed learner's queues, or
-  // was unacknowledged when a stalled one's lease ran out, is gone. So a faithful actor
-  // keeps each env's episodes until the actor-critic learner's status acknowledges them
-  // (StatusMsg::acked: the newest episode it holds per stream) and writes them again, in
-  // order and from step 0, when a new learner instance appears or its transition reader
-  // comes back; the learner refuses what it already holds. `window` finished episodes per
-  // env at most (0: nothing kept); Unacknowledged(env) reaching it holds that env.
+  // was unacknowledged when a stalled one's lease ran out, is gone, and so is what a crashed
+  // learner ingested after its last checkpoint. So a faithful actor keeps each env's
+  // episodes until the actor-critic learner's status says its newest written checkpoint
+  // holds them (StatusMsg::acked), and writes them again, in order and from step 0, when a
+  // new learner instance appears or its transition reader comes back; the learner refuses
+  // what it already holds.
+  // - Unacknowledged(env): finished episodes the learner does not hold yet. Reaching
+  //   `window` (0: nothing kept) holds that env: this is the back-pressure.
+  // - Held but not yet checkpointed: kept too, up to kKeepPerWindow · window finished
+  //   episodes per env; beyond that the oldest are let go (unprotected_episodes counts
+  //   them): a crash then loses them, and the launcher's accounting says so.
   void SetResendWindow(int window, int envs);
   size_t Unacknowledged(int env) const;
   size_t UnacknowledgedTotal() const;  // over every env
@@ -120,7 +125,7 @@ struct ActorTransport {
     std::vector<idl::TransitionMsg> steps;
   };
   void Retain(const idl::TransitionMsg& msg);
-  void Acknowledge(uint32_t env, uint64_t episode);
+  void Acknowledge(uint32_t env, uint64_t held, uint64_t checkpointed_plus_one);
   Status WriteWithBackpressure(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,
                                int64_t* stalls,
                                std::chrono::steady_clock::time_point deadline =
@@ -131,6 +136,9 @@ struct ActorTransport {
   // A reader came and its resend has not been written whole yet: a stop (or the deadline)
   // that cut it short leaves it due, so the exit's Linger writes it again from the start.
   bool resend_due = false;
+  static constexpr int kKeepPerWindow = 4;
+  std::vector<std::optional<uint64_t>> held_acked;  // [env] newest episode the learner holds
+  int64_t unprotected_episodes = 0;  // let go held but not checkpointed (see above)
 };
 
 }  // namespace cemrrl::actor

@@ -139,6 +139,9 @@ int Run(const LearnerFlags& f) {
     if (in) periodic.OnIntrinsic(in);
     if (!periodic.status().ok()) RequestStop();  // a full disk does not heal: say so, stop
   };
+  if (config->train().checkpoint_every_episodes() > 0) {
+    options->checkpointed_marks = [&] { return periodic.written_marks(); };
+  }
   Status checkpoint_status;
   const auto exit_code = [&] {
     if (!periodic.status().ok()) return ReportError("learner", periodic.status());

@@ -138,8 +138,19 @@ void AcRole::Report(bool force, bool status_now) {
   s.dropped_episodes = static_cast<uint64_t>(dropped_);
   s.wait_s = static_cast<float>(take_s_);  // no output to block on: weights go out on
                                            // the publisher's own thread
+  std::optional<ActorCriticLearner::StreamMarks> written;
+  if (options_.checkpointed_marks) written = options_.checkpointed_marks();
+  const ActorCriticLearner::StreamMarks& durable = written ? *written : started_marks_;
   for (const auto& [stream, mark] : learner_.stream_marks()) {
-    s.acked.insert(s.acked.end(), {stream.first, stream.second, mark.actor_instance, mark.episode});
+    uint64_t checkpointed = mark.episode + 1;  // no periodic checkpoints: what we hold
+    if (options_.checkpointed_marks) {
+      const auto d = durable.find(stream);
+      checkpointed = d != durable.end() && d->second.actor_instance == mark.actor_instance
+                         ? d->second.episode + 1
+                         : 0;
+    }
+    s.acked.insert(s.acked.end(),
+                   {stream.first, stream.second, mark.actor_instance, mark.episode, checkpointed});
   }
   reporter_.Tick(s, [&](double elapsed) {
     const double ratio = received_ > 0 ? static_cast<double>(learner_.updates()) / received_ : 0;
@@ -162,6 +173,7 @@ void AcRole::StartSession() {
 }
 
 Status AcRole::Run(const StopFn& stop) {
+  started_marks_ = learner_.stream_marks();  // restored by --resume, or none
   publisher_.Offer(learner_.Weights());  // version 0: actors start from the learner's nets
   Report(false, true);  // the launcher starts the next process once our first status is in
   const size_t take_max = options_.throughput ? 256 : 1;

@@ -155,6 +155,8 @@ class AcRole {
   int64_t received_ = 0, dropped_ = 0, ingested_ = 0;
   int64_t duplicates_ = 0;  // resent episodes we already held (refused)
   int64_t acked_published_ = 0;  // ingested_ when a status last went out at once
+  // What a crash would restart us from until our first periodic checkpoint is written.
+  ActorCriticLearner::StreamMarks started_marks_;
   // Version lag at ingestion: our updates minus the version that played the episode.
   int64_t lag_sum_ = 0, lag_max_ = 0;
   double take_s_ = 0;  // seconds blocked in reader Take

@@ -220,6 +220,13 @@ void PeriodicCheckpointer::Write(const proto::Checkpoint& ck, int64_t episodes) 
     return;
   }
   ++written_;
+  if (actor_critic_) {
+    ActorCriticLearner::StreamMarks marks;
+    for (const proto::StreamMark& m : ck.ingested_streams()) {
+      marks[{m.actor(), m.env()}] = {m.actor_instance(), m.episode()};
+    }
+    written_marks_ = std::move(marks);
+  }
   spdlog::info("checkpoint {}/{}-{}.ckpt ({} episodes, policy version {})", dir_, prefix_,
                episodes, episodes, CheckpointCounter(ck, "ac_updates"));
 }
@@ -260,6 +267,11 @@ void PeriodicCheckpointer::OnIntrinsic(IntrinsicLearner* in) {
 int64_t PeriodicCheckpointer::written() const {
   std::lock_guard<std::mutex> lock(mu_);
   return written_;
+}
+
+std::optional<ActorCriticLearner::StreamMarks> PeriodicCheckpointer::written_marks() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return written_marks_;
 }
 
 }  // namespace cemrrl::learner

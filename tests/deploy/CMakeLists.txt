@@ -18,3 +18,7 @@ cemrrl_optional_subdirectory(procs)
 set_tests_properties(deploy_distributed_security_test PROPERTIES TIMEOUT 150)
 # Two multi-host scenarios in network namespaces (one secured discovery across three hosts).
 set_tests_properties(deploy_distributed_netns_test PROPERTIES TIMEOUT 150)
+# Four restart scenarios of ~15 s each, and five loopback runs (two of them for the lag
+# gate): past a minute on a loaded 2-core host.
+set_tests_properties(deploy_distributed_restart_test PROPERTIES TIMEOUT 150)
+set_tests_properties(deploy_distributed_loopback_test PROPERTIES TIMEOUT 120)

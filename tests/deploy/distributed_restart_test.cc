@@ -134,7 +134,7 @@ TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
 // Recovery: a learner killed with SIGKILL mid-run is restarted by the launcher from its
 // newest checkpoint; the actors hold while no learner reads their transitions and go on
 // with the new instance; the episodes the dead one had ingested since that checkpoint are
-// counted (rolled back), and the run ends with exit 3 when anything was lost.
+// counted (rolled back) and resent by the actors, which kept them, so nothing is lost.
 TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   const fs::path dir = FreshDir("learner-restart");
   const std::string run = UniqueRunId("lrestart");
@@ -192,14 +192,57 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   EXPECT_GE(restored, NewestCheckpointBeforeResume(ReadText(run_dir / "logs" / "learner-both.log")))
       << "the restart resumed from the newest finished checkpoint\n" << log;
   EXPECT_EQ(rolled, RowsBeforeRestart(run_dir / "learner_metrics.csv") - restored) << log;
-  // What the actors still held comes again: the net roll-back is what they had seen
-  // acknowledged. Nothing else is lost: the dead instance's queues were resent.
-  EXPECT_EQ(Int(summary, "episodes_rolled_back"), rolled - Int(summary, "episodes_reingested"));
+  // The actors keep every episode until a written checkpoint holds it, so everything rolled
+  // back comes again, and nothing else is lost: the dead instance's queues were resent too.
+  EXPECT_EQ(Int(summary, "episodes_reingested"), rolled) << log;
+  EXPECT_EQ(Int(summary, "episodes_rolled_back"), 0) << log;
   EXPECT_EQ(lost, 0) << log;
   EXPECT_EQ(Int(summary, "episodes_produced"), Int(summary, "episodes_ingested"));
-  EXPECT_EQ(rc, Int(summary, "episodes_rolled_back") > 0 ? 3 : 0) << log;
+  EXPECT_EQ(rc, 0) << log;
   // The restarted learner went on from the checkpoint's policy version, not from 0.
   EXPECT_GT(Int(summary, "newest_policy_version"), 0);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
+// A learner killed before it wrote any checkpoint restarts from scratch, so everything it
+// had ingested is rolled back. The actors kept it all (a learner acknowledges only what a
+// written checkpoint holds), resend it to the new instance, and the run loses nothing.
+TEST(DistributedRestart, KilledLearnerBeforeItsFirstCheckpointLosesNothing) {
+  const fs::path dir = FreshDir("learner-nockpt");
+  const std::string run = UniqueRunId("lnockpt");
+  const fs::path run_dir = dir / "runs" / run;
+  TestProcess launcher =
+      LaunchSmoke(dir, run, 2, 23, 90, "train.checkpoint_every_episodes=100000");
+  ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 8; }, seconds(40)))
+      << ReadText(dir / "launcher.log");
+  const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(restarts_before, 0);
+  ASSERT_EQ(::kill(victim, SIGKILL), 0);
+  ASSERT_TRUE(WaitUntil([&, victim = victim] {
+                const auto p = LiveProcess(run_dir, "learner-both");
+                return p.first > 0 && p.first != victim && p.second == 1;
+              }, seconds(15)))
+      << ReadText(dir / "launcher.log");
+  // The new instance has learnt from more episodes than the dead one did: the resent ones
+  // and new ones (learner_metrics.csv counts each instance's rows from 0).
+  const long long before = RowsBeforeRestart(run_dir / "learner_metrics.csv");
+  ASSERT_TRUE(WaitUntil([&] {
+    const auto rows = ReadCsv(run_dir / "learner_metrics.csv");
+    return static_cast<long long>(rows.size()) >= 2 * before + 4;
+  }, seconds(40))) << ReadText(dir / "launcher.log");
+  launcher.Signal(SIGTERM);
+  const int rc = launcher.Wait(seconds(60));
+  const std::string log = ReadText(dir / "launcher.log");
+  EXPECT_NE(log.find("learner-both: restarting from scratch (no checkpoint yet)"),
+            std::string::npos) << log;
+  const auto summary = ReadKeyValues(run_dir / "summary.txt");
+  EXPECT_GE(Int(summary, "rolled_back.learner-both"), 8) << log;
+  EXPECT_EQ(Int(summary, "episodes_reingested"), Int(summary, "rolled_back.learner-both")) << log;
+  EXPECT_EQ(Int(summary, "episodes_rolled_back"), 0) << log;
+  EXPECT_EQ(Int(summary, "episodes_lost"), 0) << log;
+  EXPECT_EQ(Int(summary, "episodes_produced"), Int(summary, "episodes_ingested"));
+  EXPECT_EQ(rc, 0) << log;
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 

@@ -109,7 +109,7 @@ TEST(DdsRoundTrip, StatusWithRejectCounters) {
   s.updates_per_s = 0.25f;
   s.wait_s = 12.5f;
   s.blocked_s = 0.75f;
-  s.acked = {0, 0, 0xabcd'0000'0000'0001ull, 41, 2, 5, 7, UINT64_MAX};  // two streams
+  s.acked = {0, 0, 0xabcd'0000'0000'0001ull, 41, 40, 2, 5, 7, UINT64_MAX, 0};  // two streams
   std::vector<StatusMsg> got = RoundTrip(std::vector<StatusMsg>{s}, run);
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0], s);

@@ -251,11 +251,21 @@ TEST(DdsValidate, AcknowledgementsAreWholeAndOfTheRunsStreams) {
   StatusMsg s;
   s.run_id = l.run_id;
   s.role = "learner-ac";
-  s.acked = {2, 5, 99, 1000};
+  s.acked = {2, 5, 99, 1000, 1001};  // everything held is checkpointed
   EXPECT_FALSE(Check(s, l).has_value());
   StatusMsg torn = s;
   torn.acked.pop_back();
-  ExpectRejected(torn, l, RejectCause::kDims, "acked has 3 words");
+  ExpectRejected(torn, l, RejectCause::kDims, "acked has 4 words");
+  StatusMsg nothing_checkpointed = s;
+  nothing_checkpointed.acked[4] = 0;
+  EXPECT_FALSE(Check(nothing_checkpointed, l).has_value());
+  StatusMsg ahead = s;
+  ahead.acked[4] = 1002;
+  ExpectRejected(ahead, l, RejectCause::kOther, "checkpointed episode beyond the held one");
+  StatusMsg top = s;
+  top.acked[3] = UINT64_MAX;
+  top.acked[4] = UINT64_MAX;
+  EXPECT_FALSE(Check(top, l).has_value());
   StatusMsg foreign = s;
   foreign.acked[0] = 3;
   ExpectRejected(foreign, l, RejectCause::kOther, "acked: actor_id 3 out of range");
@@ -263,7 +273,7 @@ TEST(DdsValidate, AcknowledgementsAreWholeAndOfTheRunsStreams) {
   wide.acked[1] = uint64_t{1} << 32;
   ExpectRejected(wide, l, RejectCause::kOther, "beyond 32 bits");
   StatusMsg flood = s;
-  for (int i = 0; i < 18; ++i) flood.acked.insert(flood.acked.end(), {0, 0, 1, 1});
+  for (int i = 0; i < 18; ++i) flood.acked.insert(flood.acked.end(), {0, 0, 1, 1, 0});
   ExpectRejected(flood, l, RejectCause::kDims, "acked names 19 streams, the run has 18");
 }
 

@@ -230,7 +230,8 @@ std::optional<Rejection> Check(const EpisodeStatsMsg& msg, const ExpectedLayout&
 
 std::optional<Rejection> Check(const StatusMsg& msg, const ExpectedLayout& layout) {
   if (Verdict v = CheckRun(msg.run_id, layout)) return v;
-  // Acknowledgements: whole quadruples, each of a stream of this run, at most one per stream.
+  // Acknowledgements: whole records, each of a stream of this run, at most one per stream,
+  // none checkpointing more than it holds.
   if (msg.acked.size() % kAckFields != 0) {
     return Fail(RejectCause::kDims, "acked has " + std::to_string(msg.acked.size()) +
                                         " words, not a multiple of " + std::to_string(kAckFields));
@@ -248,6 +249,9 @@ std::optional<Rejection> Check(const StatusMsg& msg, const ExpectedLayout& layou
                                 static_cast<uint32_t>(msg.acked[i + 1]), layout)) {
       v->detail = "acked: " + v->detail;
       return v;
+    }
+    if (msg.acked[i + 4] > 0 && msg.acked[i + 4] - 1 > msg.acked[i + 3]) {
+      return Fail(RejectCause::kOther, "acked: checkpointed episode beyond the held one");
     }
   }
   if (Verdict v = CheckScalar(msg.steps_per_s, "steps_per_s")) return v;

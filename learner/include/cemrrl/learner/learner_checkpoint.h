@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "cemrrl/base/result.h"
@@ -66,6 +67,9 @@ class PeriodicCheckpointer {
   void OnActorCritic(ActorCriticLearner* ac);
   void OnIntrinsic(IntrinsicLearner* intrinsic);
   int64_t written() const;  // checkpoints written so far
+  // The actor-critic part's stream marks in the newest checkpoint written (nullopt: none
+  // yet, or this process runs no actor-critic part).
+  std::optional<ActorCriticLearner::StreamMarks> written_marks() const;
   // The first periodic write that failed (kDataLoss, naming the file), else OK: the
   // process must stop, as its crash-recovery window would grow without a bound.
   Status status() const;
@@ -85,6 +89,7 @@ class PeriodicCheckpointer {
   int64_t pending_episodes_ = 0;
   proto::Checkpoint pending_ck_;
   int64_t written_ = 0;
+  std::optional<ActorCriticLearner::StreamMarks> written_marks_;
   Status status_;  // under mu_
   std::atomic<bool> failed_{false};
 };

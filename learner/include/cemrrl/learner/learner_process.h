@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -72,6 +73,11 @@ struct LearnerProcessOptions {
   // Called by each role from its own thread between two ingestions with its own learner
   // (the other null), e.g. for periodic checkpoints. May be empty.
   std::function<void(ActorCriticLearner*, IntrinsicLearner*)> at_safe_point;
+  // The actor-critic part's stream marks in the newest checkpoint this process wrote
+  // (nullopt: none yet, so what it started from, restored or empty, is what a crash keeps).
+  // The actors keep what it does not hold, to resend after a crash. Empty function: no
+  // periodic checkpoints, so acknowledge what is held (a crash restarts from nothing).
+  std::function<std::optional<ActorCriticLearner::StreamMarks>()> checkpointed_marks;
 };
 
 // Runs the role(s) until `stop` (may be set by a signal handler) or the episode budget;

@@ -113,7 +113,7 @@ struct RejectCounters {
 };
 
 // cemrrl/status, keyed by process_id; ~1 Hz.
-inline constexpr size_t kAckFields = 4;  // StatusMsg::acked words per stream
+inline constexpr size_t kAckFields = 5;  // StatusMsg::acked words per stream
 
 struct StatusMsg {
   std::string run_id;
@@ -131,8 +131,10 @@ struct StatusMsg {
   uint64_t episodes = 0;          // episodes produced (actor) / ingested (learner)
   uint64_t dropped_episodes = 0;  // dropped whole: a missing / out-of-order step, or backlog
   uint64_t instance = 0;          // learner processes: as PolicyWeightsMsg::instance; else 0
-  // learner-ac: (actor_id, env_id, actor_instance, episode_id) per stream, the newest
-  // episode it holds (kAckFields words each); empty from other roles.
+  // learner-ac: (actor_id, env_id, actor_instance, episode_id, checkpointed) per stream
+  // (kAckFields words each): the newest episode it holds, and 1 + the newest its last written
+  // checkpoint holds (0: none), which a crash of the learner cannot lose. Empty from other
+  // roles.
   std::vector<uint64_t> acked;
   bool operator==(const StatusMsg&) const = default;
 };
