@@ -94,6 +94,7 @@ struct ActorProcess::Impl {
   void Linger(const std::atomic<bool>& stop);
   void WarnUnacknowledged(const std::string& why) const;
   void Periodic(bool force);
+  void WriteStatus();
 };
 
 Status ActorProcess::Impl::TakeWeights(milliseconds timeout) {
@@ -102,6 +103,9 @@ Status ActorProcess::Impl::TakeWeights(milliseconds timeout) {
   // Lower than ours only from a new learner instance (PollWeights): take them anyway.
   CEMRRL_RETURN_IF_ERROR(actor.SetWeights(incoming, incoming.version < actor.staged_version()));
   ++counters.weight_updates;
+  // Say at once which version we act with: the monitor and `bench distributed --what push`
+  // see a push arrive without waiting for the 1 Hz tick (a small sample per new version).
+  WriteStatus();
   return OkStatus();
 }
 
@@ -292,26 +296,28 @@ void ActorProcess::Impl::WarnUnacknowledged(const std::string& why) const {
                why);
 }
 
+void ActorProcess::Impl::WriteStatus() {
+  last_status = Clock::now();
+  idl::StatusMsg s;
+  s.run_id = options.run_id;
+  s.process_id = "actor-" + std::to_string(options.actor.actor_id);
+  s.role = "actor";
+  s.pid = static_cast<uint32_t>(getpid());
+  s.steps = static_cast<uint64_t>(counters.steps);
+  s.updates = static_cast<uint64_t>(counters.weight_updates);
+  s.policy_version = static_cast<uint64_t>(std::max<int64_t>(0, actor.staged_version()));
+  s.rejects = tx.validator.counters();
+  s.steps_per_s = static_cast<float>(counters.steps / std::max(1e-9, Since(t0)));
+  s.wait_s = static_cast<float>(gate_s + counters.window_wait_s);
+  s.blocked_s = static_cast<float>(write_s);
+  s.episodes = static_cast<uint64_t>(counters.episodes);
+  (void)tx.status.Write(s);  // best effort
+}
+
 void ActorProcess::Impl::Periodic(bool force) {
   const Clock::time_point now = Clock::now();
   const double elapsed = std::max(1e-9, Since(t0));
-  if (force || Since(last_status) >= options.status_period_s) {
-    last_status = now;
-    idl::StatusMsg s;
-    s.run_id = options.run_id;
-    s.process_id = "actor-" + std::to_string(options.actor.actor_id);
-    s.role = "actor";
-    s.pid = static_cast<uint32_t>(getpid());
-    s.steps = static_cast<uint64_t>(counters.steps);
-    s.updates = static_cast<uint64_t>(counters.weight_updates);
-    s.policy_version = static_cast<uint64_t>(std::max<int64_t>(0, actor.staged_version()));
-    s.rejects = tx.validator.counters();
-    s.steps_per_s = static_cast<float>(counters.steps / elapsed);
-    s.wait_s = static_cast<float>(gate_s + counters.window_wait_s);
-    s.blocked_s = static_cast<float>(write_s);
-    s.episodes = static_cast<uint64_t>(counters.episodes);
-    (void)tx.status.Write(s);  // best effort
-  }
+  if (force || Since(last_status) >= options.status_period_s) WriteStatus();
   if (force || Since(last_log) >= options.log_period_s) {
     const double dt = std::max(1e-9, Since(last_log));
     spdlog::info("{} steps ({:.0f}/s now, {:.0f}/s avg), {} episodes, policy v{} (max lag {}), "

@@ -139,13 +139,32 @@ bool WaitAllActing(idl::Reader<idl::TransitionMsg>& rx, int actors, uint64_t v, 
   return static_cast<int>(acting.size()) >= actors;
 }
 
+// Reads actor statuses until every actor says it holds version >= v (or timeout). An actor
+// writes one the moment it takes new weights, so this is delivery + verification + staging,
+// without the step and the transition's trip back.
+bool WaitAllStaged(idl::Reader<idl::StatusMsg>& rx, int actors, uint64_t v, milliseconds timeout) {
+  std::vector<idl::StatusMsg> batch;
+  std::set<std::string> staged;
+  const Clock::time_point deadline = Clock::now() + timeout;
+  while (static_cast<int>(staged.size()) < actors && Clock::now() < deadline) {
+    Result<size_t> n = rx.Take(&batch, 256, milliseconds(1));
+    if (!n.ok()) return false;
+    for (const idl::StatusMsg& s : batch) {
+      if (s.role == "actor" && s.policy_version >= v) staged.insert(s.process_id);
+    }
+  }
+  return static_cast<int>(staged.size()) >= actors;
+}
+
 // The probe: the weights writer and the (only) transition reader of the run.
 struct PushEndpoints {
   idl::Participant p;
   idl::Topic<idl::PolicyWeightsMsg> wt;
   idl::Topic<idl::TransitionMsg> tt;
+  idl::Topic<idl::StatusMsg> st;
   idl::Writer<idl::PolicyWeightsMsg> tx;
   idl::Reader<idl::TransitionMsg> rx;
+  idl::Reader<idl::StatusMsg> status;
 };
 
 Result<std::unique_ptr<PushEndpoints>> OpenPush(const DistBenchOptions& o, const std::string& run) {
@@ -155,10 +174,13 @@ Result<std::unique_ptr<PushEndpoints>> OpenPush(const DistBenchOptions& o, const
                                                     {o.sec_dir, "learner", o.encrypt}}));
   CEMRRL_ASSIGN_OR_RETURN(auto wt, idl::Topic<idl::PolicyWeightsMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto tt, idl::Topic<idl::TransitionMsg>::Create(p));
+  CEMRRL_ASSIGN_OR_RETURN(auto st, idl::Topic<idl::StatusMsg>::Create(p));
   CEMRRL_ASSIGN_OR_RETURN(auto tx, idl::Writer<idl::PolicyWeightsMsg>::Create(p, wt, run));
   CEMRRL_ASSIGN_OR_RETURN(auto rx, idl::Reader<idl::TransitionMsg>::Create(p, tt, run));
-  return std::unique_ptr<PushEndpoints>(new PushEndpoints{std::move(p), std::move(wt), std::move(tt),
-                                                          std::move(tx), std::move(rx)});
+  CEMRRL_ASSIGN_OR_RETURN(auto status, idl::Reader<idl::StatusMsg>::Create(p, st, run));
+  return std::unique_ptr<PushEndpoints>(new PushEndpoints{
+      std::move(p), std::move(wt), std::move(tt), std::move(st), std::move(tx), std::move(rx),
+      std::move(status)});
 }
 
 int RunPush(DistBenchOptions& o) {
@@ -179,17 +201,25 @@ int RunPush(DistBenchOptions& o) {
   if (!WaitAllActing(rx, o.actors, 0, milliseconds(30000))) {
     return ReportError("bench distributed", Unavailable("actors did not start (logs in " + dir.string() + ")"));
   }
-  std::vector<double> latency, write_ms;
+  std::vector<double> latency, write_ms, staged_ms;
+  // Every other push is timed to the actors' statuses, the others to their transitions: the
+  // two probes must not wait on each other (a status waiting unread while the transition
+  // probe drains, or the reverse, would count the probe's own delay).
   for (int v = 1; v <= o.pushes; ++v) {
     w->version = static_cast<uint64_t>(v);
     w->checksum = idl::WeightsChecksum(*w);
+    const bool by_status = v % 2 == 0;
     const Clock::time_point t0 = Clock::now();
     (void)tx.Write(*w);
     const Clock::time_point t1 = Clock::now();
-    if (WaitAllActing(rx, o.actors, w->version, milliseconds(5000))) {
+    if (by_status) {
+      if (WaitAllStaged((*ends)->status, o.actors, w->version, milliseconds(5000))) {
+        staged_ms.push_back(Ms(Clock::now() - t0));
+      }
+    } else if (WaitAllActing(rx, o.actors, w->version, milliseconds(5000))) {
       latency.push_back(Ms(Clock::now() - t0));
-      write_ms.push_back(Ms(t1 - t0));
     }
+    write_ms.push_back(Ms(t1 - t0));
     WaitAllActing(rx, 1 << 20, UINT64_MAX, milliseconds(50));  // keep draining between pushes
   }
   for (ChildProcess& a : actors) a.Signal(SIGTERM);
@@ -197,9 +227,13 @@ int RunPush(DistBenchOptions& o) {
   size_t floats = 0;
   for (const auto& r : w->robot_params) floats += r.size();
   std::printf("\n### Weight push latency (%d actor processes, %zu floats = %.2f MB per version)\n\n"
-              "| pushes ok | median ms | p90 ms | max ms | writer blocked median ms |\n"
-              "|---|---|---|---|---|\n| %zu/%d | %.2f | %.2f | %.2f | %.2f |\n",
-              o.actors, floats, floats * 4.0 / 1e6, latency.size(), o.pushes,
+              "| until | pushes ok | median ms | p90 ms | max ms | writer blocked median ms |\n"
+              "|---|---|---|---|---|---|\n"
+              "| every actor staged it (its status) | %zu/%d | %.2f | %.2f | %.2f | %.2f |\n"
+              "| every actor acted with it (a transition back) | %zu/%d | %.2f | %.2f | %.2f | %.2f |\n",
+              o.actors, floats, floats * 4.0 / 1e6, staged_ms.size(), o.pushes / 2,
+              Percentile(staged_ms, 0.5), Percentile(staged_ms, 0.9), Percentile(staged_ms, 1.0),
+              Percentile(write_ms, 0.5), latency.size(), o.pushes - o.pushes / 2,
               Percentile(latency, 0.5), Percentile(latency, 0.9), Percentile(latency, 1.0),
               Percentile(write_ms, 0.5));
   o.push_median_ms = Percentile(latency, 0.5);
