@@ -69,6 +69,26 @@ TestProcess LaunchSmoke(const fs::path& dir, const std::string& run, int actors,
                      dir / "launcher.log");
 }
 
+// Stops the first learner-both instance with `signal` and waits until the launcher has
+// started its successor.
+::testing::AssertionResult StopLearnerAndAwaitSuccessor(const fs::path& dir,
+                                                         const fs::path& run_dir, int signal) {
+  const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
+  if (victim <= 0 || restarts_before != 0) {
+    return ::testing::AssertionFailure() << "no first learner instance (pid " << victim
+                                         << ", restarts " << restarts_before << ")";
+  }
+  if (::kill(victim, signal) != 0) return ::testing::AssertionFailure() << "kill failed";
+  const bool restarted = WaitUntil([&, victim = victim] {
+    const auto p = LiveProcess(run_dir, "learner-both");
+    return p.first > 0 && p.first != victim && p.second == 1;
+  }, seconds(15));
+  if (!restarted) {
+    return ::testing::AssertionFailure() << "no successor\n" << ReadText(dir / "launcher.log");
+  }
+  return ::testing::AssertionSuccess();
+}
+
 TEST(DistributedRestart, KilledActorIsRestartedAndItsPartialEpisodeCounted) {
   const fs::path dir = FreshDir("restart");
   const std::string run = UniqueRunId("restart");
@@ -146,18 +166,10 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 8 && fs::exists(latest); },
                         seconds(40)))
       << ReadText(dir / "launcher.log");
-  const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
-  ASSERT_GT(victim, 0);
-  ASSERT_EQ(restarts_before, 0);
   // Actors that played before the kill wrote to the dead instance (one slow to start on a
   // loaded machine may not have: its first reader is the new one, nothing to resend).
   const bool played[2] = {EpisodesOfActor(run_dir, 0) > 0, EpisodesOfActor(run_dir, 1) > 0};
-  ASSERT_EQ(::kill(victim, SIGKILL), 0);
-  ASSERT_TRUE(WaitUntil([&, victim = victim] {
-                const auto p = LiveProcess(run_dir, "learner-both");
-                return p.first > 0 && p.first != victim && p.second == 1;
-              }, seconds(15)))
-      << ReadText(dir / "launcher.log");
+  ASSERT_TRUE(StopLearnerAndAwaitSuccessor(dir, run_dir, SIGKILL));
   // Each of them resends what the dead instance had not acknowledged, once the DDS lease
   // of the dead reader ran out (its writer blocks on it until then).
   ASSERT_TRUE(WaitUntil([&] {
@@ -215,15 +227,7 @@ TEST(DistributedRestart, KilledLearnerBeforeItsFirstCheckpointLosesNothing) {
       LaunchSmoke(dir, run, 2, 23, 90, "train.checkpoint_every_episodes=100000");
   ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 8; }, seconds(40)))
       << ReadText(dir / "launcher.log");
-  const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
-  ASSERT_GT(victim, 0);
-  ASSERT_EQ(restarts_before, 0);
-  ASSERT_EQ(::kill(victim, SIGKILL), 0);
-  ASSERT_TRUE(WaitUntil([&, victim = victim] {
-                const auto p = LiveProcess(run_dir, "learner-both");
-                return p.first > 0 && p.first != victim && p.second == 1;
-              }, seconds(15)))
-      << ReadText(dir / "launcher.log");
+  ASSERT_TRUE(StopLearnerAndAwaitSuccessor(dir, run_dir, SIGKILL));
   // The new instance has learnt from more episodes than the dead one did: the resent ones
   // and new ones (learner_metrics.csv counts each instance's rows from 0).
   const long long before = RowsBeforeRestart(run_dir / "learner_metrics.csv");
@@ -258,10 +262,7 @@ TEST(DistributedRestart, StrayLearnerSigtermThenStopInsideTheLeaseLosesNothing) 
   TestProcess launcher = LaunchSmoke(dir, run, 2, 19, 90, "train.checkpoint_every_episodes=5");
   ASSERT_TRUE(WaitUntil([&] { return ReadCsv(run_dir / "metrics.csv").size() >= 20; }, seconds(40)))
       << ReadText(dir / "launcher.log");
-  const auto [victim, restarts_before] = LiveProcess(run_dir, "learner-both");
-  ASSERT_GT(victim, 0);
-  ASSERT_EQ(restarts_before, 0);
-  ASSERT_EQ(::kill(victim, SIGTERM), 0);
+  ASSERT_TRUE(StopLearnerAndAwaitSuccessor(dir, run_dir, SIGTERM));
   // Both actors took the successor's weights: its reader has matched theirs.
   ASSERT_TRUE(WaitUntil([&] {
     for (int a = 0; a < 2; ++a) {
