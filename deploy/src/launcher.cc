@@ -293,22 +293,29 @@ void StopGroup(std::vector<Slot>& group, milliseconds grace) {
   }
 }
 
-// Episodes the intrinsic learner(s) ingested and dropped, summed over every incarnation.
-std::pair<int64_t, int64_t> LearnerEpisodes(const RunMonitor& m) {
+// Episodes the learner(s) of `role` ingested and dropped, summed over every incarnation;
+// {-1, -1} when no such learner ever reported.
+std::pair<int64_t, int64_t> LearnerEpisodes(const RunMonitor& m,
+                                            const std::string& role = "learner-intrinsic") {
   int64_t ingested = 0, dropped = 0;
+  bool seen = false;
   for (const auto& [key, st] : m.statuses()) {
-    if (st.role != "learner-intrinsic") continue;
+    if (st.role != role) continue;
+    seen = true;
     ingested += static_cast<int64_t>(st.episodes);
     dropped += static_cast<int64_t>(st.dropped_episodes);
   }
-  return {ingested, dropped};
+  return seen ? std::pair<int64_t, int64_t>{ingested, dropped} : std::pair<int64_t, int64_t>{-1, -1};
 }
 
 // After the actors stopped: lets the learners take what is still queued before they are
-// told to stop, until every completed episode is ingested (or, when some were dropped —
-// e.g. the partial episode of a killed actor also counts there — until the counters settle
-// for 2 s). Learners on another host (--learners none) are only watched for a few seconds,
-// so the summary holds their (~1 Hz) counters of the last episodes.
+// told to stop, until every completed episode is ingested by the intrinsic learner and by
+// the actor-critic learner behind it, whose trajectory queue can hold dozens of scored
+// episodes when its updates are the slow part (or, when some were dropped — e.g. the
+// partial episode of a killed actor also counts there — until the counters settle for 2 s).
+// It waits as long as the counts move, up to `limit`. Learners on another host (--learners
+// none) are only watched for a few seconds, so the summary holds their (~1 Hz) counters of
+// the last episodes.
 void DrainLearners(RunState& s, milliseconds limit) {
   bool any_running = false;
   for (const Slot& l : s.learners) any_running |= l.proc.running();
@@ -322,11 +329,18 @@ void DrainLearners(RunState& s, milliseconds limit) {
   bool all_finished = !s.actors.empty() && s.total_restarts == 0;
   for (const Slot& a : s.actors) all_finished &= a.finished;
   const int64_t finished_share = all_finished ? s.plan.episodes : 0;
-  std::pair<int64_t, int64_t> last = LearnerEpisodes(*s.monitor);
+  // The slower of the two roles (a role that never reported does not hold anything back).
+  const auto counts = [&] {
+    std::pair<int64_t, int64_t> in = LearnerEpisodes(*s.monitor);
+    const std::pair<int64_t, int64_t> ac = LearnerEpisodes(*s.monitor, "learner-ac");
+    if (in.first < 0 || (ac.first >= 0 && ac.first + ac.second < in.first + in.second)) in = ac;
+    return std::pair<int64_t, int64_t>{std::max<int64_t>(0, in.first), std::max<int64_t>(0, in.second)};
+  };
+  std::pair<int64_t, int64_t> last = counts();
   Clock::time_point last_change = Clock::now();
   while (Clock::now() < deadline) {
     (void)s.monitor->Poll(milliseconds(100));
-    const std::pair<int64_t, int64_t> now = LearnerEpisodes(*s.monitor);
+    const std::pair<int64_t, int64_t> now = counts();
     const int64_t produced = std::max(s.monitor->totals().episodes, finished_share);
     if (now.first >= produced) break;
     if (now != last) last_change = Clock::now();
@@ -346,7 +360,7 @@ void StopChildren(RunState& s) {
   // Actors linger until the learner acknowledged what they wrote (actor_process.cc), which
   // a loaded learner may take seconds for: a SIGKILL then would lose those episodes.
   StopGroup(s.actors, milliseconds(30000));
-  DrainLearners(s, milliseconds(30000));
+  DrainLearners(s, milliseconds(180000));
   StopGroup(s.learners, milliseconds(30000));
   // The learners' last Status (sent as they stop) can arrive late on a loaded machine: keep
   // polling until their counters have been still for 0.5 s (3 s at most), so the summary's

@@ -116,6 +116,31 @@ TEST(DistributedLoopback, LagGateBoundsTheVersionLagOfEveryIngestedEpisode) {
                                       "the bound above then says nothing";
 }
 
+// The end of a run whose actor-critic updates are the slow part (64 batch-256 updates per
+// episode, actors free to run ahead and not holding a resend copy): when the actors are
+// done, the intrinsic learner has scored everything, but dozens of scored episodes still
+// wait in the actor-critic learner's queue. The launcher lets both roles drain before it
+// stops them. Watching only the intrinsic count, it lost 8 of 60 here (exit 3).
+TEST(DistributedLoopback, SlowActorCriticLearnerDrainsItsBacklogBeforeItIsStopped) {
+  const fs::path dir = FreshDir("drain");
+  const std::string run = UniqueRunId("drain");
+  TestProcess launcher({CEMRRL_BIN, "launch", "--config", SourcePath("deploy/configs/smoke.pbtxt"),
+                        "--actors", "2", "--episodes", "60", "--run-id", run, "--runs-dir",
+                        (dir / "runs").string(), "--domain", std::to_string(TestDomain(10)),
+                        "--eval-episodes", "0", "--max-seconds", "100", "--set",
+                        "distributed.max_policy_lag=1000000", "--set",
+                        "sac.ac_updates_per_episode=64", "--set", "sac.batch_size=256", "--set",
+                        "distributed.resend_window_episodes=0"},
+                       dir / "launcher.log");
+  ASSERT_EQ(launcher.Wait(seconds(110)), 0) << ReadText(dir / "launcher.log");
+  const auto summary = ReadKeyValues(dir / "runs" / run / "summary.txt");
+  EXPECT_EQ(Int(summary, "episodes_produced"), 60);
+  EXPECT_EQ(Int(summary, "episodes_ingested"), 60);
+  EXPECT_EQ(Int(summary, "episodes_lost"), 0);
+  EXPECT_EQ(SumStatus(summary, "learner-ac", "episodes"), 60);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
 // One process per learner role: each writes its own part's checkpoint on stop, and the final
 // table comes from the actor-critic learner's (the intrinsic one holds no policy).
 TEST(DistributedLoopback, SplitLearnersCheckpointTheirPartsAndTheirPolicyIsEvaluated) {
