@@ -168,6 +168,14 @@ proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunC
   return ck;
 }
 
+ActorCriticLearner::StreamMarks StreamMarksFromCheckpoint(const proto::Checkpoint& checkpoint) {
+  ActorCriticLearner::StreamMarks marks;
+  for (const proto::StreamMark& m : checkpoint.ingested_streams()) {
+    marks[{m.actor(), m.env()}] = {m.actor_instance(), m.episode()};
+  }
+  return marks;
+}
+
 Status RestoreCheckpoint(const proto::Checkpoint& ck, const TrainerViews& views) {
   std::map<std::string, const proto::NetworkParams*> nets;
   std::map<std::string, const proto::AdamState*> adams;
@@ -207,13 +215,7 @@ Status RestoreCheckpoint(const proto::Checkpoint& ck, const TrainerViews& views)
   });
   views.visit_counters(
       [&](const std::string& name, int64_t* value) { *value = CheckpointCounter(ck, name); });
-  if (views.ac) {
-    ActorCriticLearner::StreamMarks& marks = views.ac->mutable_stream_marks();
-    marks.clear();
-    for (const proto::StreamMark& m : ck.ingested_streams()) {
-      marks[{m.actor(), m.env()}] = {m.actor_instance(), m.episode()};
-    }
-  }
+  if (views.ac) views.ac->mutable_stream_marks() = StreamMarksFromCheckpoint(ck);
   if (snaps.empty()) {
     spdlog::warn("checkpoint has no replay contents (written with train.checkpoint_replay="
                  "false): the resumed learners re-warm for train.warmup_episodes episodes "

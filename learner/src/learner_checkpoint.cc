@@ -220,13 +220,7 @@ void PeriodicCheckpointer::Write(const proto::Checkpoint& ck, int64_t episodes) 
     return;
   }
   ++written_;
-  if (actor_critic_) {
-    ActorCriticLearner::StreamMarks marks;
-    for (const proto::StreamMark& m : ck.ingested_streams()) {
-      marks[{m.actor(), m.env()}] = {m.actor_instance(), m.episode()};
-    }
-    written_marks_ = std::move(marks);
-  }
+  if (actor_critic_) written_marks_ = StreamMarksFromCheckpoint(ck);
   spdlog::info("checkpoint {}/{}-{}.ckpt ({} episodes, policy version {})", dir_, prefix_,
                episodes, episodes, CheckpointCounter(ck, "ac_updates"));
 }

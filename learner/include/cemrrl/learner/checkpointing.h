@@ -51,6 +51,9 @@ proto::Checkpoint CaptureCheckpoint(const TrainerViews& views, const proto::RunC
 // progress 0 (logged warning). The caller then calls the trainer's AfterRestore().
 Status RestoreCheckpoint(const proto::Checkpoint& checkpoint, const TrainerViews& views);
 
+// The actor-critic learner's per-stream marks the checkpoint holds (empty: none).
+ActorCriticLearner::StreamMarks StreamMarksFromCheckpoint(const proto::Checkpoint& checkpoint);
+
 // The three actors' weights ("robot<i>.actor") for policies of `config`; version = the
 // checkpoint's ac_updates. FailedPrecondition on a missing block or a fingerprint mismatch.
 Result<nn::PolicyWeights> PolicyWeightsFromCheckpoint(const proto::Checkpoint& checkpoint,
