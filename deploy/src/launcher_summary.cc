@@ -84,7 +84,10 @@ Status WriteRunSummary(const LaunchPlan& plan, const RunMonitor& monitor,
         << k << "lost=" << x.lost << "\n";
     }
     for (const ProcessRecord& p : processes) {
-      if (p.rolled_back > 0) o << "rolled_back." << p.name << "=" << p.rolled_back << "\n";
+      // A restarted process says how much it rolled back even when that is nothing.
+      if (p.restarts > 0 || p.rolled_back > 0) {
+        o << "rolled_back." << p.name << "=" << p.rolled_back << "\n";
+      }
     }
   } else {
     o << "episodes_ingested=unknown\n";  // the learners run on another host

@@ -39,8 +39,22 @@ long long NewestCheckpointBeforeResume(const std::string& learner_log) {
   return newest;
 }
 
-// Rows the learner's first instance wrote to learner_metrics.csv: its successor starts
-// again from its checkpoint's episode, so they end where the episode column first falls.
+// Rows the learner's first instance wrote to learner_metrics.csv at or past episode
+// `restored`: its successor starts again from that episode, so the first instance's rows
+// end where the episode column first falls. No fall means the first instance stopped
+// exactly at `restored` (nothing rolled back) and the successor simply continued.
+long long RowsPastCheckpointBeforeRestart(const fs::path& learner_metrics, long long restored) {
+  long long past = 0, previous = -1;
+  for (const auto& r : ReadCsv(learner_metrics)) {
+    const long long episode = std::atoll(r.at("episode").c_str());
+    if (episode <= previous) return past;
+    previous = episode;
+    past += episode >= restored;
+  }
+  return 0;
+}
+
+// All the rows the first instance wrote (the episode column never falls within one).
 long long RowsBeforeRestart(const fs::path& learner_metrics) {
   long long rows = 0, previous = -1;
   for (const auto& r : ReadCsv(learner_metrics)) {
@@ -203,7 +217,7 @@ TEST(DistributedRestart, KilledLearnerIsRestartedFromItsNewestCheckpoint) {
   const long long restored = std::atoll(log.c_str() + from + 7);
   EXPECT_GE(restored, NewestCheckpointBeforeResume(ReadText(run_dir / "logs" / "learner-both.log")))
       << "the restart resumed from the newest finished checkpoint\n" << log;
-  EXPECT_EQ(rolled, RowsBeforeRestart(run_dir / "learner_metrics.csv") - restored) << log;
+  EXPECT_EQ(rolled, RowsPastCheckpointBeforeRestart(run_dir / "learner_metrics.csv", restored)) << log;
   // The actors keep every episode until a written checkpoint holds it, so everything rolled
   // back comes again, and nothing else is lost: the dead instance's queues were resent too.
   EXPECT_EQ(Int(summary, "episodes_reingested"), rolled) << log;
