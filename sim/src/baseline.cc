@@ -198,12 +198,6 @@ void ResidualController::Track(const Env& env) {
   if (&env == tracked_env_ && step == tracked_step_) return;
   const bool restart = step == 0 || &env != tracked_env_ || step != tracked_step_ + 1;
   const double dt = env.model().time_step;
-  const auto update = [&](Agent& est, const Agent& z) {
-    const Vec2 predicted = est.position + est.velocity * dt;
-    const Vec2 position = predicted + (z.position - predicted) * filter_;
-    est = z;  // velocity, heading, goal, radius: as perceived
-    est.position = position;
-  };
   for (int i = 0; i < kNumRobots; ++i) {
     // Noisy positions and velocities of everyone (itself included); headings, goals and
     // formation slots are known exactly, as in the robot's observation.
@@ -215,8 +209,8 @@ void ResidualController::Track(const Env& env) {
       e.humans.assign(p.humans.begin(), p.humans.end());
       continue;
     }
-    for (int j = 0; j < kNumRobots; ++j) update(e.robots[j], p.robots[j]);
-    for (size_t j = 0; j < p.humans.size(); ++j) update(e.humans[j], p.humans[j]);
+    for (int j = 0; j < kNumRobots; ++j) TrackAgent(p.robots[j], filter_, dt, &e.robots[j]);
+    for (size_t j = 0; j < p.humans.size(); ++j) TrackAgent(p.humans[j], filter_, dt, &e.humans[j]);
   }
   tracked_env_ = &env;
   tracked_step_ = step;

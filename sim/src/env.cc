@@ -36,8 +36,11 @@ void Env::Reset() {
 
 void Env::Perceive() {
   Rng* noise = model_.obs_noise > 0.0 ? &rng_ : nullptr;
+  // The tracker starts from the raw perception at each episode's first step.
+  const bool track = model_.perception_filter < 1.0 && state_.step > 0;
   for (int i = 0; i < kNumRobots; ++i) {
-    sim::Perceive(model_, state_, i, noise, &perception_[i]);
+    sim::Perceive(model_, state_, i, noise, track ? &measured_ : &perception_[i]);
+    if (track) TrackPerception(measured_, model_.perception_filter, model_.time_step, &perception_[i]);
   }
 }
 

@@ -94,6 +94,23 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
   for (Agent& a : out->humans) AddNoise(model.obs_noise, noise_rng, &a);
 }
 
+void TrackAgent(const Agent& measured, double gain, double dt, Agent* estimate) {
+  const Vec2 predicted = estimate->position + estimate->velocity * dt;
+  *estimate = measured;
+  estimate->position = predicted + (measured.position - predicted) * gain;
+}
+
+void TrackPerception(const Perception& measured, double gain, double dt, Perception* estimate) {
+  if (estimate->humans.size() != measured.humans.size()) {
+    *estimate = measured;
+    return;
+  }
+  for (int j = 0; j < kNumRobots; ++j) TrackAgent(measured.robots[j], gain, dt, &estimate->robots[j]);
+  for (size_t j = 0; j < measured.humans.size(); ++j) {
+    TrackAgent(measured.humans[j], gain, dt, &estimate->humans[j]);
+  }
+}
+
 void SelfFeatures(const WorldState& state, const Perception& p, int robot,
                   std::span<float> out) {
   CheckRobot(p, robot);

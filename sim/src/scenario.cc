@@ -306,6 +306,10 @@ const std::vector<ParamRow>& ParamTable() {
     t.push_back(DoubleRow("residual_filter",
                           "ours: gain of the residual controller's position filter (1: none)",
                           CEMRRL_FIELD(m.residual_filter)));
+    t.push_back(DoubleRow("perception_filter",
+                          "ours: gain of each robot's position tracker, read by the policy, "
+                          "the intrinsic learner and the residual controller (1: none)",
+                          CEMRRL_FIELD(m.perception_filter)));
     return t;
   }();
   return table;
@@ -345,6 +349,9 @@ Status Validate(const WorldModel& m) {
   }
   if (!(m.residual_filter > 0.0 && m.residual_filter <= 1.0)) {
     return bad("residual_filter must lie in (0, 1] (1: no filter)");
+  }
+  if (!(m.perception_filter > 0.0 && m.perception_filter <= 1.0)) {
+    return bad("perception_filter must lie in (0, 1] (1: no filter)");
   }
   if (m.stop_ped < -1 || m.stop_ped >= m.num_humans) {
     return bad("stop_ped=" + std::to_string(m.stop_ped) + " is not -1 or a pedestrian index");

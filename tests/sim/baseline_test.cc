@@ -238,6 +238,60 @@ TEST(ResidualMode, TheFilterChangesTheControllerRestartsEachEpisodeAndStepsOnceP
   }
 }
 
+// A tracker in the perception (perception_filter) feeds the controller what its own filter
+// (residual_filter) would, so the team with a zero residual acts the same; but the policy's
+// views now read the estimate too, and it is closer to the truth than the raw perception.
+TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSame) {
+  const WorldModel own = MakeModel("circle_crossing(humans=5,residual_scale=0.5,residual_filter=0.2)");
+  const WorldModel tracked =
+      MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2)");
+  Env a(own, 53), b(tracked, 53);
+  const JointAction zero{};
+  std::vector<float> obs_a(a.mlp_obs_dim()), obs_b(b.mlp_obs_dim());
+  double raw_error = 0, tracked_error = 0;
+  int steps = 0;
+  for (int episode = 0; episode < 3; ++episode) {
+    a.Reset();
+    b.Reset();
+    for (int t = 0; !a.done(); ++t, ++steps) {
+      ASSERT_FALSE(b.done()) << "episode " << episode << " step " << t;
+      a.MlpObs(0, obs_a);
+      b.MlpObs(0, obs_b);
+      // The first step has nothing to filter: the views agree; later they must not.
+      if (t == 0) {
+        EXPECT_EQ(obs_a, obs_b);
+      }
+      for (size_t j = 0; j < a.perception(1).humans.size(); ++j) {
+        raw_error += Norm(a.perception(1).humans[j].position - a.state().humans[j].position);
+        tracked_error += Norm(b.perception(1).humans[j].position - b.state().humans[j].position);
+      }
+      a.Step(zero);
+      b.Step(zero);
+      ASSERT_EQ(a.state().robots[0].position.x, b.state().robots[0].position.x) << "step " << t;
+      ASSERT_EQ(a.state().robots[2].position.y, b.state().robots[2].position.y) << "step " << t;
+    }
+    EXPECT_TRUE(b.done());
+  }
+  EXPECT_GT(steps, 30);
+  EXPECT_LT(tracked_error, 0.8 * raw_error);
+  // ...and the views differ once the tracker runs.
+  a.Reset();
+  b.Reset();
+  a.Step(zero);
+  b.Step(zero);
+  a.MlpObs(1, obs_a);
+  b.MlpObs(1, obs_b);
+  EXPECT_NE(obs_a, obs_b);
+  for (const char* bad : {"circle_crossing(perception_filter=0)",
+                          "circle_crossing(perception_filter=1.5)",
+                          "circle_crossing(perception_filter=nan)"}) {
+    const Result<WorldModel> m = MakeScenario(bad);
+    ASSERT_FALSE(m.ok()) << bad;
+    EXPECT_NE(m.status().message().find("perception_filter"), std::string::npos)
+        << m.status().message();
+  }
+}
+
 TEST(ResidualMode, ScaleOutsideItsRangeIsRefused) {
   for (const char* bad : {"circle_crossing(residual_scale=-0.1)",
                           "circle_crossing(residual_scale=2.5)",

@@ -46,7 +46,8 @@ class Env {
   void MlpObs(int robot, std::span<float> out) const;
   void AttentionObs(int robot, std::span<float> out) const;
   void JointObs(std::span<float> out) const;
-  // What robot i perceives this step (the source of its views).
+  // What robot i perceives this step (the source of its views): with
+  // model().perception_filter < 1, its tracker's estimate.
   const Perception& perception(int robot) const { return perception_[robot]; }
   int mlp_obs_dim() const { return MlpObsDim(model_.k_nearest); }
   int attention_obs_dim() const { return kSelfDim + (2 + model_.num_humans) * kRowDim; }
@@ -65,6 +66,7 @@ class Env {
   Rng rng_;
   OrcaSolver orca_;
   std::array<Perception, kNumRobots> perception_;
+  Perception measured_;  // the raw perception while a tracker runs (scratch)
   EpisodeMetrics metrics_;
   std::unique_ptr<ResidualController> residual_;  // residual mode only
 };

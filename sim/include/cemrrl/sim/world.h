@@ -103,6 +103,11 @@ struct WorldModel {
   // estimate ← prediction + residual_filter·(measurement − prediction), the prediction moving
   // the last estimate by its measured velocity for one step; 1 = no filter.
   double residual_filter = 1.0;
+  // Ours, 1 (off) in both profiles: every robot tracks what it perceives, as a perception
+  // stack would, with the same filter (gain perception_filter), and everything downstream
+  // reads the estimate: the policy's views, the intrinsic learner's joint view and the
+  // residual controller. With it the policy sees exactly what its controller acts on.
+  double perception_filter = 1.0;
 };
 
 struct Agent {
