@@ -123,6 +123,13 @@ Status Export(const ExportOptions& o) {
         "the robot's own perception, positions filtered with gain residual_filter (1: none); "
         "action = clip(controller + residual_scale * output, -1, 1)";
   }
+  if (world.perception_filter < 1.0) {
+    header["perception_filter"] = Num(world.perception_filter);
+    header["tracker"] =
+        "every perceived position: estimate = prediction + perception_filter * (measurement - "
+        "prediction), prediction = last estimate + its measured velocity * time_step; "
+        "velocities as measured; restart from the measurement at each episode's first step";
+  }
   if (trained->attention) {
     header["attention_rows"] = std::to_string(trained->actor.encoder.rows);
     header["nearest_pedestrians"] = "all (attention reads every perceived agent)";

@@ -66,11 +66,19 @@ struct TrainedPolicy {
   // A residual policy's actions correct the scripted controller (WorldModel::residual_scale).
   std::unique_ptr<sim::ResidualController> residual;
   double residual_scale = 0.0;
+  // Trained on tracked perceptions (WorldModel::perception_filter): the policy tracks its own.
+  std::unique_ptr<sim::PerceptionTracker> tracker;
 
   sim::JointAction Act(const sim::Env& env) {
     sim::JointAction joint{};
     for (int r = 0; r < sim::kNumRobots; ++r) {
-      if (attention) {
+      if (tracker) {
+        if (attention) {
+          tracker->AttentionObs(env, r, obs);
+        } else {
+          tracker->MlpObs(env, r, obs);
+        }
+      } else if (attention) {
         env.AttentionObs(r, obs);
       } else {
         env.MlpObs(r, obs);
@@ -120,9 +128,14 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
     auto policy = std::make_shared<TrainedPolicy>();
     policy->attention = opts.attention;
     policy->obs.resize(config.encoder.obs_dim);
+    if (opts.world.perception_filter < 1.0) {
+      policy->tracker = std::make_unique<sim::PerceptionTracker>(opts.world.perception_filter);
+    }
     if (opts.world.residual_scale > 0.0) {
-      policy->residual =
-          std::make_unique<sim::ResidualController>(world, opts.world.residual_filter);
+      // Its controller read the tracked perception, or filtered the raw one itself (the
+      // scenario refuses both): the same filter either way.
+      policy->residual = std::make_unique<sim::ResidualController>(
+          world, std::min(opts.world.residual_filter, opts.world.perception_filter));
       policy->residual_scale = opts.world.residual_scale;
     }
     for (int r = 0; r < sim::kNumRobots; ++r) {

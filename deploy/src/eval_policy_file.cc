@@ -1,6 +1,7 @@
 // Exported-policy evaluation (`eval --policy team.policy`): the deployable library's
 // inference, fed with the simulator's MLP view (or, for an attention file, the view of every
 // perceived agent), so a file is judged exactly as a robot would run it.
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -42,12 +43,23 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
     // exactly as a residual checkpoint's do, so the two give the same table.
     std::shared_ptr<sim::ResidualController> controller;
     if (team->residual_scale() > 0.0) {
-      controller = std::make_shared<sim::ResidualController>(model, team->residual_filter());
+      controller = std::make_shared<sim::ResidualController>(
+          model, std::min(team->residual_filter(), team->perception_filter()));
     }
-    return EvalPolicy([team, obs, controller, attention](const sim::Env& env) {
+    std::shared_ptr<sim::PerceptionTracker> tracker;
+    if (team->perception_filter() < 1.0) {
+      tracker = std::make_shared<sim::PerceptionTracker>(team->perception_filter());
+    }
+    return EvalPolicy([team, obs, controller, tracker, attention](const sim::Env& env) {
       sim::JointAction joint{};
       for (int r = 0; r < sim::kNumRobots; ++r) {
-        if (attention) {
+        if (tracker) {
+          if (attention) {
+            tracker->AttentionObs(env, r, *obs);
+          } else {
+            tracker->MlpObs(env, r, *obs);
+          }
+        } else if (attention) {
           env.AttentionObs(r, *obs);
         } else {
           env.MlpObs(r, *obs);

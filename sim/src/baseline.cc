@@ -189,31 +189,18 @@ std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state
 }
 
 ResidualController::ResidualController(const WorldModel& model, double position_filter)
-    : baseline_(model), filter_(position_filter) {
-  CEMRRL_CHECK(filter_ > 0.0 && filter_ <= 1.0);
-}
+    : baseline_(model), tracker_(position_filter) {}
 
 void ResidualController::Track(const Env& env) {
-  const int step = env.state().step;
-  if (&env == tracked_env_ && step == tracked_step_) return;
-  const bool restart = step == 0 || &env != tracked_env_ || step != tracked_step_ + 1;
-  const double dt = env.model().time_step;
+  // Noisy positions and velocities of everyone (itself included); headings, goals and
+  // formation slots are known exactly, as in the robot's observation.
+  const std::array<Perception, kNumRobots>& p = tracker_.Track(env);
   for (int i = 0; i < kNumRobots; ++i) {
-    // Noisy positions and velocities of everyone (itself included); headings, goals and
-    // formation slots are known exactly, as in the robot's observation.
-    const Perception& p = env.perception(i);
     WorldState& e = estimate_[i];
     e.formation_world = env.state().formation_world;
-    if (restart || filter_ == 1.0 || e.humans.size() != p.humans.size()) {
-      e.robots = p.robots;
-      e.humans.assign(p.humans.begin(), p.humans.end());
-      continue;
-    }
-    for (int j = 0; j < kNumRobots; ++j) TrackAgent(p.robots[j], filter_, dt, &e.robots[j]);
-    for (size_t j = 0; j < p.humans.size(); ++j) TrackAgent(p.humans[j], filter_, dt, &e.humans[j]);
+    e.robots = p[i].robots;
+    e.humans.assign(p[i].humans.begin(), p[i].humans.end());
   }
-  tracked_env_ = &env;
-  tracked_step_ = step;
 }
 
 JointAction ResidualController::Executed(const Env& env, const JointAction& residual,

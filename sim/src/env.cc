@@ -90,6 +90,36 @@ void Env::JointObs(std::span<float> out) const {
   JointView(state_, perception_, out);
 }
 
+PerceptionTracker::PerceptionTracker(double gain) : gain_(gain) {
+  CEMRRL_CHECK(gain_ > 0.0 && gain_ <= 1.0);
+}
+
+const std::array<Perception, kNumRobots>& PerceptionTracker::Track(const Env& env) {
+  const int step = env.state().step;
+  if (&env == env_ && step == step_) return estimate_;
+  const bool restart = step == 0 || &env != env_ || step != step_ + 1 || gain_ == 1.0;
+  for (int i = 0; i < kNumRobots; ++i) {
+    if (restart) {
+      estimate_[i] = env.perception(i);
+    } else {
+      TrackPerception(env.perception(i), gain_, env.model().time_step, &estimate_[i]);
+    }
+  }
+  env_ = &env;
+  step_ = step;
+  return estimate_;
+}
+
+void PerceptionTracker::MlpObs(const Env& env, int robot, std::span<float> out) {
+  CEMRRL_CHECK(robot >= 0 && robot < kNumRobots);
+  MlpView(env.state(), Track(env)[robot], robot, env.model().k_nearest, out);
+}
+
+void PerceptionTracker::AttentionObs(const Env& env, int robot, std::span<float> out) {
+  CEMRRL_CHECK(robot >= 0 && robot < kNumRobots);
+  AttentionView(env.state(), Track(env)[robot], robot, out);
+}
+
 EnvBatch::EnvBatch(const WorldModel& model, int k, uint64_t base_seed) {
   CEMRRL_CHECK(k >= 0);
   envs_.reserve(k);

@@ -353,6 +353,10 @@ Status Validate(const WorldModel& m) {
   if (!(m.perception_filter > 0.0 && m.perception_filter <= 1.0)) {
     return bad("perception_filter must lie in (0, 1] (1: no filter)");
   }
+  if (m.perception_filter < 1.0 && m.residual_filter < 1.0) {
+    return bad("perception_filter and residual_filter both filter: the residual controller "
+               "already reads the tracked perception, so set residual_filter=1");
+  }
   if (m.stop_ped < -1 || m.stop_ped >= m.num_humans) {
     return bad("stop_ped=" + std::to_string(m.stop_ped) + " is not -1 or a pedestrian index");
   }

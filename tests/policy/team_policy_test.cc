@@ -145,6 +145,44 @@ TEST_F(ExportedPolicy, BadFilesAreRefusedInOneLine) {
   EXPECT_NE(e.err.find("truncated.policy"), std::string::npos) << e.err;
 }
 
+// A policy trained on tracked perceptions (scenario perception_filter) carries the tracker's
+// gain; evaluated from its file or its checkpoint, it and its controller read the same
+// estimates and play the same episodes; a gain out of range is refused.
+TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
+  const fs::path dir = TempDir("export-tracked");
+  ASSERT_NO_FATAL_FAILURE(TrainAndExport(dir, "--algo mr-sac --episodes 6 --set "
+                                              "scenario.residual_scale=0.5 --set "
+                                              "scenario.perception_filter=0.2"));
+  const std::string ckpt = LatestCkpt(dir);
+  const std::string file = PolicyFile(dir);
+  std::string error;
+  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
+  ASSERT_TRUE(team) << error;
+  EXPECT_EQ(team->perception_filter(), 0.2);
+  EXPECT_EQ(team->residual_filter(), 1.0);
+  const RunResult both = Cemrrl("eval --checkpoint " + ckpt + " --policy " + file +
+                                    " --humans 3 --episodes 20", dir);
+  ASSERT_EQ(both.exit_code, 0) << both.err;
+  const size_t at_ckpt = both.out.find("| MR-SAC (residual) | 3 | 20 |");
+  const size_t at_file = both.out.find("| MR-SAC (residual) (exported) | 3 | 20 |");
+  ASSERT_NE(at_ckpt, std::string::npos) << both.out;
+  ASSERT_NE(at_file, std::string::npos) << both.out;
+  const auto row_rest = [&](size_t at) {
+    const size_t start = both.out.find("| 3 | 20 |", at);
+    return both.out.substr(start, both.out.find('\n', start) - start);
+  };
+  EXPECT_EQ(row_rest(at_ckpt), row_rest(at_file));
+  std::string bytes = testing::ReadFile(file);
+  const size_t f = bytes.find("perception_filter=0.2");
+  ASSERT_NE(f, std::string::npos);
+  bytes[f + std::strlen("perception_filter=")] = '7';  // 7.2
+  const std::string bad = (dir / "bad-tracker.policy").string();
+  std::ofstream(bad, std::ios::binary) << bytes;
+  EXPECT_FALSE(policy::TeamPolicy::Load(bad, &error));
+  EXPECT_NE(error.find("perception_filter"), std::string::npos) << error;
+  fs::remove_all(dir);
+}
+
 // A residual policy (scenario residual_scale) exports as format 2 with its scale, its
 // corrections land on the controller as the checkpoint's do, and a file whose version and
 // scale disagree is refused.

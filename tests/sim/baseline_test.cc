@@ -247,7 +247,9 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
       MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2)");
   Env a(own, 53), b(tracked, 53);
   const JointAction zero{};
-  std::vector<float> obs_a(a.mlp_obs_dim()), obs_b(b.mlp_obs_dim());
+  std::vector<float> obs_a(a.mlp_obs_dim()), obs_b(b.mlp_obs_dim()), obs_own(a.mlp_obs_dim());
+  std::vector<float> att_own(a.attention_obs_dim()), att_b(b.attention_obs_dim());
+  PerceptionTracker own_tracker(0.2);  // what evaluation runs for such a policy
   double raw_error = 0, tracked_error = 0;
   int steps = 0;
   for (int episode = 0; episode < 3; ++episode) {
@@ -261,6 +263,16 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
       if (t == 0) {
         EXPECT_EQ(obs_a, obs_b);
       }
+      // A tracker outside a world without one gives the policy the tracked env's views.
+      for (int r = 0; r < kNumRobots; ++r) {
+        own_tracker.MlpObs(a, r, obs_own);
+        b.MlpObs(r, obs_b);
+        ASSERT_EQ(obs_own, obs_b) << "robot " << r << " step " << t;
+        own_tracker.AttentionObs(a, r, att_own);
+        b.AttentionObs(r, att_b);
+        ASSERT_EQ(att_own, att_b) << "robot " << r << " step " << t;
+      }
+      b.MlpObs(0, obs_b);
       for (size_t j = 0; j < a.perception(1).humans.size(); ++j) {
         raw_error += Norm(a.perception(1).humans[j].position - a.state().humans[j].position);
         tracked_error += Norm(b.perception(1).humans[j].position - b.state().humans[j].position);
@@ -283,6 +295,7 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
   b.MlpObs(1, obs_b);
   EXPECT_NE(obs_a, obs_b);
   for (const char* bad : {"circle_crossing(perception_filter=0)",
+                          "circle_crossing(perception_filter=0.2,residual_filter=0.5)",
                           "circle_crossing(perception_filter=1.5)",
                           "circle_crossing(perception_filter=nan)"}) {
     const Result<WorldModel> m = MakeScenario(bad);

@@ -3,6 +3,7 @@
 // its own perception, in the layout of docs/observation.md), call Act, map the action to a
 // command (docs/observation.md, "Actions"). Usage:
 //   cemrrl-drive-team team.policy [scenario] [episodes] [seed]
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -43,7 +44,13 @@ int main(int argc, char** argv) {
   // A residual policy corrects the formation controller, which the robot runs itself on its
   // own perception; here it is the simulator's (docs/observation.md, "Residual policies").
   std::optional<cemrrl::sim::ResidualController> controller;
-  if (team->residual_scale() > 0.0) controller.emplace(*model, team->residual_filter());
+  // Trained on tracked perceptions: the robot tracks what it perceives the same way, and
+  // its controller reads the same estimates.
+  if (team->residual_scale() > 0.0) {
+    controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()));
+  }
+  std::optional<cemrrl::sim::PerceptionTracker> tracker;
+  if (team->perception_filter() < 1.0) tracker.emplace(team->perception_filter());
   std::vector<float> obs(obs_dim);
   int success = 0;
   for (int e = 0; e < episodes; ++e) {
@@ -52,7 +59,13 @@ int main(int argc, char** argv) {
     while (!env.done()) {
       cemrrl::sim::JointAction action{};
       for (int r = 0; r < cemrrl::policy::kRobots; ++r) {
-        if (team->attention()) {
+        if (tracker) {
+          if (team->attention()) {
+            tracker->AttentionObs(env, r, obs);
+          } else {
+            tracker->MlpObs(env, r, obs);
+          }
+        } else if (team->attention()) {
           env.AttentionObs(r, obs);
         } else {
           env.MlpObs(r, obs);

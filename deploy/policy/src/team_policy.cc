@@ -154,6 +154,7 @@ TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
   };
   residual_scale_ = number("residual_scale", 0.0);
   residual_filter_ = number("residual_filter", 1.0);
+  perception_filter_ = number("perception_filter", 1.0);
   header_["format_version"] = std::to_string(
       attention() ? kAttentionFormatVersion
                   : (residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion));
@@ -294,6 +295,10 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
       Fail(error, path, "residual_filter '" + field("residual_filter") + "' is not in (0, 1]");
       return std::nullopt;
     }
+  }
+  if (!in_range("perception_filter", 1.0, 0.0, 1.0)) {
+    Fail(error, path, "perception_filter '" + field("perception_filter") + "' is not in (0, 1]");
+    return std::nullopt;
   }
   std::optional<AttentionEncoder> shape;
   if (attention || !field("encoder").empty()) {

@@ -96,11 +96,9 @@ class ResidualController {
   void Track(const Env& env);
 
   FormationBaseline baseline_;
-  double filter_;
-  // Per robot: the world as it perceives it (filtered), and the env step it was last updated.
+  PerceptionTracker tracker_;
+  // Per robot: the world as it perceives it (filtered), for the controller.
   std::array<WorldState, kNumRobots> estimate_;
-  int tracked_step_ = -1;
-  const Env* tracked_env_ = nullptr;
 };
 
 // Plays `episodes` episodes of circle_crossing(humans=h,profile=...) for every h with the

@@ -71,6 +71,26 @@ class Env {
   std::unique_ptr<ResidualController> residual_;  // residual mode only
 };
 
+// Each robot's tracked perception of an env (WorldModel::perception_filter's tracker), kept
+// outside it: a policy trained with a tracker that plays in a world without one (evaluation)
+// runs its own and gets exactly the estimates its training env gave it.
+class PerceptionTracker {
+ public:
+  explicit PerceptionTracker(double gain);  // gain in (0, 1]; 1 passes perceptions through
+  // The estimates for env's current step, from env.perception(): updated once per env step,
+  // restarted at an episode's first step, on another env or after a skipped step.
+  const std::array<Perception, kNumRobots>& Track(const Env& env);
+  // Robot r's views of the estimates (the Env::MlpObs / AttentionObs layouts).
+  void MlpObs(const Env& env, int robot, std::span<float> out);
+  void AttentionObs(const Env& env, int robot, std::span<float> out);
+
+ private:
+  double gain_;
+  std::array<Perception, kNumRobots> estimate_;
+  const Env* env_ = nullptr;
+  int step_ = -1;
+};
+
 // K environments; env i is seeded base_seed + i.
 class EnvBatch {
  public:

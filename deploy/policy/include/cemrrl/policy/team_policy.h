@@ -94,12 +94,17 @@ class TeamPolicy {
   double residual_scale() const { return residual_scale_; }
   // Gain of that controller's position filter in training (header residual_filter; 1: none).
   double residual_filter() const { return residual_filter_; }
+  // Any policy: the gain of the position tracker whose estimates it was trained on (header
+  // perception_filter; 1: the raw perception). Feed it that tracker's estimates, and give a
+  // residual policy's controller the same estimates (docs/observation.md, "Tracking").
+  double perception_filter() const { return perception_filter_; }
   std::array<float, kActionDim> ActOnController(int robot, std::span<const float> observation,
                                                 std::array<float, kActionDim> controller);
 
   // Every header field: format_version, observation_spec_version, obs_dim, action_dim,
   // activation, layers, action_mapping, v_max, w_max, time_step, kinematics, algorithm,
   // scenario, policy_version, source; residual files add residual_scale and controller,
+  // files trained on tracked perceptions perception_filter and tracker,
   // attention files encoder=attention and attention_{self_dim,row_dim,model_dim,heads,ffn_dim}.
   const std::map<std::string, std::string>& header() const { return header_; }
   const std::vector<Layer>& layers(int robot) const { return robots_.at(robot); }
@@ -114,6 +119,7 @@ class TeamPolicy {
   int obs_dim_ = 0;
   double residual_scale_ = 0.0;
   double residual_filter_ = 1.0;
+  double perception_filter_ = 1.0;
   struct Scratch;  // activations, allocated and freed inside the library
   std::shared_ptr<Scratch> scratch_;
 };
