@@ -145,6 +145,7 @@ AcReport ActorCriticLearner::IngestEpisode(const ScoredEpisode& episode) {
       clone.demo = &demo_batch_;
     } else if (options_.residual_anchor > 0.0) {
       clone.weight = options_.residual_anchor;
+      clone.q_filter = options_.residual_anchor_q_filter;
       report.clone_weight = clone.weight;
       AnchorAtController();
       clone.demo = &demo_batch_;

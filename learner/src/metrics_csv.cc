@@ -19,7 +19,7 @@ constexpr const char* kHeader =
     "mean_log_prob_1,mean_log_prob_2,mean_q_0,mean_q_1,mean_q_2,rnd_loss,inverse_loss,"
     "beta_loss,beta,fast_lr,env_seconds,score_seconds,intrinsic_update_seconds,ac_seconds,"
     "hit_pedestrian,hit_robot,novelty,bonus,entropy_term,clone_weight,clone_loss,"
-    "wall_seconds,actor,env,actor_episode,version_lag\n";
+    "anchored,wall_seconds,actor,env,actor_episode,version_lag\n";
 
 void Add(std::string* out, const char* fmt, double v) {
   char buf[64];
@@ -88,7 +88,10 @@ std::string MetricsRow(const EpisodeReport& r, const EpisodeOrigin& o) {
   AddInt(&s, r.hit_robot);
   double clone_loss = 0;
   for (const auto& x : r.ac.last) clone_loss += x.clone_loss / kRobots;
-  for (double v : {r.mean_novelty, r.mean_bonus, r.mean_entropy, r.ac.clone_weight, clone_loss}) {
+  double anchored = 0;  // share of the batch the residual anchor applied to (Q-filter)
+  for (const auto& x : r.ac.last) anchored += x.anchored / kRobots;
+  for (double v : {r.mean_novelty, r.mean_bonus, r.mean_entropy, r.ac.clone_weight, clone_loss,
+                   anchored}) {
     Add(&s, ",%.6g", v);
   }
   Add(&s, ",%.3f", o.wall_seconds);

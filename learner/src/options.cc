@@ -193,6 +193,10 @@ Result<sim::WorldModel> MakeWorld(const RunConfig& c) {
                       "applies only with residual control (the scenario's residual_scale > 0)",
                       Str(c.sac().residual_anchor()));
   }
+  if (c.sac().residual_anchor_q_filter() && c.sac().residual_anchor() <= 0.0) {
+    return FieldError("sac.residual_anchor_q_filter", "filters the anchor: needs sac.residual_anchor > 0",
+                      "true");
+  }
   if (world->residual_scale > 0.0 && c.imitation().demo_episodes() > 0) {
     // The teacher's actions are absolute; a residual policy's are corrections to it.
     return FieldError("imitation.demo_episodes",
@@ -366,6 +370,7 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.critic_warmup_episodes = std::max<int64_t>(c.imitation().critic_warmup_episodes(),
                                                c.sac().critic_warmup_episodes());
   o.residual_anchor = c.sac().residual_anchor();
+  o.residual_anchor_q_filter = c.sac().residual_anchor_q_filter();
   return o;
 }
 

@@ -82,8 +82,13 @@ SacStats MultiRobotSac::UpdateRobot(int i, double lr, double beta, const CloneTe
   if (clone.demo != nullptr && clone.weight > 0.0) {
     // scratch_.min_q holds min Q(o, a~) of the actor loss just computed.
     const float scale = static_cast<float>(clone.weight) * scratch_.min_q.cwiseAbs().mean();
+    const nn::RowVector<float>* weights = nullptr;
+    if (clone.q_filter) {
+      st.anchored = QFilterWeights<float>(i, inputs_, clone.demo->action[i], &a, &scratch_);
+      weights = &scratch_.anchor_weights;
+    }
     st.clone_loss = CloneLoss<float>(clone.demo->obs[i], clone.demo->action[i], scale,
-                                     options_.clone_objective, &a, &scratch_);
+                                     options_.clone_objective, &a, &scratch_, weights);
   }
   a.actor_adam.Step(&a.actor_params, lr);
 

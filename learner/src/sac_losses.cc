@@ -97,7 +97,10 @@ T ActorLoss(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& eps, T c
 
 template <typename T>
 T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& action, T scale,
-            CloneObjective objective, SacAgent<T>* agent, SacScratch<T>* s) {
+            CloneObjective objective, SacAgent<T>* agent, SacScratch<T>* s,
+            const nn::RowVector<T>* weights) {
+  CEMRRL_CHECK(weights == nullptr || (objective == CloneObjective::kSquaredError &&
+                                      weights->cols() == action.cols()));
   const nn::Matrix<T>& trunk = agent->actor.Forward(agent->actor_params, obs, &s->clone);
   const T batch = static_cast<T>(action.cols());
   T loss = 0;
@@ -105,10 +108,15 @@ T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& actio
     // Only mu learns: sigma is left to the SAC loss, and every sample weighs the same.
     s->clone_u = trunk.topRows(kActionDim).array().tanh().matrix();  // the mode tanh(mu)
     const auto diff = (s->clone_u - action).array();
-    loss = diff.square().colwise().sum().mean();
     s->clone_d_trunk.setZero(trunk.rows(), trunk.cols());
     s->clone_d_trunk.topRows(kActionDim) =
         (T(2) * scale / batch * diff * (T(1) - s->clone_u.array().square())).matrix();
+    if (weights != nullptr) {
+      loss = (diff.square().colwise().sum() * weights->array()).mean();
+      s->clone_d_trunk.topRows(kActionDim).array().rowwise() *= weights->array();
+    } else {
+      loss = diff.square().colwise().sum().mean();
+    }
   } else {
     const T bound = static_cast<T>(kCloneActionBound);
     s->clone_u = action.array().max(-bound).min(bound).atanh().matrix();
@@ -119,6 +127,19 @@ T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& actio
   }
   agent->actor.BackwardTrunk(&agent->actor_params, &s->clone, s->clone_d_trunk);
   return loss;
+}
+
+template <typename T>
+T QFilterWeights(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& anchor_action,
+                 SacAgent<T>* agent, SacScratch<T>* s) {
+  CEMRRL_CHECK(s->min_q.cols() == in.size() && anchor_action.cols() == in.size());
+  s->joint_action = in.action;
+  s->joint_action.middleRows(kActionDim * i, kActionDim) = anchor_action;
+  const nn::Matrix<T>& q_anchor =
+      agent->critic.Forward(agent->critic_params, in.obs, s->joint_action, &s->critic);
+  nn::MinQ<T>(q_anchor, &s->anchor_q);
+  s->anchor_weights = (s->anchor_q.array() >= s->min_q.array()).template cast<T>().matrix();
+  return s->anchor_weights.mean();
 }
 
 template <typename T>
@@ -138,7 +159,10 @@ T TemperatureLoss(double target_entropy, T mean_log_prob, SacAgent<T>* agent) {
   template T ActorLoss<T>(int, const SacInputs<T>&, const nn::ConstMatrixRef<T>&, T,        \
                           SacAgent<T>*, SacScratch<T>*, T*);                                 \
   template T CloneLoss<T>(const nn::ConstMatrixRef<T>&, const nn::ConstMatrixRef<T>&, T,      \
-                          CloneObjective, SacAgent<T>*, SacScratch<T>*);                     \
+                          CloneObjective, SacAgent<T>*, SacScratch<T>*,                      \
+                          const nn::RowVector<T>*);                                          \
+  template T QFilterWeights<T>(int, const SacInputs<T>&, const nn::ConstMatrixRef<T>&,        \
+                               SacAgent<T>*, SacScratch<T>*);                                \
   template T TemperatureLoss<T>(double, T, SacAgent<T>*);
 CEMRRL_SAC_INSTANTIATE(float)
 CEMRRL_SAC_INSTANTIATE(double)

@@ -212,6 +212,9 @@ TEST(Options, ErrorsNameTheField) {
   c = base;
   c.mutable_sac()->set_residual_anchor(std::nan(""));
   ExpectError(c, "sac.residual_anchor");
+  c = base;
+  c.mutable_sac()->set_residual_anchor_q_filter(true);  // nothing to filter
+  ExpectError(c, "sac.residual_anchor_q_filter");
 }
 
 // Residual control: the actors start at mu = 0 and cloning the controller's absolute actions

@@ -300,7 +300,7 @@ TEST(SacActorLoss, FiniteDifferenceGradientSeparateTwinsLayerNorm) {
 // L_bc recomputed by hand from the trunk, for both objectives: -E[log pi(atanh(clip a_d) |
 // o_d)] and E||tanh(mu) - a_d||^2; its gradient (times the scale, added to what the grads
 // held) by finite differences.
-void CheckCloneLoss(bool attention, CloneObjective objective) {
+void CheckCloneLoss(bool attention, CloneObjective objective, bool weighted = false) {
   const SacOptions o = TinyOptions(attention);
   auto agents = MakeAgents(o, 31);
   SacAgent<double>& a = agents[1];
@@ -314,7 +314,10 @@ void CheckCloneLoss(bool attention, CloneObjective objective) {
   const double scale = 0.7;
   a.actor_params.ZeroGrad();
   a.actor_params.grads().array() += 0.25;  // the term adds to what is there
-  const double loss = CloneLoss<double>(obs, act, scale, objective, &a, &s);
+  nn::RowVector<double> weights(1, b);
+  weights << 1.0, 0.0, 0.5, 1.0, 0.0, 2.0;
+  const nn::RowVector<double>* w = weighted ? &weights : nullptr;
+  const double loss = CloneLoss<double>(obs, act, scale, objective, &a, &s, w);
 
   nn::ActorCache<double> cache;
   const MatD trunk = a.actor.Forward(a.actor_params, obs, &cache);
@@ -323,7 +326,8 @@ void CheckCloneLoss(bool attention, CloneObjective objective) {
     for (int i = 0; i < kActionDim; ++i) {
       const double mu = trunk(i, j);
       if (objective == CloneObjective::kSquaredError) {
-        want += (std::tanh(mu) - act(i, j)) * (std::tanh(mu) - act(i, j)) / b;
+        want += (weighted ? weights(j) : 1.0) * (std::tanh(mu) - act(i, j)) *
+                (std::tanh(mu) - act(i, j)) / b;
         continue;
       }
       const double target = std::clamp(act(i, j), -kCloneActionBound, kCloneActionBound);
@@ -339,7 +343,7 @@ void CheckCloneLoss(bool attention, CloneObjective objective) {
 
   const Eigen::VectorXd analytic = (a.actor_params.grads().array() - 0.25).matrix();
   const Eigen::VectorXd numeric = NumericGrad(
-      [&] { return scale * CloneLoss<double>(obs, act, scale, objective, &a, &s); },
+      [&] { return scale * CloneLoss<double>(obs, act, scale, objective, &a, &s, w); },
       &a.actor_params.values());
   EXPECT_LT(MaxRelError(analytic, numeric), 1e-6);
   EXPECT_GT(analytic.norm(), 1e-3);
@@ -356,6 +360,43 @@ TEST(SacCloneLoss, SquaredErrorValueAndFiniteDifferenceGradientMlp) {
 }
 TEST(SacCloneLoss, SquaredErrorFiniteDifferenceGradientAttention) {
   CheckCloneLoss(true, CloneObjective::kSquaredError);
+}
+TEST(SacCloneLoss, WeightedSquaredErrorValueAndFiniteDifferenceGradient) {
+  CheckCloneLoss(false, CloneObjective::kSquaredError, /*weighted=*/true);
+  CheckCloneLoss(true, CloneObjective::kSquaredError, /*weighted=*/true);
+}
+
+// The residual anchor's Q-filter: weight 1 exactly where the critic values the anchor
+// action (a zero correction) at least as much as the actor's sample, min Q recomputed by
+// hand; the critic is not touched; both outcomes occur on this batch.
+TEST(SacQFilter, AnchorsWhereTheCriticPrefersTheAnchorAction) {
+  const SacOptions o = TinyOptions(false);
+  auto agents = MakeAgents(o, 41);
+  const int b = 40;
+  const SacInputs<double> in = MakeInputs(o, b, 42);
+  Rng rng(43);
+  const MatD eps = Random(&rng, kActionDim, b, -1.5, 1.5);
+  SacScratch<double> s;
+  SacAgent<double>& a = agents[1];
+  double mean_lp = 0;
+  ActorLoss<double>(1, in, eps, 0.1, &a, &s, &mean_lp);
+  const nn::RowVector<double> min_q_pi = s.min_q;
+  a.critic_params.grads().setConstant(3.0);
+  const MatD zero = MatD::Zero(kActionDim, b);
+  const double share = QFilterWeights<double>(1, in, zero, &a, &s);
+  EXPECT_TRUE((a.critic_params.grads().array() == 3.0).all());
+  MatD joint = in.action;
+  joint.middleRows(kActionDim, kActionDim).setZero();
+  int anchored = 0;
+  for (int j = 0; j < b; ++j) {
+    const auto q = ManualQ(a.critic_params, in.obs, joint, j);
+    const bool prefer_anchor = std::min(q[0], q[1]) >= min_q_pi(j);
+    EXPECT_EQ(s.anchor_weights(j), prefer_anchor ? 1.0 : 0.0) << "sample " << j;
+    anchored += prefer_anchor;
+  }
+  EXPECT_NEAR(share, static_cast<double>(anchored) / b, 1e-12);
+  EXPECT_GT(anchored, 0);
+  EXPECT_LT(anchored, b);
 }
 
 // Clone() steps only the actors toward the teacher: on a fixed pair set the loss falls, and

@@ -51,6 +51,7 @@ struct TrainOptions {
   int dagger_rounds = 0;     // after the teacher's episodes: rounds where the clones act
   int dagger_episodes = 0;   // per round
   int64_t critic_warmup_episodes = 0;  // RL episodes whose updates leave the actors alone
+  bool residual_anchor_q_filter = false;  // sac.residual_anchor_q_filter
   double residual_anchor = 0.0;        // sac.residual_anchor: pull of the residual toward 0
 };
 

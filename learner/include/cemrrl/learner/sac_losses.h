@@ -37,6 +37,7 @@ struct SacScratch {
   nn::ActorCache<T> clone;  // behaviour cloning
   nn::Matrix<T> clone_u, clone_d_trunk;
   nn::RowVector<T> clone_log_prob;
+  nn::RowVector<T> anchor_q, anchor_weights;  // the Q-filter
 };
 
 // a'^k = tanh(mu + sigma eps) for every robot k on o'^k with fresh eps from rng; fills
@@ -71,11 +72,21 @@ T ActorLoss(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& eps, T c
 //                  likelihood lets sigma grow where the teacher is hard to imitate, which
 //                  down-weights exactly the near-collision states that decide an episode.
 // Adds scale * dL_bc/dtheta to the actor's grads (not zeroed: the term joins the SAC actor
-// loss). Returns L_bc.
+// loss). Returns L_bc. `weights` [1, B] (kSquaredError only; null: all 1) weighs each
+// sample's term, still averaged over all B: a 0 drops a sample without strengthening the
+// others.
 inline constexpr double kCloneActionBound = 0.98;
 template <typename T>
 T CloneLoss(const nn::ConstMatrixRef<T>& obs, const nn::ConstMatrixRef<T>& action, T scale,
-            CloneObjective objective, SacAgent<T>* agent, SacScratch<T>* s);
+            CloneObjective objective, SacAgent<T>* agent, SacScratch<T>* s,
+            const nn::RowVector<T>* weights = nullptr);
+
+// The Q-filter's weights for robot i: 1 where min Q^i(o, a_anchor^i, a^{-i}) >= s->min_q
+// (the actor loss's min Q^i(o, a~^i, a^{-i}), so call it after ActorLoss), else 0, in
+// s->anchor_weights. Critic parameters are not touched. Returns their mean.
+template <typename T>
+T QFilterWeights(int i, const SacInputs<T>& in, const nn::ConstMatrixRef<T>& anchor_action,
+                 SacAgent<T>* agent, SacScratch<T>* s);
 
 // CleanRL's form in the log-temperature parameter: J = -log alpha_i (E[log pi^i] + H-bar),
 // so the step raises alpha while the entropy is below H-bar and lowers it above.

@@ -56,6 +56,7 @@ struct SacStats {
   double mean_log_prob = 0;  // E[log pi^i(a~ | o^i)] on the batch
   double mean_q = 0;         // E[min(Q1, Q2)(o, a)] on the stored actions
   double clone_loss = 0;     // L_bc on teacher pairs (CloneLoss); 0 without them
+  double anchored = 0;       // q_filter: share of the batch the anchor applied to
 };
 
 // The behaviour-cloning term of an update: the actor loss becomes
@@ -69,6 +70,10 @@ struct CloneTerm {
   const DemoBatch* demo = nullptr;  // null: no term
   double weight = 0.0;
   bool actor_frozen = false;
+  // The residual anchor's Q-filter (sac.residual_anchor_q_filter): demo holds the batch's own
+  // observations with zero corrections, and a sample is cloned only where
+  // min Q(o, a_demo) >= min Q(o, a~).
+  bool q_filter = false;
 };
 
 }  // namespace cemrrl::learner
