@@ -145,6 +145,23 @@ TEST_F(ExportedPolicy, BadFilesAreRefusedInOneLine) {
   EXPECT_NE(e.err.find("truncated.policy"), std::string::npos) << e.err;
 }
 
+// `eval` of a residual MR-SAC checkpoint and of its exported file gives the same row.
+void ExpectCheckpointAndFilePlayAlike(const fs::path& dir, const std::string& ckpt,
+                                      const std::string& file) {
+  const RunResult both = Cemrrl("eval --checkpoint " + ckpt + " --policy " + file +
+                                    " --humans 3 --episodes 20", dir);
+  ASSERT_EQ(both.exit_code, 0) << both.err;
+  const size_t at_ckpt = both.out.find("| MR-SAC (residual) | 3 | 20 |");
+  const size_t at_file = both.out.find("| MR-SAC (residual) (exported) | 3 | 20 |");
+  ASSERT_NE(at_ckpt, std::string::npos) << both.out;
+  ASSERT_NE(at_file, std::string::npos) << both.out;
+  const auto row_rest = [&](size_t at) {
+    const size_t start = both.out.find("| 3 | 20 |", at);
+    return both.out.substr(start, both.out.find('\n', start) - start);
+  };
+  EXPECT_EQ(row_rest(at_ckpt), row_rest(at_file));
+}
+
 // A policy trained on tracked perceptions (scenario perception_filter) carries the tracker's
 // gain; evaluated from its file or its checkpoint, it and its controller read the same
 // estimates and play the same episodes; a gain out of range is refused.
@@ -160,18 +177,7 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   ASSERT_TRUE(team) << error;
   EXPECT_EQ(team->perception_filter(), 0.2);
   EXPECT_EQ(team->residual_filter(), 1.0);
-  const RunResult both = Cemrrl("eval --checkpoint " + ckpt + " --policy " + file +
-                                    " --humans 3 --episodes 20", dir);
-  ASSERT_EQ(both.exit_code, 0) << both.err;
-  const size_t at_ckpt = both.out.find("| MR-SAC (residual) | 3 | 20 |");
-  const size_t at_file = both.out.find("| MR-SAC (residual) (exported) | 3 | 20 |");
-  ASSERT_NE(at_ckpt, std::string::npos) << both.out;
-  ASSERT_NE(at_file, std::string::npos) << both.out;
-  const auto row_rest = [&](size_t at) {
-    const size_t start = both.out.find("| 3 | 20 |", at);
-    return both.out.substr(start, both.out.find('\n', start) - start);
-  };
-  EXPECT_EQ(row_rest(at_ckpt), row_rest(at_file));
+  ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, ckpt, file));
   std::string bytes = testing::ReadFile(file);
   const size_t f = bytes.find("perception_filter=0.2");
   ASSERT_NE(f, std::string::npos);
@@ -203,19 +209,8 @@ TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
   EXPECT_FLOAT_EQ(a[0], std::clamp(0.9f + 0.5f * r[0], -1.0f, 1.0f));
   EXPECT_FLOAT_EQ(a[1], std::clamp(-0.2f + 0.5f * r[1], -1.0f, 1.0f));
 
-  const RunResult both = Cemrrl("eval --checkpoint " + ckpt + " --policy " + file +
-                                    " --humans 3 --episodes 20", dir);
-  ASSERT_EQ(both.exit_code, 0) << both.err;
   // Named apart from a plain MR-SAC, so a table over seeds never averages the two.
-  const size_t at_ckpt = both.out.find("| MR-SAC (residual) | 3 | 20 |");
-  const size_t at_file = both.out.find("| MR-SAC (residual) (exported) | 3 | 20 |");
-  ASSERT_NE(at_ckpt, std::string::npos) << both.out;
-  ASSERT_NE(at_file, std::string::npos) << both.out;
-  const auto row_rest = [&](size_t at) {
-    const size_t start = both.out.find("| 3 | 20 |", at);
-    return both.out.substr(start, both.out.find('\n', start) - start);
-  };
-  EXPECT_EQ(row_rest(at_ckpt), row_rest(at_file));
+  ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, ckpt, file));
 
   std::string bytes = testing::ReadFile(file);
   const size_t v = bytes.find("format_version=2");

@@ -238,6 +238,15 @@ TEST(ResidualMode, TheFilterChangesTheControllerRestartsEachEpisodeAndStepsOnceP
   }
 }
 
+// Every spec is refused with a message that names `field`.
+void ExpectRefused(std::initializer_list<const char*> specs, const std::string& field) {
+  for (const char* bad : specs) {
+    const Result<WorldModel> m = MakeScenario(bad);
+    ASSERT_FALSE(m.ok()) << bad;
+    EXPECT_NE(m.status().message().find(field), std::string::npos) << m.status().message();
+  }
+}
+
 // A tracker in the perception (perception_filter) feeds the controller what its own filter
 // (residual_filter) would, so the team with a zero residual acts the same; but the policy's
 // views now read the estimate too, and it is closer to the truth than the raw perception.
@@ -294,28 +303,18 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
   a.MlpObs(1, obs_a);
   b.MlpObs(1, obs_b);
   EXPECT_NE(obs_a, obs_b);
-  for (const char* bad : {"circle_crossing(perception_filter=0)",
-                          "circle_crossing(perception_filter=0.2,residual_filter=0.5)",
-                          "circle_crossing(perception_filter=1.5)",
-                          "circle_crossing(perception_filter=nan)"}) {
-    const Result<WorldModel> m = MakeScenario(bad);
-    ASSERT_FALSE(m.ok()) << bad;
-    EXPECT_NE(m.status().message().find("perception_filter"), std::string::npos)
-        << m.status().message();
-  }
+  ExpectRefused({"circle_crossing(perception_filter=0)",
+                 "circle_crossing(perception_filter=0.2,residual_filter=0.5)",
+                 "circle_crossing(perception_filter=1.5)", "circle_crossing(perception_filter=nan)"},
+                "perception_filter");
 }
 
 TEST(ResidualMode, ScaleOutsideItsRangeIsRefused) {
-  for (const char* bad : {"circle_crossing(residual_scale=-0.1)",
-                          "circle_crossing(residual_scale=2.5)",
-                          "circle_crossing(residual_scale=nan)",
-                          "circle_crossing(residual_scale=0.5,residual_filter=0)",
-                          "circle_crossing(residual_scale=0.5,residual_filter=1.5)"}) {
-    const Result<WorldModel> m = MakeScenario(bad);
-    ASSERT_FALSE(m.ok()) << bad;
-    EXPECT_NE(m.status().message().find("residual_"), std::string::npos)
-        << m.status().message();
-  }
+  ExpectRefused({"circle_crossing(residual_scale=-0.1)", "circle_crossing(residual_scale=2.5)",
+                 "circle_crossing(residual_scale=nan)",
+                 "circle_crossing(residual_scale=0.5,residual_filter=0)",
+                 "circle_crossing(residual_scale=0.5,residual_filter=1.5)"},
+                "residual_");
 }
 
 }  // namespace
