@@ -81,7 +81,7 @@ Status CheckpointValidator::Validate(learner::InProcessTrainer& t,
   const int64_t at = t.counters().episodes;
   std::FILE* f = std::fopen(csv_path_.c_str(), "a");
   if (!f) return InvalidArgument("validation file '" + csv_path_ + "': " + std::strerror(errno));
-  std::fprintf(f, "%lld,%d,%d,%.2f,%.2f,%.2f,%.4f,%.4f\n", static_cast<long long>(at),
+  std::fprintf(f, "%lld,%d,%d,%.2f,%.2f,%.2f,%.6f,%.6f\n", static_cast<long long>(at),
                row.humans, row.episodes, 100 * row.success, 100 * row.collision,
                100 * row.timeout, row.nav_time, row.afe);
   std::fclose(f);

@@ -232,6 +232,36 @@ TEST(TrainCli, DivergedLearnerExitsNonZeroAndKeepsTheLastGoodCheckpoint) {
   fs::remove_all(dir);
 }
 
+// A residual policy trained on tracked perceptions: `eval --checkpoint` runs the tracker for
+// the policy and its controller, so on the validation seeds it plays exactly the episodes the
+// training env's validation played. The formation error agrees to its 6 printed digits; the
+// policy fed raw perceptions instead (its controller still tracked) is 3.5e-5 off here.
+TEST(TrainCli, TrackedPolicyEvaluatesAsItsValidation) {
+  const fs::path dir = TempDir("train_tracked");
+  const fs::path run = dir / "run";
+  RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo mr-sac --episodes 30 "
+                       "--checkpoint-every 30 --eval-episodes 0 --set train.validation_episodes=20 "
+                       "--set train.warmup_episodes=1 "
+                       "--set scenario.residual_scale=0.5 --set scenario.perception_filter=0.2 "
+                       "--out " + run.string(), dir);
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  const std::vector<std::string> rows = Lines(ReadFile(run / "validation.csv"));
+  ASSERT_EQ(rows.size(), 2u);
+  const std::vector<std::string> val = Split(rows[1]);  // episode,...,nav_time,afe
+  ASSERT_EQ(val.size(), 8u) << rows[1];
+  const RunResult e = Cemrrl("eval --checkpoint " + (run / "checkpoints" / "ckpt-30.ckpt").string() +
+                                 " --humans 1 --episodes 20 --seed 1999000000 --out " +
+                                 (dir / "eval").string(), dir);
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  const std::vector<std::string> eval_rows = Lines(ReadFile(dir / "eval" / "eval.csv"));
+  ASSERT_EQ(eval_rows.size(), 2u);
+  const std::vector<std::string> ev = Split(eval_rows[1]);
+  ASSERT_GE(ev.size(), 12u) << eval_rows[1];
+  EXPECT_NEAR(std::stod(ev[3]), std::stod(val[3]), 0.01);   // success
+  EXPECT_NEAR(std::stod(ev[11]), std::stod(val[7]), 5e-6);  // AFE
+  fs::remove_all(dir);
+}
+
 // train.validation_episodes: one row per checkpoint, the same numbers `cemrrl eval` gives
 // on the same seeds, best.ckpt is the first checkpoint with the highest validation success,
 // and a resumed run only replaces it with a better one.
