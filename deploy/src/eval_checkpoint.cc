@@ -66,23 +66,14 @@ struct TrainedPolicy {
   // A residual policy's actions correct the scripted controller (WorldModel::residual_scale).
   std::unique_ptr<sim::ResidualController> residual;
   double residual_scale = 0.0;
-  // Trained on tracked perceptions (WorldModel::perception_filter): the policy tracks its own.
+  // Trained on tracked perceptions (WorldModel::perception_filter < 1): the policy tracks
+  // its own; gain 1 reads the env's views.
   std::unique_ptr<sim::PerceptionTracker> tracker;
 
   sim::JointAction Act(const sim::Env& env) {
     sim::JointAction joint{};
     for (int r = 0; r < sim::kNumRobots; ++r) {
-      if (tracker) {
-        if (attention) {
-          tracker->AttentionObs(env, r, obs);
-        } else {
-          tracker->MlpObs(env, r, obs);
-        }
-      } else if (attention) {
-        env.AttentionObs(r, obs);
-      } else {
-        env.MlpObs(r, obs);
-      }
+      tracker->PolicyObs(env, r, attention, obs);
       float log_prob = 0;
       robots[r]->Act(obs, nullptr, /*deterministic=*/true, action, &log_prob);
       for (int k = 0; k < sim::kActionDim; ++k) joint[r * sim::kActionDim + k] = action[k];
@@ -128,9 +119,7 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
     auto policy = std::make_shared<TrainedPolicy>();
     policy->attention = opts.attention;
     policy->obs.resize(config.encoder.obs_dim);
-    if (opts.world.perception_filter < 1.0) {
-      policy->tracker = std::make_unique<sim::PerceptionTracker>(opts.world.perception_filter);
-    }
+    policy->tracker = std::make_unique<sim::PerceptionTracker>(opts.world.perception_filter);
     if (opts.world.residual_scale > 0.0) {
       // Its controller read the tracked perception, or filtered the raw one itself (the
       // scenario refuses both): the same filter either way.

@@ -46,24 +46,11 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
       controller = std::make_shared<sim::ResidualController>(
           model, std::min(team->residual_filter(), team->perception_filter()));
     }
-    std::shared_ptr<sim::PerceptionTracker> tracker;
-    if (team->perception_filter() < 1.0) {
-      tracker = std::make_shared<sim::PerceptionTracker>(team->perception_filter());
-    }
+    auto tracker = std::make_shared<sim::PerceptionTracker>(team->perception_filter());
     return EvalPolicy([team, obs, controller, tracker, attention](const sim::Env& env) {
       sim::JointAction joint{};
       for (int r = 0; r < sim::kNumRobots; ++r) {
-        if (tracker) {
-          if (attention) {
-            tracker->AttentionObs(env, r, *obs);
-          } else {
-            tracker->MlpObs(env, r, *obs);
-          }
-        } else if (attention) {
-          env.AttentionObs(r, *obs);
-        } else {
-          env.MlpObs(r, *obs);
-        }
+        tracker->PolicyObs(env, r, attention, *obs);
         const std::array<float, policy::kActionDim> a = team->Act(r, *obs);
         for (int k = 0; k < policy::kActionDim; ++k) joint[r * policy::kActionDim + k] = a[k];
       }

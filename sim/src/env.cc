@@ -120,6 +120,21 @@ void PerceptionTracker::AttentionObs(const Env& env, int robot, std::span<float>
   AttentionView(env.state(), Track(env)[robot], robot, out);
 }
 
+void PerceptionTracker::PolicyObs(const Env& env, int robot, bool attention,
+                                  std::span<float> out) {
+  if (gain_ == 1.0) {
+    if (attention) {
+      env.AttentionObs(robot, out);
+    } else {
+      env.MlpObs(robot, out);
+    }
+  } else if (attention) {
+    AttentionObs(env, robot, out);
+  } else {
+    MlpObs(env, robot, out);
+  }
+}
+
 EnvBatch::EnvBatch(const WorldModel& model, int k, uint64_t base_seed) {
   CEMRRL_CHECK(k >= 0);
   envs_.reserve(k);

@@ -259,6 +259,7 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
   std::vector<float> obs_a(a.mlp_obs_dim()), obs_b(b.mlp_obs_dim()), obs_own(a.mlp_obs_dim());
   std::vector<float> att_own(a.attention_obs_dim()), att_b(b.attention_obs_dim());
   PerceptionTracker own_tracker(0.2);  // what evaluation runs for such a policy
+  PerceptionTracker pass_through(1.0);
   double raw_error = 0, tracked_error = 0;
   int steps = 0;
   for (int episode = 0; episode < 3; ++episode) {
@@ -274,14 +275,17 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
       }
       // A tracker outside a world without one gives the policy the tracked env's views.
       for (int r = 0; r < kNumRobots; ++r) {
-        own_tracker.MlpObs(a, r, obs_own);
+        own_tracker.PolicyObs(a, r, /*attention=*/false, obs_own);
         b.MlpObs(r, obs_b);
         ASSERT_EQ(obs_own, obs_b) << "robot " << r << " step " << t;
-        own_tracker.AttentionObs(a, r, att_own);
+        own_tracker.PolicyObs(a, r, /*attention=*/true, att_own);
         b.AttentionObs(r, att_b);
         ASSERT_EQ(att_own, att_b) << "robot " << r << " step " << t;
+        // Gain 1 is no tracker: the untracked env's own view.
+        pass_through.PolicyObs(a, r, /*attention=*/false, obs_own);
+        a.MlpObs(r, obs_a);
+        ASSERT_EQ(obs_own, obs_a) << "robot " << r << " step " << t;
       }
-      b.MlpObs(0, obs_b);
       for (size_t j = 0; j < a.perception(1).humans.size(); ++j) {
         raw_error += Norm(a.perception(1).humans[j].position - a.state().humans[j].position);
         tracked_error += Norm(b.perception(1).humans[j].position - b.state().humans[j].position);

@@ -49,8 +49,7 @@ int main(int argc, char** argv) {
   if (team->residual_scale() > 0.0) {
     controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()));
   }
-  std::optional<cemrrl::sim::PerceptionTracker> tracker;
-  if (team->perception_filter() < 1.0) tracker.emplace(team->perception_filter());
+  cemrrl::sim::PerceptionTracker tracker(team->perception_filter());
   std::vector<float> obs(obs_dim);
   int success = 0;
   for (int e = 0; e < episodes; ++e) {
@@ -59,17 +58,7 @@ int main(int argc, char** argv) {
     while (!env.done()) {
       cemrrl::sim::JointAction action{};
       for (int r = 0; r < cemrrl::policy::kRobots; ++r) {
-        if (tracker) {
-          if (team->attention()) {
-            tracker->AttentionObs(env, r, obs);
-          } else {
-            tracker->MlpObs(env, r, obs);
-          }
-        } else if (team->attention()) {
-          env.AttentionObs(r, obs);
-        } else {
-          env.MlpObs(r, obs);
-        }
+        tracker.PolicyObs(env, r, team->attention(), obs);
         const std::array<float, 2> a = team->Act(r, obs);
         action[2 * r] = a[0];
         action[2 * r + 1] = a[1];

@@ -83,6 +83,8 @@ class PerceptionTracker {
   // Robot r's views of the estimates (the Env::MlpObs / AttentionObs layouts).
   void MlpObs(const Env& env, int robot, std::span<float> out);
   void AttentionObs(const Env& env, int robot, std::span<float> out);
+  // The view a policy reads (attention or MLP); with gain 1, the env's own view, uncopied.
+  void PolicyObs(const Env& env, int robot, bool attention, std::span<float> out);
 
  private:
   double gain_;
