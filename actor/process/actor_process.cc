@@ -160,7 +160,7 @@ Status ActorProcess::Impl::Gate(const std::atomic<bool>& stop) {
   const int64_t allowed =
       std::max<int64_t>(1, options.max_policy_lag / std::max(1, options.ac_updates_per_episode));
   const std::string id = "actor-" + std::to_string(options.actor.actor_id);
-  // The learner's ingested count comes from its best-effort ~1 Hz status: one older than
+  // The learner's ingested count comes from its ~1 Hz status: one older than
   // ~1.5 periods is unknown, and an unknown count never blocks (it only bounds the lag).
   const double fresh_s = std::max(1.5, 1.5 * options.status_period_s);
   const Clock::time_point since = Clock::now();
@@ -311,7 +311,7 @@ void ActorProcess::Impl::WriteStatus() {
   s.wait_s = static_cast<float>(gate_s + counters.window_wait_s);
   s.blocked_s = static_cast<float>(write_s);
   s.episodes = static_cast<uint64_t>(counters.episodes);
-  (void)tx.status.Write(s);  // best effort
+  (void)tx.status.Write(s);  // keep-last 1: never blocks
 }
 
 void ActorProcess::Impl::Periodic(bool force) {

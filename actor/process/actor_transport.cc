@@ -38,15 +38,17 @@ Result<ActorTransport> ActorTransport::Create(const ActorProcessOptions& o, int 
   CEMRRL_ASSIGN_OR_RETURN(auto uw, idl::Writer<idl::StatusMsg>::Create(p, ut, o.run_id));
   CEMRRL_ASSIGN_OR_RETURN(auto wr, idl::Reader<idl::PolicyWeightsMsg>::Create(p, wt, o.run_id));
   CEMRRL_ASSIGN_OR_RETURN(auto ur, idl::Reader<idl::StatusMsg>::Create(p, ut, o.run_id));
-  return ActorTransport{std::move(p),  std::move(tt), std::move(wt), std::move(st),
-                        std::move(ut), std::move(tw), std::move(sw), std::move(uw),
-                        std::move(wr), std::move(ur), idl::Validator(std::move(layout)),
-                        {},            {},            -1,
-                        -1,            0,             {},
-                        0,             {},            {},
-                        -1,            -1,            {},
-                        {},            {},            {},
-                        {}};
+  return ActorTransport{.participant = std::move(p),
+                        .transition_topic = std::move(tt),
+                        .weights_topic = std::move(wt),
+                        .stats_topic = std::move(st),
+                        .status_topic = std::move(ut),
+                        .transitions = std::move(tw),
+                        .stats = std::move(sw),
+                        .status = std::move(uw),
+                        .weights = std::move(wr),
+                        .learner_status = std::move(ur),
+                        .validator = idl::Validator(std::move(layout))};
 }
 
 void ActorTransport::SetResendWindow(int window, int envs) {
@@ -232,7 +234,7 @@ void ActorTransport::PollStatus() {
     if (s.pid != learner_pid) {
       // A restarted learner counts from 0: episodes before it will never reach it. The
       // first learner started before the actors (launcher), so nothing predates it; the
-      // actors' counts here are stale (best effort), so never let the baseline go negative,
+      // actors' counts here are stale (~1 Hz), so never let the baseline go negative,
       // which would count phantom episodes in flight for the rest of the run.
       const bool restart = learner_pid != 0;
       learner_pid = s.pid;

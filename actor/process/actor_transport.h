@@ -43,7 +43,7 @@ struct ActorTransport {
   int64_t EpisodesInFlight(const std::string& own_id, int64_t own_episodes,
                            int64_t ingested) const;
   // Seconds since the last actor-critic learner status arrived (infinity: none yet).
-  // Status is best effort: an old one says nothing about what the learner holds now.
+  // Status is periodic: an old one says nothing about what the learner holds now.
   double LearnerStatusAge() const;
   // Writes, retrying while the reliable writer is blocked by a full reader (back-pressure
   // from a faithful learner) until `stop`; *stalls counts the retries. `faithful` adds:
@@ -92,25 +92,25 @@ struct ActorTransport {
   idl::Reader<idl::PolicyWeightsMsg> weights;
   idl::Reader<idl::StatusMsg> learner_status;
   idl::Validator validator;
-  std::vector<idl::PolicyWeightsMsg> weights_batch;
-  std::vector<idl::StatusMsg> status_batch;
+  std::vector<idl::PolicyWeightsMsg> weights_batch{};
+  std::vector<idl::StatusMsg> status_batch{};
   int64_t learner_version = -1;
   int64_t learner_episodes = -1;
   uint32_t learner_pid = 0;
-  std::map<std::string, int64_t> actor_episodes;  // process id -> episodes (status)
+  std::map<std::string, int64_t> actor_episodes{};  // process id -> episodes (status)
   int64_t actor_baseline = 0;                     // all actors' episodes at learner start
-  std::map<std::string, int64_t> learner_dropped;  // role/process id -> dropped episodes
+  std::map<std::string, int64_t> learner_dropped{};  // role/process id -> dropped episodes
   std::chrono::steady_clock::time_point learner_seen{};  // last learner-ac status, if any
   int64_t weights_seen = -1;           // newest version received on the weights topic
   int64_t version_base = -1;           // first version taken from this learner instance
-  std::set<uint32_t> retired_pids;     // earlier learner-ac instances: late statuses ignored
+  std::set<uint32_t> retired_pids{};     // earlier learner-ac instances: late statuses ignored
   // The learner instance whose weights we take, when it was last heard of, and the newest
   // weights of another instance held back while it lives.
   static constexpr double kLearnerDeadAfterS = 3.0;  // 3 missed 1 Hz statuses
-  std::optional<uint64_t> followed;
+  std::optional<uint64_t> followed{};
   std::chrono::steady_clock::time_point followed_seen{};
-  std::optional<idl::PolicyWeightsMsg> held;
-  std::set<uint64_t> warned_instances;
+  std::optional<idl::PolicyWeightsMsg> held{};
+  std::set<uint64_t> warned_instances{};
   bool FollowedAlive() const;
   void HoldForReader(const std::atomic<bool>& stop);
   double held_s = 0;  // seconds HoldForReader waited
@@ -131,13 +131,13 @@ struct ActorTransport {
                                std::chrono::steady_clock::time_point deadline =
                                    std::chrono::steady_clock::time_point::max());
   int resend_window_episodes = 0;
-  std::vector<std::deque<RetainedEpisode>> retained;  // [env]
+  std::vector<std::deque<RetainedEpisode>> retained{};  // [env]
   uint64_t readers_matched = 0;  // ReadersEverMatched at the last look (0: none yet)
   // A reader came and its resend has not been written whole yet: a stop (or the deadline)
   // that cut it short leaves it due, so the exit's Linger writes it again from the start.
   bool resend_due = false;
   static constexpr int kKeepPerWindow = 4;
-  std::vector<std::optional<uint64_t>> held_acked;  // [env] newest episode the learner holds
+  std::vector<std::optional<uint64_t>> held_acked{};  // [env] newest episode the learner holds
   int64_t unprotected_episodes = 0;  // let go held but not checkpointed (see above)
 };
 

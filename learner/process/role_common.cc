@@ -69,7 +69,7 @@ void RoleReporter::Tick(const idl::StatusMsg& c, const std::function<std::string
     s.instance = options_.instance;
     s.steps_per_s = steps_rate_;
     s.updates_per_s = updates_rate_;
-    (void)writer_.Write(s);  // best effort, keep-last 1
+    (void)writer_.Write(s);  // keep-last 1: never blocks
   }
   if (force || std::chrono::duration<double>(now - last_log_).count() >= options_.log_period_s) {
     last_log_ = now;

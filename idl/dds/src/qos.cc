@@ -50,7 +50,11 @@ QosPtr EndpointQos(TopicKind kind, const EndpointOptions& options) {
                                   DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
       break;
     case TopicKind::kStatus:
-      dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+      // Reliable although periodic: the actor-critic learner's last status before it exits
+      // carries the acknowledgements its actors wait for, and a best-effort one lost beside a
+      // burst of weights fragments left them lingering until their deadline. Keep-last 1
+      // never blocks the writer, and a deleted writer delivers it before it goes.
+      dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, ToDds(options.max_blocking));
       dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 1);
       dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
       break;

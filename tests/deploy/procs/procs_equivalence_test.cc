@@ -61,7 +61,10 @@ uint32_t Bits(float x) {
 void ExpectLockstepEqualsInProcess(const std::string& algorithm, int salt) {
   const std::string run_id = UniqueRunId("equiv" + algorithm);
   const int domain = UniqueDomain(salt);
+  const auto logs = LogDir("equiv" + algorithm);
+  // Checkpoints beside the logs: not in the shared working folder of the other tests.
   std::vector<std::string> sets = {
+      "train.checkpoint_dir=" + (logs / "checkpoints").string(),
       "train.episodes=" + std::to_string(kEpisodes), "distributed.lockstep=true",
       "distributed.domain_id=" + std::to_string(domain),
       "distributed.cyclone_config=" + LoopbackXml()};
@@ -78,7 +81,6 @@ void ExpectLockstepEqualsInProcess(const std::string& algorithm, int salt) {
   auto reader = idl::Reader<idl::EpisodeStatsMsg>::Create(*p, *topic, run_id);
   ASSERT_TRUE(reader.ok());
 
-  const auto logs = LogDir("equiv" + algorithm);
   ChildProcess learner(CemrrlArgs("learner", sets, {"--role", "both", "--run-id", run_id}),
                        (logs / "learner.log").string());
   ChildProcess actor(CemrrlArgs("actor", sets, {"--actor-id", "0", "--run-id", run_id}),

@@ -44,7 +44,7 @@ struct TopicTraits<StatusMsg> {
 // Per-endpoint knobs on top of the topic's fixed profile (qos.cc):
 //   transition, trajectory, episode_stats: reliable, keep-all, volatile, resource limits;
 //   policy_weights: reliable, transient-local, keep-last 1, durability service keep-last 1;
-//   status: best-effort, keep-last 1, volatile. All: automatic liveliness with `lease`.
+//   status: reliable, keep-last 1, volatile. All: automatic liveliness with `lease`.
 struct EndpointOptions {
   // Keep-all topics: max samples held (reader: what a slow learner buffers before the
   // writers block; writer: unacknowledged samples). 0 = the topic default
