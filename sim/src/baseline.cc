@@ -91,7 +91,8 @@ Vec2 FormationBaseline::FollowerPreferred(const WorldState& state, int follower)
   return ClipNorm(u, model_.v_max);
 }
 
-std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldState& state) {
+std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldState& state,
+                                                                  int shifted, Vec2 shift) {
   const size_t n = kNumRobots + state.humans.size();
   agents_.resize(n);
   velocities_.resize(n);
@@ -101,6 +102,9 @@ std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldSta
     a.position = r.position;
     a.velocity = r.velocity;
     a.pref_velocity = i == 0 ? LeaderPreferred(state) : FollowerPreferred(state, i);
+    if (i == shifted && AbsSq(shift) > 0.0) {
+      a.pref_velocity = ClipNorm(a.pref_velocity + shift, model_.v_max);
+    }
     a.radius = r.radius + params_.robot_margin;
     a.max_speed = model_.v_max;
   }
@@ -183,13 +187,15 @@ JointAction FormationBaseline::Act(const Env& env) {
   return action;
 }
 
-std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state, int robot) {
+std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state, int robot,
+                                                         Vec2 preferred_shift) {
   CEMRRL_CHECK(robot >= 0 && robot < kNumRobots);
-  return RobotAction(state, robot, DesiredVelocities(state)[robot]);
+  return RobotAction(state, robot, DesiredVelocities(state, robot, preferred_shift)[robot]);
 }
 
 ResidualController::ResidualController(const WorldModel& model, double position_filter)
-    : baseline_(model), tracker_(position_filter) {}
+    : baseline_(model), tracker_(position_filter), preferred_(model.residual_preferred),
+      v_max_(model.v_max) {}
 
 void ResidualController::Track(const Env& env) {
   // Noisy positions and velocities of everyone (itself included); headings, goals and
@@ -209,6 +215,23 @@ JointAction ResidualController::Executed(const Env& env, const JointAction& resi
   Track(env);
   JointAction executed{};
   for (int i = 0; i < kNumRobots; ++i) {
+    const double a0 = residual[i * kActionDim], a1 = residual[i * kActionDim + 1];
+    if (preferred_) {
+      if (!std::isfinite(a0) || !std::isfinite(a1)) {
+        executed[i * kActionDim] = a0;
+        executed[i * kActionDim + 1] = a1;
+        continue;
+      }
+      // Along the heading and to its left: the frame the policy's action lives in.
+      const double heading = estimate_[i].robots[i].heading;
+      const Vec2 along{std::cos(heading), std::sin(heading)};
+      const Vec2 left{-along.y, along.x};
+      const Vec2 shift = (along * a0 + left * a1) * (scale * v_max_);
+      const std::array<double, kActionDim> a = baseline_.ActFor(estimate_[i], i, shift);
+      executed[i * kActionDim] = a[0];
+      executed[i * kActionDim + 1] = a[1];
+      continue;
+    }
     const std::array<double, kActionDim> base = baseline_.ActFor(estimate_[i], i);
     for (int k = 0; k < kActionDim; ++k) {
       const double a = residual[i * kActionDim + k];

@@ -306,6 +306,10 @@ const std::vector<ParamRow>& ParamTable() {
     t.push_back(DoubleRow("residual_filter",
                           "ours: gain of the residual controller's position filter (1: none)",
                           CEMRRL_FIELD(m.residual_filter)));
+    t.push_back(BoolRow("residual_preferred",
+                        "ours: the correction shifts each robot's preferred velocity before "
+                        "the controller's ORCA solve (false: it adds to the action)",
+                        CEMRRL_FIELD(m.residual_preferred)));
     t.push_back(DoubleRow("perception_filter",
                           "ours: gain of each robot's position tracker, read by the policy, "
                           "the intrinsic learner and the residual controller (1: none)",
@@ -352,6 +356,9 @@ Status Validate(const WorldModel& m) {
   }
   if (!(m.perception_filter > 0.0 && m.perception_filter <= 1.0)) {
     return bad("perception_filter must lie in (0, 1] (1: no filter)");
+  }
+  if (m.residual_preferred && m.residual_scale <= 0.0) {
+    return bad("residual_preferred needs residual_scale > 0 (it shapes the residual's action)");
   }
   if (m.perception_filter < 1.0 && m.residual_filter < 1.0) {
     return bad("perception_filter and residual_filter both filter: the residual controller "

@@ -236,20 +236,22 @@ TEST(TrainCli, DivergedLearnerExitsNonZeroAndKeepsTheLastGoodCheckpoint) {
 // the policy and its controller, so on the validation seeds it plays exactly the episodes the
 // training env's validation played. The formation error agrees to its 6 printed digits; the
 // policy fed raw perceptions instead (its controller still tracked) is 3.5e-5 off here.
-TEST(TrainCli, TrackedPolicyEvaluatesAsItsValidation) {
-  const fs::path dir = TempDir("train_tracked");
+// `cemrrl eval --checkpoint` plays a residual policy as training's validation did (same
+// seeds, same numbers): its tracker and its controller, set up from the checkpoint's world.
+// Leaves the run in dir/run.
+void ExpectEvalOfCheckpointMatchesValidation(const fs::path& dir, const std::string& sets) {
   const fs::path run = dir / "run";
   RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo mr-sac --episodes 30 "
                        "--checkpoint-every 30 --eval-episodes 0 --set train.validation_episodes=20 "
-                       "--set train.warmup_episodes=1 "
-                       "--set scenario.residual_scale=0.5 --set scenario.perception_filter=0.2 "
-                       "--out " + run.string(), dir);
+                       "--set train.warmup_episodes=1 --set scenario.residual_scale=0.5 " +
+                       sets + " --out " + run.string(), dir);
   ASSERT_EQ(t.exit_code, 0) << t.err;
   const std::vector<std::string> rows = Lines(ReadFile(run / "validation.csv"));
   ASSERT_EQ(rows.size(), 2u);
   const std::vector<std::string> val = Split(rows[1]);  // episode,...,nav_time,afe
   ASSERT_EQ(val.size(), 8u) << rows[1];
-  const RunResult e = Cemrrl("eval --checkpoint " + (run / "checkpoints" / "ckpt-30.ckpt").string() +
+  const fs::path ckpt = run / "checkpoints" / "ckpt-30.ckpt";
+  const RunResult e = Cemrrl("eval --checkpoint " + ckpt.string() +
                                  " --humans 1 --episodes 20 --seed 1999000000 --out " +
                                  (dir / "eval").string(), dir);
   ASSERT_EQ(e.exit_code, 0) << e.err;
@@ -259,6 +261,25 @@ TEST(TrainCli, TrackedPolicyEvaluatesAsItsValidation) {
   ASSERT_GE(ev.size(), 12u) << eval_rows[1];
   EXPECT_NEAR(std::stod(ev[3]), std::stod(val[3]), 0.01);   // success
   EXPECT_NEAR(std::stod(ev[11]), std::stod(val[7]), 5e-6);  // AFE
+}
+
+TEST(TrainCli, TrackedPolicyEvaluatesAsItsValidation) {
+  const fs::path dir = TempDir("train_tracked");
+  ExpectEvalOfCheckpointMatchesValidation(dir, "--set scenario.perception_filter=0.2");
+  fs::remove_all(dir);
+}
+
+TEST(TrainCli, PreferredVelocityResidualEvaluatesAsItsValidationAndIsNotExported) {
+  const fs::path dir = TempDir("train_preferred");
+  ExpectEvalOfCheckpointMatchesValidation(dir, "--set scenario.residual_preferred=true");
+  const fs::path ckpt = dir / "run" / "checkpoints" / "ckpt-30.ckpt";
+  ASSERT_TRUE(fs::exists(ckpt));
+  const RunResult x = Cemrrl("export --checkpoint " + ckpt.string() + " --out " +
+                                 (dir / "p.policy").string(), dir);
+  EXPECT_EQ(x.exit_code, 2) << x.err;
+  EXPECT_EQ(Lines(x.err).size(), 1u) << x.err;
+  EXPECT_NE(x.err.find("residual_preferred"), std::string::npos) << x.err;
+  EXPECT_FALSE(fs::exists(dir / "p.policy"));
   fs::remove_all(dir);
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "cemrrl/sim/scenario.h"
@@ -311,6 +312,57 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
                  "circle_crossing(perception_filter=0.2,residual_filter=0.5)",
                  "circle_crossing(perception_filter=1.5)", "circle_crossing(perception_filter=nan)"},
                 "perception_filter");
+}
+
+TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
+  const WorldModel plain_model = MakeModel("circle_crossing(humans=5,obs_noise=0)");
+  const WorldModel preferred_model = MakeModel(
+      "circle_crossing(humans=5,obs_noise=0,residual_scale=0.5,residual_preferred=true)");
+  FormationBaseline baseline(plain_model);
+  // A zero correction is the controller itself.
+  for (uint64_t seed : {51u, 52u}) {
+    Env residual(preferred_model, seed), plain(plain_model, seed);
+    EXPECT_TRUE(StepBoth(residual, plain, baseline, {0.0, 0.0}, 0.5).empty()) << seed;
+  }
+  // A correction moves each robot's preferred velocity (along its heading, to its left, in
+  // units of scale·v_max) and the controller solves for it: not an addition to its action.
+  ResidualController controller(preferred_model);
+  // Each its own: a solver's result depends on the calls before it (its agent tree).
+  FormationBaseline reference(plain_model), additive(plain_model);
+  Env env(plain_model, 53);
+  const std::array<double, kActionDim> a = {0.6, -0.4};
+  JointAction residual{};
+  for (int i = 0; i < kNumRobots; ++i) {
+    residual[i * kActionDim] = a[0];
+    residual[i * kActionDim + 1] = a[1];
+  }
+  int differs_from_additive = 0;
+  for (int t = 0; t < 12 && !env.done(); ++t) {
+    const JointAction executed = controller.Executed(env, residual, 0.5);
+    for (int i = 0; i < kNumRobots; ++i) {
+      const Agent& self = env.state().robots[i];
+      const Vec2 along{std::cos(self.heading), std::sin(self.heading)};
+      const Vec2 left{-along.y, along.x};
+      const Vec2 shift = (along * a[0] + left * a[1]) * (0.5 * plain_model.v_max);
+      const std::array<double, kActionDim> want = reference.ActFor(env.state(), i, shift);
+      const std::array<double, kActionDim> base = additive.ActFor(env.state(), i);
+      // Near, not equal: the controller's tracker (gain 1) rounds the positions it passes.
+      EXPECT_NEAR(executed[i * kActionDim], want[0], 1e-9) << "step " << t << " robot " << i;
+      EXPECT_NEAR(executed[i * kActionDim + 1], want[1], 1e-9) << "step " << t << " robot " << i;
+      differs_from_additive +=
+          std::abs(executed[i * kActionDim] - std::clamp(base[0] + 0.5 * a[0], -1.0, 1.0)) > 1e-3;
+    }
+    env.Step(executed);
+  }
+  EXPECT_GT(differs_from_additive, 0);
+  // A non-finite correction reaches the world unchanged, which ends the episode on it.
+  Env fresh(plain_model, 54);
+  JointAction bad{};
+  bad[2] = std::numeric_limits<double>::quiet_NaN();
+  const JointAction executed = ResidualController(preferred_model).Executed(fresh, bad, 0.5);
+  EXPECT_TRUE(std::isnan(executed[2]));
+  EXPECT_TRUE(std::isfinite(executed[0]));
+  ExpectRefused({"circle_crossing(residual_preferred=true)"}, "residual_preferred");
 }
 
 TEST(ResidualMode, ScaleOutsideItsRangeIsRefused) {

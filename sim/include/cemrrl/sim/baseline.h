@@ -57,10 +57,15 @@ class FormationBaseline {
   // The action of `robot` alone in `state`, which need not be the truth: Env's residual
   // mode passes the robot's own perception of the world, so what it adds to the learned
   // action is what the robot itself could compute.
-  std::array<double, kActionDim> ActFor(const WorldState& state, int robot);
+  // `preferred_shift` (world frame, m/s) moves this robot's preferred velocity before the
+  // solve (WorldModel::residual_preferred).
+  std::array<double, kActionDim> ActFor(const WorldState& state, int robot,
+                                        Vec2 preferred_shift = {});
 
-  // ORCA velocities of the three robots (world frame) for `state`; exposed for tests.
-  std::array<Vec2, kNumRobots> DesiredVelocities(const WorldState& state);
+  // ORCA velocities of the three robots (world frame) for `state`, robot `shifted`'s
+  // preferred velocity moved by `shift` (−1: none); exposed for tests.
+  std::array<Vec2, kNumRobots> DesiredVelocities(const WorldState& state, int shifted = -1,
+                                                 Vec2 shift = {});
 
   const BaselineParams& params() const { return params_; }
 
@@ -99,6 +104,8 @@ class ResidualController {
   PerceptionTracker tracker_;
   // Per robot: the world as it perceives it (filtered), for the controller.
   std::array<WorldState, kNumRobots> estimate_;
+  bool preferred_;  // WorldModel::residual_preferred
+  double v_max_;
 };
 
 // Plays `episodes` episodes of circle_crossing(humans=h,profile=...) for every h with the

@@ -103,6 +103,11 @@ struct WorldModel {
   // estimate ← prediction + residual_filter·(measurement − prediction), the prediction moving
   // the last estimate by its measured velocity for one step; 1 = no filter.
   double residual_filter = 1.0;
+  // Ours, residual control only: the correction shifts the robot's preferred velocity by
+  // residual_scale·v_max·a (a along its heading and to its left) before the controller's
+  // ORCA solve and safety filter, instead of adding to the controller's action. What the
+  // policy asks for is then made collision-aware by the controller it corrects.
+  bool residual_preferred = false;
   // Ours, 1 (off) in both profiles: every robot tracks what it perceives, as a perception
   // stack would, with the same filter (gain perception_filter), and everything downstream
   // reads the estimate: the policy's views, the intrinsic learner's joint view and the
