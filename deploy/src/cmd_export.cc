@@ -83,11 +83,13 @@ Status Export(const ExportOptions& o) {
                    "action set, and the team policy file holds squashed-Gaussian MLP actors "
                    "only (evaluate it with `cemrrl eval --checkpoint`)");
   }
-  if (trained->world.residual_preferred) {
+  if (trained->world.residual_mode != sim::ResidualMode::kAction) {
     // Its controller takes the policy's output inside its solve, which the policy library's
     // controller-plus-correction interface cannot express.
-    return in_file("trained with residual_preferred, which policy files do not carry yet; "
-                   "evaluate the checkpoint itself (cemrrl eval --checkpoint)");
+    return in_file(std::string("trained with residual_mode=") +
+                   sim::ResidualModeName(trained->world.residual_mode) +
+                   ", which policy files do not carry yet (only action); evaluate the "
+                   "checkpoint itself (cemrrl eval --checkpoint)");
   }
   Result<nn::PolicyWeights> w = learner::PolicyWeightsFromCheckpoint(ck, trained->actor);
   if (!w.ok()) return in_file(w.status().message());

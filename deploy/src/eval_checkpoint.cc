@@ -109,7 +109,7 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
     CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
     sim::WorldModel world = model;
     world.k_nearest = opts.world.k_nearest;
-    world.residual_preferred = opts.world.residual_preferred;  // how its controller takes it
+    world.residual_mode = opts.world.residual_mode;  // how its controller takes its actions
     nn::ActorConfig config = opts.actor;
     if (opts.attention) {
       config.encoder.rows = 2 + world.num_humans;

@@ -91,8 +91,8 @@ Vec2 FormationBaseline::FollowerPreferred(const WorldState& state, int follower)
   return ClipNorm(u, model_.v_max);
 }
 
-std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldState& state,
-                                                                  int shifted, Vec2 shift) {
+std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(
+    const WorldState& state, int adjusted, const ControllerAdjustment& adjustment) {
   const size_t n = kNumRobots + state.humans.size();
   agents_.resize(n);
   velocities_.resize(n);
@@ -102,20 +102,26 @@ std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(const WorldSta
     a.position = r.position;
     a.velocity = r.velocity;
     a.pref_velocity = i == 0 ? LeaderPreferred(state) : FollowerPreferred(state, i);
-    if (i == shifted && AbsSq(shift) > 0.0) {
-      a.pref_velocity = ClipNorm(a.pref_velocity + shift, model_.v_max);
+    // Only when it changes something: ClipNorm of an already clipped velocity may move its
+    // last bits, and an unadjusted solve must be the baseline's own.
+    if (i == adjusted &&
+        (adjustment.preferred_gain != 1.0 || AbsSq(adjustment.preferred_shift) > 0.0)) {
+      a.pref_velocity = ClipNorm(
+          a.pref_velocity * adjustment.preferred_gain + adjustment.preferred_shift, model_.v_max);
     }
     a.radius = r.radius + params_.robot_margin;
     a.max_speed = model_.v_max;
   }
   // Pedestrians are predicted to keep their velocity (their own solve is discarded).
+  const double margin =
+      params_.human_margin * (adjusted >= 0 ? adjustment.human_margin_gain : 1.0);
   for (size_t j = 0; j < state.humans.size(); ++j) {
     const Agent& h = state.humans[j];
     OrcaAgent& a = agents_[kNumRobots + j];
     a.position = h.position;
     a.velocity = h.velocity;
     a.pref_velocity = h.velocity;
-    a.radius = h.radius + params_.human_margin;
+    a.radius = h.radius + margin;
     a.max_speed = h.v_pref;
   }
   solver_.ComputeVelocities(agents_, velocities_);
@@ -188,13 +194,13 @@ JointAction FormationBaseline::Act(const Env& env) {
 }
 
 std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state, int robot,
-                                                         Vec2 preferred_shift) {
+                                                         const ControllerAdjustment& adjustment) {
   CEMRRL_CHECK(robot >= 0 && robot < kNumRobots);
-  return RobotAction(state, robot, DesiredVelocities(state, robot, preferred_shift)[robot]);
+  return RobotAction(state, robot, DesiredVelocities(state, robot, adjustment)[robot]);
 }
 
 ResidualController::ResidualController(const WorldModel& model, double position_filter)
-    : baseline_(model), tracker_(position_filter), preferred_(model.residual_preferred),
+    : baseline_(model), tracker_(position_filter), mode_(model.residual_mode),
       v_max_(model.v_max) {}
 
 void ResidualController::Track(const Env& env) {
@@ -216,18 +222,24 @@ JointAction ResidualController::Executed(const Env& env, const JointAction& resi
   JointAction executed{};
   for (int i = 0; i < kNumRobots; ++i) {
     const double a0 = residual[i * kActionDim], a1 = residual[i * kActionDim + 1];
-    if (preferred_) {
+    if (mode_ != ResidualMode::kAction) {
       if (!std::isfinite(a0) || !std::isfinite(a1)) {
         executed[i * kActionDim] = a0;
         executed[i * kActionDim + 1] = a1;
         continue;
       }
-      // Along the heading and to its left: the frame the policy's action lives in.
-      const double heading = estimate_[i].robots[i].heading;
-      const Vec2 along{std::cos(heading), std::sin(heading)};
-      const Vec2 left{-along.y, along.x};
-      const Vec2 shift = (along * a0 + left * a1) * (scale * v_max_);
-      const std::array<double, kActionDim> a = baseline_.ActFor(estimate_[i], i, shift);
+      ControllerAdjustment adjustment;
+      if (mode_ == ResidualMode::kPreferred) {
+        // Along the heading and to its left: the frame the policy's action lives in.
+        const double heading = estimate_[i].robots[i].heading;
+        const Vec2 along{std::cos(heading), std::sin(heading)};
+        const Vec2 left{-along.y, along.x};
+        adjustment.preferred_shift = (along * a0 + left * a1) * (scale * v_max_);
+      } else {
+        adjustment.preferred_gain = 1.0 + scale * std::clamp(a0, -1.0, 1.0);
+        adjustment.human_margin_gain = 1.0 + scale * std::clamp(a1, -1.0, 1.0);
+      }
+      const std::array<double, kActionDim> a = baseline_.ActFor(estimate_[i], i, adjustment);
       executed[i * kActionDim] = a[0];
       executed[i * kActionDim + 1] = a[1];
       continue;

@@ -10,4 +10,13 @@ const char* OutcomeName(Outcome o) {
   }
   return "unknown";
 }
+
+const char* ResidualModeName(ResidualMode m) {
+  switch (m) {
+    case ResidualMode::kAction: return "action";
+    case ResidualMode::kPreferred: return "preferred";
+    case ResidualMode::kParameters: return "parameters";
+  }
+  return "unknown";
+}
 }  // namespace cemrrl::sim

@@ -168,6 +168,14 @@ Status SetKinematics(WorldModel& m, std::string_view k, std::string_view v) {
   return OkStatus();
 }
 
+Status SetResidualMode(WorldModel& m, std::string_view k, std::string_view v) {
+  if (v == "action") m.residual_mode = ResidualMode::kAction;
+  else if (v == "preferred") m.residual_mode = ResidualMode::kPreferred;
+  else if (v == "parameters") m.residual_mode = ResidualMode::kParameters;
+  else return BadValue(k, v, "action, preferred or parameters");
+  return OkStatus();
+}
+
 Status SetNoise(WorldModel& m, std::string_view k, std::string_view v) {
   CEMRRL_ASSIGN_OR_RETURN(const double sigma, ParseDouble(k, v));
   m.obs_noise = sigma;
@@ -306,10 +314,13 @@ const std::vector<ParamRow>& ParamTable() {
     t.push_back(DoubleRow("residual_filter",
                           "ours: gain of the residual controller's position filter (1: none)",
                           CEMRRL_FIELD(m.residual_filter)));
-    t.push_back(BoolRow("residual_preferred",
-                        "ours: the correction shifts each robot's preferred velocity before "
-                        "the controller's ORCA solve (false: it adds to the action)",
-                        CEMRRL_FIELD(m.residual_preferred)));
+    t.push_back({"residual_mode",
+                 "ours: how a residual action acts on the controller: action (added to its "
+                 "action), preferred (shifts its preferred velocity before its ORCA solve) or "
+                 "parameters (scales its preferred velocity and pedestrian margin)",
+                 SetResidualMode, [](const WorldModel& m) -> std::optional<std::string> {
+                   return ResidualModeName(m.residual_mode);
+                 }});
     t.push_back(DoubleRow("perception_filter",
                           "ours: gain of each robot's position tracker, read by the policy, "
                           "the intrinsic learner and the residual controller (1: none)",
@@ -357,8 +368,13 @@ Status Validate(const WorldModel& m) {
   if (!(m.perception_filter > 0.0 && m.perception_filter <= 1.0)) {
     return bad("perception_filter must lie in (0, 1] (1: no filter)");
   }
-  if (m.residual_preferred && m.residual_scale <= 0.0) {
-    return bad("residual_preferred needs residual_scale > 0 (it shapes the residual's action)");
+  if (m.residual_mode != ResidualMode::kAction && m.residual_scale <= 0.0) {
+    return bad(std::string("residual_mode=") + ResidualModeName(m.residual_mode) +
+               " needs residual_scale > 0 (residual control)");
+  }
+  if (m.residual_mode == ResidualMode::kParameters && m.residual_scale >= 1.0) {
+    return bad("residual_mode=parameters needs residual_scale < 1 (a factor 1 + scale*a "
+               "must stay positive)");
   }
   if (m.perception_filter < 1.0 && m.residual_filter < 1.0) {
     return bad("perception_filter and residual_filter both filter: the residual controller "

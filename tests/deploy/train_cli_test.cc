@@ -269,18 +269,27 @@ TEST(TrainCli, TrackedPolicyEvaluatesAsItsValidation) {
   fs::remove_all(dir);
 }
 
-TEST(TrainCli, PreferredVelocityResidualEvaluatesAsItsValidationAndIsNotExported) {
-  const fs::path dir = TempDir("train_preferred");
-  ExpectEvalOfCheckpointMatchesValidation(dir, "--set scenario.residual_preferred=true");
+void ExpectInSolveModeEvaluatesAndIsNotExported(const std::string& mode) {
+  const fs::path dir = TempDir("train_" + mode);
+  ExpectEvalOfCheckpointMatchesValidation(dir, "--set scenario.residual_mode=" + mode);
   const fs::path ckpt = dir / "run" / "checkpoints" / "ckpt-30.ckpt";
   ASSERT_TRUE(fs::exists(ckpt));
   const RunResult x = Cemrrl("export --checkpoint " + ckpt.string() + " --out " +
                                  (dir / "p.policy").string(), dir);
   EXPECT_EQ(x.exit_code, 2) << x.err;
   EXPECT_EQ(Lines(x.err).size(), 1u) << x.err;
-  EXPECT_NE(x.err.find("residual_preferred"), std::string::npos) << x.err;
+  EXPECT_NE(x.err.find("residual_mode=" + mode), std::string::npos) << x.err;
   EXPECT_FALSE(fs::exists(dir / "p.policy"));
   fs::remove_all(dir);
+}
+
+// Residual modes that act inside the controller's solve: eval plays them as training did;
+// a policy file cannot carry them, so export refuses in one line.
+TEST(TrainCli, ResidualModesInsideTheSolveEvaluateAsTheirValidationAndAreNotExported) {
+  for (const std::string mode : {"preferred", "parameters"}) {
+    SCOPED_TRACE(mode);
+    ExpectInSolveModeEvaluatesAndIsNotExported(mode);
+  }
 }
 
 // train.validation_episodes: one row per checkpoint, the same numbers `cemrrl eval` gives

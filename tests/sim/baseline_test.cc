@@ -317,7 +317,7 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
 TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   const WorldModel plain_model = MakeModel("circle_crossing(humans=5,obs_noise=0)");
   const WorldModel preferred_model = MakeModel(
-      "circle_crossing(humans=5,obs_noise=0,residual_scale=0.5,residual_preferred=true)");
+      "circle_crossing(humans=5,obs_noise=0,residual_scale=0.5,residual_mode=preferred)");
   FormationBaseline baseline(plain_model);
   // A zero correction is the controller itself.
   for (uint64_t seed : {51u, 52u}) {
@@ -344,7 +344,9 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
       const Vec2 along{std::cos(self.heading), std::sin(self.heading)};
       const Vec2 left{-along.y, along.x};
       const Vec2 shift = (along * a[0] + left * a[1]) * (0.5 * plain_model.v_max);
-      const std::array<double, kActionDim> want = reference.ActFor(env.state(), i, shift);
+      ControllerAdjustment adjustment;
+      adjustment.preferred_shift = shift;
+      const std::array<double, kActionDim> want = reference.ActFor(env.state(), i, adjustment);
       const std::array<double, kActionDim> base = additive.ActFor(env.state(), i);
       // Near, not equal: the controller's tracker (gain 1) rounds the positions it passes.
       EXPECT_NEAR(executed[i * kActionDim], want[0], 1e-9) << "step " << t << " robot " << i;
@@ -362,7 +364,48 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   const JointAction executed = ResidualController(preferred_model).Executed(fresh, bad, 0.5);
   EXPECT_TRUE(std::isnan(executed[2]));
   EXPECT_TRUE(std::isfinite(executed[0]));
-  ExpectRefused({"circle_crossing(residual_preferred=true)"}, "residual_preferred");
+  ExpectRefused({"circle_crossing(residual_mode=preferred)", "circle_crossing(residual_mode=parameters)",
+                 "circle_crossing(residual_scale=1,residual_mode=parameters)",
+                 "circle_crossing(residual_scale=0.5,residual_mode=other)"},
+                "residual_mode");
+}
+
+TEST(ResidualMode, ParametersScaleThePreferredVelocityAndThePedestrianMarginOfTheSolve) {
+  const WorldModel plain_model = MakeModel("circle_crossing(humans=5,obs_noise=0)");
+  const WorldModel parameters_model = MakeModel(
+      "circle_crossing(humans=5,obs_noise=0,residual_scale=0.5,residual_mode=parameters)");
+  FormationBaseline baseline(plain_model);
+  Env zero(parameters_model, 61), plain(plain_model, 61);
+  EXPECT_TRUE(StepBoth(zero, plain, baseline, {0.0, 0.0}, 0.5).empty());
+  // Solved with preferred velocity × (1 + s·a0) and margin × (1 + s·a1); a margin that is
+  // ignored would equal the solve with the speed factor alone.
+  ResidualController controller(parameters_model);
+  FormationBaseline reference(plain_model), speed_only(plain_model);
+  Env env(plain_model, 62);
+  const std::array<double, kActionDim> a = {-0.4, -0.8};
+  JointAction residual{};
+  for (int i = 0; i < kNumRobots; ++i) {
+    residual[i * kActionDim] = a[0];
+    residual[i * kActionDim + 1] = a[1];
+  }
+  int margin_mattered = 0;
+  for (int t = 0; t < 40 && !env.done(); ++t) {
+    const JointAction executed = controller.Executed(env, residual, 0.5);
+    for (int i = 0; i < kNumRobots; ++i) {
+      ControllerAdjustment adjustment;
+      adjustment.preferred_gain = 1.0 + 0.5 * a[0];
+      adjustment.human_margin_gain = 1.0 + 0.5 * a[1];
+      const std::array<double, kActionDim> want = reference.ActFor(env.state(), i, adjustment);
+      adjustment.human_margin_gain = 1.0;
+      const std::array<double, kActionDim> speed = speed_only.ActFor(env.state(), i, adjustment);
+      for (int k = 0; k < kActionDim; ++k) {
+        EXPECT_NEAR(executed[i * kActionDim + k], want[k], 1e-9) << "step " << t << " robot " << i;
+        margin_mattered += std::abs(executed[i * kActionDim + k] - speed[k]) > 1e-3;
+      }
+    }
+    env.Step(executed);
+  }
+  EXPECT_GT(margin_mattered, 0);
 }
 
 TEST(ResidualMode, ScaleOutsideItsRangeIsRefused) {

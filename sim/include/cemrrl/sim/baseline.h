@@ -47,6 +47,14 @@ struct BaselineParams {
 std::array<double, kActionDim> VelocityToAction(const WorldModel& model, const Agent& robot,
                                                 Vec2 u, double reverse_speed = 0.0);
 
+// A residual policy's say in one robot's solve (WorldModel::residual_mode); the default
+// changes nothing.
+struct ControllerAdjustment {
+  double preferred_gain = 1.0;     // the robot's preferred velocity × this,
+  Vec2 preferred_shift{};          // plus this (world frame, m/s), clipped to v_max;
+  double human_margin_gain = 1.0;  // BaselineParams::human_margin × this in its solve
+};
+
 class FormationBaseline {
  public:
   explicit FormationBaseline(const WorldModel& model, BaselineParams params = {});
@@ -57,15 +65,14 @@ class FormationBaseline {
   // The action of `robot` alone in `state`, which need not be the truth: Env's residual
   // mode passes the robot's own perception of the world, so what it adds to the learned
   // action is what the robot itself could compute.
-  // `preferred_shift` (world frame, m/s) moves this robot's preferred velocity before the
-  // solve (WorldModel::residual_preferred).
+  // `adjustment` applies to this robot's solve.
   std::array<double, kActionDim> ActFor(const WorldState& state, int robot,
-                                        Vec2 preferred_shift = {});
+                                        const ControllerAdjustment& adjustment = {});
 
-  // ORCA velocities of the three robots (world frame) for `state`, robot `shifted`'s
-  // preferred velocity moved by `shift` (−1: none); exposed for tests.
-  std::array<Vec2, kNumRobots> DesiredVelocities(const WorldState& state, int shifted = -1,
-                                                 Vec2 shift = {});
+  // ORCA velocities of the three robots (world frame) for `state`, solved with robot
+  // `adjusted`'s `adjustment` (−1: none); exposed for tests.
+  std::array<Vec2, kNumRobots> DesiredVelocities(const WorldState& state, int adjusted = -1,
+                                                 const ControllerAdjustment& adjustment = {});
 
   const BaselineParams& params() const { return params_; }
 
@@ -104,7 +111,7 @@ class ResidualController {
   PerceptionTracker tracker_;
   // Per robot: the world as it perceives it (filtered), for the controller.
   std::array<WorldState, kNumRobots> estimate_;
-  bool preferred_;  // WorldModel::residual_preferred
+  ResidualMode mode_;
   double v_max_;
 };
 

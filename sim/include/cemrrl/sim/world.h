@@ -20,9 +20,13 @@ inline constexpr int kActionDim = 2;  // per robot
 
 enum class Profile { kPaper, kReference };
 enum class Kinematics { kUnicycle, kHolonomic };
+// Ours: how a residual policy's action a (each component in [−1, 1]) acts on the controller
+// (WorldModel::residual_mode).
+enum class ResidualMode { kAction, kPreferred, kParameters };
 // Precedence when several hold in one step: collision > success > timeout.
 enum class Outcome { kRunning, kSuccess, kCollision, kTimeout };
 const char* OutcomeName(Outcome o);
+const char* ResidualModeName(ResidualMode m);  // as the scenario parameter spells it
 
 // Reward constants of docs/behaviour.md §3; the profile picks the branch structure.
 struct RewardParams {
@@ -103,11 +107,15 @@ struct WorldModel {
   // estimate ← prediction + residual_filter·(measurement − prediction), the prediction moving
   // the last estimate by its measured velocity for one step; 1 = no filter.
   double residual_filter = 1.0;
-  // Ours, residual control only: the correction shifts the robot's preferred velocity by
-  // residual_scale·v_max·a (a along its heading and to its left) before the controller's
-  // ORCA solve and safety filter, instead of adding to the controller's action. What the
-  // policy asks for is then made collision-aware by the controller it corrects.
-  bool residual_preferred = false;
+  // Ours, residual control only, with s = residual_scale:
+  // - kAction: the executed action is clip(controller + s·a, −1, 1);
+  // - kPreferred: a shifts the robot's preferred velocity by s·v_max·a (along its heading and
+  //   to its left) before the controller's ORCA solve and safety filter, which then make the
+  //   request collision-aware;
+  // - kParameters: a sets two of the controller's parameters for this robot and step: its
+  //   preferred velocity × (1 + s·a0) and the margin around pedestrians in its solve,
+  //   human_margin·(1 + s·a1). The policy tunes the controller as it goes.
+  ResidualMode residual_mode = ResidualMode::kAction;
   // Ours, 1 (off) in both profiles: every robot tracks what it perceives, as a perception
   // stack would, with the same filter (gain perception_filter), and everything downstream
   // reads the estimate: the policy's views, the intrinsic learner's joint view and the
