@@ -215,6 +215,22 @@ void ResidualController::Track(const Env& env) {
   }
 }
 
+ControllerAdjustment ResidualController::Adjustment(int robot, double a0, double a1,
+                                                    double scale) const {
+  ControllerAdjustment adjustment;
+  if (mode_ == ResidualMode::kPreferred) {
+    // Along the heading and to its left: the frame the policy's action lives in.
+    const double heading = estimate_[robot].robots[robot].heading;
+    const Vec2 along{std::cos(heading), std::sin(heading)};
+    const Vec2 left{-along.y, along.x};
+    adjustment.preferred_shift = (along * a0 + left * a1) * (scale * v_max_);
+  } else if (mode_ == ResidualMode::kParameters) {
+    adjustment.preferred_gain = 1.0 + scale * std::clamp(a0, -1.0, 1.0);
+    adjustment.human_margin_gain = 1.0 + scale * std::clamp(a1, -1.0, 1.0);
+  }
+  return adjustment;
+}
+
 JointAction ResidualController::Executed(const Env& env, const JointAction& residual,
                                          double scale) {
   CEMRRL_CHECK(!env.done());
@@ -228,18 +244,8 @@ JointAction ResidualController::Executed(const Env& env, const JointAction& resi
         executed[i * kActionDim + 1] = a1;
         continue;
       }
-      ControllerAdjustment adjustment;
-      if (mode_ == ResidualMode::kPreferred) {
-        // Along the heading and to its left: the frame the policy's action lives in.
-        const double heading = estimate_[i].robots[i].heading;
-        const Vec2 along{std::cos(heading), std::sin(heading)};
-        const Vec2 left{-along.y, along.x};
-        adjustment.preferred_shift = (along * a0 + left * a1) * (scale * v_max_);
-      } else {
-        adjustment.preferred_gain = 1.0 + scale * std::clamp(a0, -1.0, 1.0);
-        adjustment.human_margin_gain = 1.0 + scale * std::clamp(a1, -1.0, 1.0);
-      }
-      const std::array<double, kActionDim> a = baseline_.ActFor(estimate_[i], i, adjustment);
+      const std::array<double, kActionDim> a =
+          baseline_.ActFor(estimate_[i], i, Adjustment(i, a0, a1, scale));
       executed[i * kActionDim] = a[0];
       executed[i * kActionDim + 1] = a[1];
       continue;

@@ -106,6 +106,8 @@ class ResidualController {
 
  private:
   void Track(const Env& env);
+  // Robot `robot`'s (finite) action (a0, a1) as a change to its solve (in-solve modes).
+  ControllerAdjustment Adjustment(int robot, double a0, double a1, double scale) const;
 
   FormationBaseline baseline_;
   PerceptionTracker tracker_;
