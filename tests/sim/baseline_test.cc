@@ -314,6 +314,15 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
                 "perception_filter");
 }
 
+// The same action for every robot.
+JointAction EveryRobot(const std::array<double, kActionDim>& a) {
+  JointAction joint{};
+  for (int i = 0; i < kNumRobots; ++i) {
+    for (int k = 0; k < kActionDim; ++k) joint[i * kActionDim + k] = a[k];
+  }
+  return joint;
+}
+
 TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   const WorldModel plain_model = MakeModel("circle_crossing(humans=5,obs_noise=0)");
   const WorldModel preferred_model = MakeModel(
@@ -331,11 +340,7 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   FormationBaseline reference(plain_model), additive(plain_model);
   Env env(plain_model, 53);
   const std::array<double, kActionDim> a = {0.6, -0.4};
-  JointAction residual{};
-  for (int i = 0; i < kNumRobots; ++i) {
-    residual[i * kActionDim] = a[0];
-    residual[i * kActionDim + 1] = a[1];
-  }
+  const JointAction residual = EveryRobot(a);
   int differs_from_additive = 0;
   for (int t = 0; t < 12 && !env.done(); ++t) {
     const JointAction executed = controller.Executed(env, residual, 0.5);
@@ -383,11 +388,7 @@ TEST(ResidualMode, ParametersScaleThePreferredVelocityAndThePedestrianMarginOfTh
   FormationBaseline reference(plain_model), speed_only(plain_model);
   Env env(plain_model, 62);
   const std::array<double, kActionDim> a = {-0.4, -0.8};
-  JointAction residual{};
-  for (int i = 0; i < kNumRobots; ++i) {
-    residual[i * kActionDim] = a[0];
-    residual[i * kActionDim + 1] = a[1];
-  }
+  const JointAction residual = EveryRobot(a);
   int margin_mattered = 0;
   for (int t = 0; t < 40 && !env.done(); ++t) {
     const JointAction executed = controller.Executed(env, residual, 0.5);
