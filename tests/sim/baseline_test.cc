@@ -353,7 +353,8 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
       adjustment.preferred_shift = shift;
       const std::array<double, kActionDim> want = reference.ActFor(env.state(), i, adjustment);
       const std::array<double, kActionDim> base = additive.ActFor(env.state(), i);
-      // Near, not equal: the controller's tracker (gain 1) rounds the positions it passes.
+      // Near, not equal: with -march=native the compiler may fuse this file's shift
+      // arithmetic into FMAs differently from baseline.cc's.
       EXPECT_NEAR(executed[i * kActionDim], want[0], 1e-9) << "step " << t << " robot " << i;
       EXPECT_NEAR(executed[i * kActionDim + 1], want[1], 1e-9) << "step " << t << " robot " << i;
       differs_from_additive +=
@@ -400,7 +401,8 @@ TEST(ResidualMode, ParametersScaleThePreferredVelocityAndThePedestrianMarginOfTh
       adjustment.human_margin_gain = 1.0;
       const std::array<double, kActionDim> speed = speed_only.ActFor(env.state(), i, adjustment);
       for (int k = 0; k < kActionDim; ++k) {
-        EXPECT_NEAR(executed[i * kActionDim + k], want[k], 1e-9) << "step " << t << " robot " << i;
+        EXPECT_NEAR(executed[i * kActionDim + k], want[k], 1e-9)  // as above
+            << "step " << t << " robot " << i;
         margin_mattered += std::abs(executed[i * kActionDim + k] - speed[k]) > 1e-3;
       }
     }
