@@ -213,6 +213,9 @@ bool PeriodicCheckpointer::Due(int64_t episodes) {
 
 void PeriodicCheckpointer::Write(const proto::Checkpoint& ck, int64_t episodes) {
   const Status st = WriteLearnerCheckpoint(dir_, prefix_, episodes, ck, keep_);
+  std::optional<ActorCriticLearner::StreamMarks> marks;
+  if (st.ok() && actor_critic_) marks = StreamMarksFromCheckpoint(ck);
+  std::lock_guard<std::mutex> lock(results_mu_);
   if (!st.ok()) {
     spdlog::error("periodic checkpoint not written: {}", st.message());
     if (status_.ok()) status_ = DataLoss("periodic checkpoint not written: " + st.message());
@@ -220,14 +223,14 @@ void PeriodicCheckpointer::Write(const proto::Checkpoint& ck, int64_t episodes) 
     return;
   }
   ++written_;
-  if (actor_critic_) written_marks_ = StreamMarksFromCheckpoint(ck);
+  if (marks) written_marks_ = std::move(marks);
   spdlog::info("checkpoint {}/{}-{}.ckpt ({} episodes, policy version {})", dir_, prefix_,
                episodes, episodes, CheckpointCounter(ck, "ac_updates"));
 }
 
 Status PeriodicCheckpointer::status() const {
-  if (!failed_.load()) return OkStatus();  // never waits for a write in progress
-  std::lock_guard<std::mutex> lock(mu_);
+  if (!failed_.load()) return OkStatus();
+  std::lock_guard<std::mutex> lock(results_mu_);
   return status_;
 }
 
@@ -259,12 +262,12 @@ void PeriodicCheckpointer::OnIntrinsic(IntrinsicLearner* in) {
 }
 
 int64_t PeriodicCheckpointer::written() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  std::lock_guard<std::mutex> lock(results_mu_);
   return written_;
 }
 
 std::optional<ActorCriticLearner::StreamMarks> PeriodicCheckpointer::written_marks() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  std::lock_guard<std::mutex> lock(results_mu_);
   return written_marks_;
 }
 

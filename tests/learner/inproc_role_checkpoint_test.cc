@@ -4,10 +4,15 @@
 #include "cemrrl/learner/learner_checkpoint.h"
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
+#include <future>
 #include <string>
+#include <thread>
 
 #include "cemrrl/idl/checkpoint.h"
 #include "tiny_trainer.h"
@@ -207,6 +212,49 @@ TEST(RoleCheckpoint, PeriodicWritesEveryNEpisodesAndFindsTheNewest) {
   EXPECT_EQ(fs::path(*found).filename(), "learner-ac-latest.ckpt");
   EXPECT_EQ(FindLearnerCheckpoint((dir / "nope").string(), true, true).status().code(),
             ErrorCode::kNotFound);
+  fs::remove_all(dir);
+}
+
+// With both roles in one process the intrinsic thread writes the merged file while the
+// actor-critic thread reads what was written for its status. A slow disk must not stall
+// that status: the actors take a silent learner for a dead one, and the launcher's drain
+// for one that has nothing more to ingest (both lost data on a loaded CI machine). The
+// write is held in open() on a FIFO where the temporary file goes, for as long as we want.
+TEST(RoleCheckpoint, WhatWasWrittenStaysReadableWhileAWriteIsInProgress) {
+  const proto::RunConfig c = Config();
+  std::unique_ptr<InProcessTrainer> t = MakeTrainer(c);
+  const fs::path dir = Dir("slow_disk");
+  fs::create_directories(dir);
+  PeriodicCheckpointer periodic(c, dir.string(), 2, true, true, 0);
+  for (int e = 0; e < 2; ++e) {
+    Play(*t, 1);
+    periodic.OnActorCritic(&t->ac());  // due at 2: the actor-critic part is taken
+  }
+  const fs::path tmp = dir / "learner-2.ckpt.tmp";
+  ASSERT_EQ(::mkfifo(tmp.c_str(), 0600), 0);
+  auto write = std::async(std::launch::async, [&] { periodic.OnIntrinsic(&t->intrinsic()); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // into the blocking open()
+  auto marks = std::async(std::launch::async, [&] { return periodic.written_marks(); });
+  const bool marks_answered = marks.wait_for(std::chrono::seconds(3)) == std::future_status::ready;
+  const bool write_was_running = write.wait_for(std::chrono::seconds(0)) == std::future_status::timeout;
+  // Let the write go on (it fails at fsync: a FIFO cannot be synced) before asserting, so
+  // a failure here does not leave the test hanging on the futures.
+  // Non-blocking open, then blocking reads: a writer that never came does not hang us.
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_NONBLOCK);
+  ASSERT_GE(fd, 0);
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  char buf[1 << 16];
+  while (::read(fd, buf, sizeof(buf)) > 0) {
+  }
+  ::close(fd);
+  write.get();
+  EXPECT_TRUE(write_was_running) << "the write should still have been in its open()";
+  EXPECT_TRUE(marks_answered) << "written_marks() waited for the write in progress";
+  EXPECT_FALSE(marks.get().has_value()) << "nothing was written yet";
+  EXPECT_EQ(periodic.written(), 0);
+  EXPECT_EQ(periodic.status().code(), ErrorCode::kDataLoss);
+  EXPECT_NE(periodic.status().message().find("learner-2.ckpt"), std::string::npos)
+      << periodic.status().message();
   fs::remove_all(dir);
 }
 

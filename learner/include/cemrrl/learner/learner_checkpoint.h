@@ -76,21 +76,26 @@ class PeriodicCheckpointer {
 
  private:
   bool Due(int64_t episodes);  // needs mu_
-  void Write(const proto::Checkpoint& ck, int64_t episodes);  // needs mu_
+  void Write(const proto::Checkpoint& ck, int64_t episodes);  // needs mu_, takes results_mu_
 
   const proto::RunConfig config_;
   const std::string dir_, prefix_;
   const int64_t every_;
   const bool intrinsic_, actor_critic_;
   const int keep_;
-  mutable std::mutex mu_;
+  // mu_ is held through a write (seconds on a slow disk). The actor-critic thread only
+  // try-locks it, and reads what was written under results_mu_, which is never held
+  // across file I/O: its status, which the actors and the launcher's drain take for a
+  // sign of life, must not wait for the intrinsic thread's fsync.
+  std::mutex mu_;
   int64_t next_at_ = -1;  // -1: set at the first call (after a restore)
   bool pending_ = false;  // actor-critic part taken, waiting for the intrinsic one
   int64_t pending_episodes_ = 0;
   proto::Checkpoint pending_ck_;
+  mutable std::mutex results_mu_;
   int64_t written_ = 0;
   std::optional<ActorCriticLearner::StreamMarks> written_marks_;
-  Status status_;  // under mu_
+  Status status_;
   std::atomic<bool> failed_{false};
 };
 
