@@ -291,9 +291,15 @@ void ActorProcess::Impl::Linger(const std::atomic<bool>& stop) {
 
 void ActorProcess::Impl::WarnUnacknowledged(const std::string& why) const {
   const size_t open = tx.UnacknowledgedTotal();
-  if (open == 0) return;
-  spdlog::warn("leaving with {} finished episode(s) the learner has not acknowledged: {}", open,
-               why);
+  if (open > 0) {
+    spdlog::warn("leaving with {} finished episode(s) the learner has not acknowledged: {}",
+                 open, why);
+  } else if (!tx.transitions.WaitForAcks(milliseconds(0)).ok()) {
+    // No resend copies (resend_window_episodes = 0): what the learner's reader has not
+    // taken yet goes with our writer.
+    spdlog::warn("leaving with transitions the learner's reader has not acknowledged (they "
+                 "are lost with us): {}", why);
+  }
 }
 
 void ActorProcess::Impl::WriteStatus() {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
+#include <map>
 #include <numeric>
 #include <thread>
 
@@ -308,14 +309,44 @@ std::pair<int64_t, int64_t> LearnerEpisodes(const RunMonitor& m,
   return seen ? std::pair<int64_t, int64_t>{ingested, dropped} : std::pair<int64_t, int64_t>{-1, -1};
 }
 
+// Seconds each learner role has spent waiting for input (Status.wait_s), summed over its
+// incarnations.
+std::map<std::string, double> LearnerWaitSeconds(const RunMonitor& m) {
+  std::map<std::string, double> wait;
+  for (const auto& [key, st] : m.statuses()) {
+    if (st.role == "learner-intrinsic" || st.role == "learner-ac") wait[st.role] += st.wait_s;
+  }
+  return wait;
+}
+
+// Whether every learner role that has not yet accounted for `produced` episodes spent most
+// of the `still` seconds since `then` waiting for input: then what it lacks is not on its
+// way. A role that is scoring, updating or writing a checkpoint (seconds on a slow disk, no
+// status meanwhile) is busy, and what it holds still comes; a drain that gave up on it
+// lost those episodes (a loaded CI machine).
+bool LearnersIdleSince(const RunMonitor& m, const std::map<std::string, double>& then,
+                       double still, int64_t produced) {
+  const std::map<std::string, double> now = LearnerWaitSeconds(m);
+  for (const std::string role : {"learner-intrinsic", "learner-ac"}) {
+    const std::pair<int64_t, int64_t> done = LearnerEpisodes(m, role);
+    if (done.first < 0 || done.first + done.second >= produced) continue;
+    const auto at = now.find(role), before = then.find(role);
+    const double waited = (at == now.end() ? 0.0 : at->second) -
+                          (before == then.end() ? 0.0 : before->second);
+    if (waited < 0.5 * still - 1.0) return false;  // 1 s: a status period of slack
+  }
+  return true;
+}
+
 // After the actors stopped: lets the learners take what is still queued before they are
 // told to stop, until every completed episode is ingested by the intrinsic learner and by
 // the actor-critic learner behind it, whose trajectory queue can hold dozens of scored
 // episodes when its updates are the slow part (or, when some were dropped — e.g. the
 // partial episode of a killed actor also counts there — until the counters settle for 2 s).
-// It waits as long as the counts move, up to `limit`. Learners on another host (--learners
-// none) are only watched for a few seconds, so the summary holds their (~1 Hz) counters of
-// the last episodes.
+// It waits up to `limit` while the counts move or a learner role with episodes still to
+// come is busy (LearnersIdleSince). Learners on another host (--learners none) are only
+// watched for a few seconds, so the summary holds their (~1 Hz) counters of the last
+// episodes.
 void DrainLearners(RunState& s, milliseconds limit) {
   bool any_running = false;
   for (const Slot& l : s.learners) any_running |= l.proc.running();
@@ -338,16 +369,22 @@ void DrainLearners(RunState& s, milliseconds limit) {
   };
   std::pair<int64_t, int64_t> last = counts();
   Clock::time_point last_change = Clock::now();
+  std::map<std::string, double> wait_at_change = LearnerWaitSeconds(*s.monitor);
   while (Clock::now() < deadline) {
     (void)s.monitor->Poll(milliseconds(100));
     const std::pair<int64_t, int64_t> now = counts();
     const int64_t produced = std::max(s.monitor->totals().episodes, finished_share);
     if (now.first >= produced) break;
-    if (now != last) last_change = Clock::now();
+    if (now != last) {
+      last_change = Clock::now();
+      wait_at_change = LearnerWaitSeconds(*s.monitor);
+    }
     last = now;
-    if (now.first + now.second >= produced && Clock::now() - last_change > milliseconds(2000)) break;
-    // Nothing moved for 5 s (its status is ~1 Hz): what is missing is not coming.
-    if (Clock::now() - last_change > milliseconds(5000)) break;
+    const double still = std::chrono::duration<double>(Clock::now() - last_change).count();
+    if (now.first + now.second >= produced && still > 2.0) break;
+    // Nothing moved for 5 s (statuses are ~1 Hz) and the learners only waited for input:
+    // what is missing is not coming.
+    if (still > 5.0 && LearnersIdleSince(*s.monitor, wait_at_change, still, produced)) break;
     bool running = s.learners.empty();
     for (Slot& l : s.learners) running |= !l.proc.Poll().has_value() && l.proc.running();
     if (!running) break;

@@ -27,7 +27,7 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
                         "--set", "eval.pretrained_policy=" +
                                      SourcePath("deploy/policies/mr-sac-crowd.policy")},
                        dir / "launcher.log");
-  ASSERT_EQ(launcher.Wait(seconds(80)), 0) << ReadText(dir / "launcher.log");
+  ASSERT_EQ(launcher.Wait(seconds(80)), 0) << RunReport(dir / "launcher.log", dir / "runs" / run);
   const fs::path run_dir = dir / "runs" / run;
   const auto summary = ReadKeyValues(run_dir / "summary.txt");
   ASSERT_FALSE(summary.empty());
@@ -90,7 +90,7 @@ long long MaxVersionLag(const std::string& name, int domain_salt, long long max_
                         "distributed.max_policy_lag=" + std::to_string(max_policy_lag), "--set",
                         "sac.ac_updates_per_episode=16", "--set", "sac.batch_size=256"},
                        dir / "launcher.log");
-  EXPECT_EQ(launcher.Wait(seconds(90)), 0) << ReadText(dir / "launcher.log");
+  EXPECT_EQ(launcher.Wait(seconds(90)), 0) << RunReport(dir / "launcher.log", dir / "runs" / run);
   const auto rows = ReadCsv(dir / "runs" / run / "metrics.csv");
   EXPECT_EQ(rows.size(), 30u);
   long long max_lag = -1;
@@ -132,7 +132,7 @@ TEST(DistributedLoopback, SlowActorCriticLearnerDrainsItsBacklogBeforeItIsStoppe
                         "sac.ac_updates_per_episode=64", "--set", "sac.batch_size=256", "--set",
                         "distributed.resend_window_episodes=0"},
                        dir / "launcher.log");
-  ASSERT_EQ(launcher.Wait(seconds(110)), 0) << ReadText(dir / "launcher.log");
+  ASSERT_EQ(launcher.Wait(seconds(110)), 0) << RunReport(dir / "launcher.log", dir / "runs" / run);
   const auto summary = ReadKeyValues(dir / "runs" / run / "summary.txt");
   EXPECT_EQ(Int(summary, "episodes_produced"), 60);
   EXPECT_EQ(Int(summary, "episodes_ingested"), 60);
@@ -151,7 +151,7 @@ TEST(DistributedLoopback, SplitLearnersCheckpointTheirPartsAndTheirPolicyIsEvalu
                         "--runs-dir", (dir / "runs").string(), "--domain",
                         std::to_string(TestDomain(5)), "--eval-episodes", "2", "--max-seconds", "50"},
                        dir / "launcher.log");
-  ASSERT_EQ(launcher.Wait(seconds(80)), 0) << ReadText(dir / "launcher.log");
+  ASSERT_EQ(launcher.Wait(seconds(80)), 0) << RunReport(dir / "launcher.log", dir / "runs" / run);
   const fs::path run_dir = dir / "runs" / run;
   const auto summary = ReadKeyValues(run_dir / "summary.txt");
   EXPECT_EQ(Int(summary, "episodes"), 20);

@@ -109,6 +109,25 @@ inline std::string ReadText(const fs::path& p) {
   return ss.str();
 }
 
+// For a failing run's message: the launcher's output, then the run folder's summary and
+// the last lines of every process log, so that a rare CI failure says where it lost what.
+inline std::string RunReport(const fs::path& launcher_log, const fs::path& run_dir,
+                             size_t tail_lines = 12) {
+  std::string out = ReadText(launcher_log) + "\n--- " + (run_dir / "summary.txt").string() +
+                    "\n" + ReadText(run_dir / "summary.txt");
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(run_dir / "logs", ec)) {
+    std::vector<std::string> lines;
+    std::istringstream in(ReadText(entry.path()));
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    out += "--- " + entry.path().filename().string() + " (last lines)\n";
+    for (size_t i = lines.size() > tail_lines ? lines.size() - tail_lines : 0; i < lines.size(); ++i) {
+      out += lines[i] + "\n";
+    }
+  }
+  return out;
+}
+
 // "key=value" lines (summary.txt).
 inline std::map<std::string, std::string> ReadKeyValues(const fs::path& p) {
   std::map<std::string, std::string> kv;
