@@ -22,3 +22,11 @@ set_tests_properties(deploy_distributed_netns_test PROPERTIES TIMEOUT 150)
 # gate): past a minute on a loaded 2-core host.
 set_tests_properties(deploy_distributed_restart_test PROPERTIES TIMEOUT 150)
 set_tests_properties(deploy_distributed_loopback_test PROPERTIES TIMEOUT 120)
+
+# A slow disk for the launcher and its children (LD_PRELOAD, distributed_slow_disk_test).
+add_library(cemrrl_slow_fsync MODULE slow_fsync.cc)
+target_link_libraries(cemrrl_slow_fsync PRIVATE ${CMAKE_DL_LIBS})
+target_compile_definitions(deploy_distributed_slow_disk_test
+                           PRIVATE SLOW_FSYNC_LIB="$<TARGET_FILE:cemrrl_slow_fsync>")
+add_dependencies(deploy_distributed_slow_disk_test cemrrl_slow_fsync)
+set_tests_properties(deploy_distributed_slow_disk_test PROPERTIES TIMEOUT 180)
