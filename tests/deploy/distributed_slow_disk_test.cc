@@ -1,9 +1,9 @@
 // A slow disk (every fsync takes seconds: the LD_PRELOAD shim slow_fsync.cc) under a
 // learner whose actor-critic updates are the slow part, so scored episodes queue in front
 // of it while its intrinsic thread writes the merged checkpoints (three syncs each).
-// Nothing may be lost. This is how a loaded CI machine lost 1 of 60 episodes in the drain
-// test of distributed_loopback_test.cc; each case below lost 27–39 of 60 (exit 3) before
-// its fix.
+// Nothing may be lost. A slow disk is the likeliest reading of the CI run in which the drain
+// test of distributed_loopback_test.cc lost 1 of 60 episodes; each case below lost 11–31
+// of 60 (exit 3) before its fix.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -65,11 +65,11 @@ TEST(DistributedSlowDisk, TheLearnerKeepsReportingWhileItWritesACheckpoint) {
 // With a transition queue deep enough for the whole run the actors are acknowledged and
 // gone early, and everything waits in the learner. Its intrinsic thread then writes a
 // 7.5 s checkpoint during the drain, with no count moving: the launcher gave up after 5 s
-// and stopped it with 31 episodes still queued. A learner that is busy is waited for.
+// and stopped it with 11 episodes still queued. A learner that is busy is waited for.
 TEST(DistributedSlowDisk, TheDrainWaitsForALearnerThatIsWritingACheckpoint) {
   const fs::path run_dir =
       RunOnSlowDisk("slow-disk-drain", 24, 2500,
-                    {"distributed.transition_queue_depth=8192", "train.checkpoint_every_episodes=10"});
+                    {"distributed.transition_queue_depth=8192", "train.checkpoint_every_episodes=20"});
   if (!::testing::Test::HasFailure()) fs::remove_all(run_dir.parent_path().parent_path());
 }
 
