@@ -8,11 +8,13 @@
 # side by side.
 #
 # Usage: bash deploy/fault_suite.sh [BUILD_DIR]   (default build/; the full-disk case
-# needs root for a 3 MiB tmpfs and is skipped otherwise). Every run stays on 127.0.0.1,
+# needs root for a 3 MiB tmpfs and is skipped otherwise, the slow-disk case the tests'
+# fsync shim, tests/deploy/slow_fsync.cc). Every run stays on 127.0.0.1,
 # DDS domains 200-209, and is bounded by --max-seconds.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 BIN="${1:-build}/bin/cemrrl"
+SLOW_FSYNC="${1:-build}/tests/deploy/libcemrrl_slow_fsync.so"  # built with the tests
 [ -x "$BIN" ] || { echo "fault_suite: no $BIN (build first: bash deploy/setup.sh)" >&2; exit 2; }
 WORK=$(mktemp -d /tmp/cemrrl-faults.XXXXXX)
 CONFIG=deploy/configs/smoke.pbtxt
@@ -20,12 +22,13 @@ ROWS=()
 
 # run_case NAME DOMAIN RUNS_DIR ACTION [extra launch flags...]
 # ACTION runs 4 s into the run with $RUN_DIR set; the launcher gets SIGTERM 10 s later.
+# CASE_ENV (VAR=value ...) is the environment of the launcher and its children.
 run_case() {
   local name=$1 domain=$2 runs=$3 action=$4
   shift 4
   local run="faults-$domain"
   RUN_DIR="$runs/$run"
-  "$BIN" launch --config "$CONFIG" --actors 2 --episodes 100000 --run-id "$run" \
+  env ${CASE_ENV:-} "$BIN" launch --config "$CONFIG" --actors 2 --episodes 100000 --run-id "$run" \
     --runs-dir "$runs" --domain "$domain" --eval-episodes 0 --max-seconds 60 \
     --set train.checkpoint_every_episodes=5 "$@" >"$WORK/$run.log" 2>&1 &
   local launcher=$!
@@ -55,6 +58,10 @@ run_case "learner stalled 5 s (SIGSTOP, inside the 10 s lease)" 204 "$WORK/runs"
   'p=$(pid_of learner-both); kill -STOP $p; sleep 5; kill -CONT $p'
 run_case "learner stalled 15 s (SIGSTOP, past the lease)" 205 "$WORK/runs" \
   'p=$(pid_of learner-both); kill -STOP $p; sleep 15; kill -CONT $p'
+if [ -f "$SLOW_FSYNC" ]; then
+  CASE_ENV="LD_PRELOAD=$(realpath "$SLOW_FSYNC") CEMRRL_SLOW_FSYNC_MS=2000" \
+    run_case "slow disk (every fsync 2 s: 6 s per checkpoint)" 207 "$WORK/runs" ":"
+fi
 if [ "$(id -u)" -eq 0 ]; then
   mkdir -p "$WORK/small"
   if mount -t tmpfs -o size=3m tmpfs "$WORK/small" 2>/dev/null; then
