@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <map>
 #include <numeric>
+#include <set>
 #include <thread>
 
 #include "cemrrl/base/logging.h"
@@ -319,17 +320,20 @@ std::map<std::string, double> LearnerWaitSeconds(const RunMonitor& m) {
   return wait;
 }
 
-// Whether every learner role that has not yet accounted for `produced` episodes spent most
-// of the `still` seconds since `then` waiting for input: then what it lacks is not on its
-// way. A role that is scoring, updating or writing a checkpoint (seconds on a slow disk, no
-// status meanwhile) is busy, and what it holds still comes; a drain that gave up on it
-// lost those episodes (a loaded CI machine).
+// Whether every learner role of a live process (`live` pids) that has not yet accounted
+// for `produced` episodes spent most of the `still` seconds since `then` waiting for input:
+// then what it lacks is not on its way. A role that is scoring, updating or writing a
+// checkpoint (seconds on a slow disk, no status meanwhile) is busy, and what it holds still
+// comes; a drain that gave up on it lost those episodes (a loaded CI machine).
 bool LearnersIdleSince(const RunMonitor& m, const std::map<std::string, double>& then,
-                       double still, int64_t produced) {
+                       double still, int64_t produced, const std::set<uint32_t>& live) {
   const std::map<std::string, double> now = LearnerWaitSeconds(m);
   for (const std::string role : {"learner-intrinsic", "learner-ac"}) {
     const std::pair<int64_t, int64_t> done = LearnerEpisodes(m, role);
     if (done.first < 0 || done.first + done.second >= produced) continue;
+    bool alive = false;
+    for (const auto& [key, st] : m.statuses()) alive |= st.role == role && live.count(st.pid) > 0;
+    if (!alive) continue;  // a dead process holds nothing more
     const auto at = now.find(role), before = then.find(role);
     const double waited = (at == now.end() ? 0.0 : at->second) -
                           (before == then.end() ? 0.0 : before->second);
@@ -382,12 +386,17 @@ void DrainLearners(RunState& s, milliseconds limit) {
     last = now;
     const double still = std::chrono::duration<double>(Clock::now() - last_change).count();
     if (now.first + now.second >= produced && still > 2.0) break;
-    // Nothing moved for 5 s (statuses are ~1 Hz) and the learners only waited for input:
-    // what is missing is not coming.
-    if (still > 5.0 && LearnersIdleSince(*s.monitor, wait_at_change, still, produced)) break;
     bool running = s.learners.empty();
-    for (Slot& l : s.learners) running |= !l.proc.Poll().has_value() && l.proc.running();
+    std::set<uint32_t> live;
+    for (Slot& l : s.learners) {
+      const bool up = !l.proc.Poll().has_value() && l.proc.running();
+      running |= up;
+      if (up && !l.pids.empty()) live.insert(static_cast<uint32_t>(l.pids.back()));
+    }
     if (!running) break;
+    // Nothing moved for 5 s (statuses are ~1 Hz) and the live learners only waited for
+    // input: what is missing is not coming.
+    if (still > 5.0 && LearnersIdleSince(*s.monitor, wait_at_change, still, produced, live)) break;
   }
 }
 
