@@ -30,3 +30,12 @@ target_compile_definitions(deploy_distributed_slow_disk_test
                            PRIVATE SLOW_FSYNC_LIB="$<TARGET_FILE:cemrrl_slow_fsync>")
 add_dependencies(deploy_distributed_slow_disk_test cemrrl_slow_fsync)
 set_tests_properties(deploy_distributed_slow_disk_test PROPERTIES TIMEOUT 180)
+
+# The long multi-process tests first (ctest -j runs the highest COST first; a fresh clone
+# has no timings of its own): the slow-disk one mostly sleeps in fsync, and started last it
+# ran alone for a minute at the end of CI.
+set_tests_properties(deploy_distributed_slow_disk_test PROPERTIES COST 60)
+set_tests_properties(deploy_distributed_restart_test PROPERTIES COST 50)
+set_tests_properties(deploy_distributed_resume_test PROPERTIES COST 32)
+set_tests_properties(deploy_distributed_loopback_test PROPERTIES COST 30)
+set_tests_properties(deploy_distributed_netns_test PROPERTIES COST 18)
