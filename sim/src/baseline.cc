@@ -239,15 +239,12 @@ JointAction ResidualController::Executed(const Env& env, const JointAction& resi
   for (int i = 0; i < kNumRobots; ++i) {
     const double a0 = residual[i * kActionDim], a1 = residual[i * kActionDim + 1];
     if (mode_ != ResidualMode::kAction) {
-      if (!std::isfinite(a0) || !std::isfinite(a1)) {
-        executed[i * kActionDim] = a0;
-        executed[i * kActionDim + 1] = a1;
-        continue;
-      }
+      // A non-finite action passes through unchanged, as in action mode below.
       const std::array<double, kActionDim> a =
-          baseline_.ActFor(estimate_[i], i, Adjustment(i, a0, a1, scale));
-      executed[i * kActionDim] = a[0];
-      executed[i * kActionDim + 1] = a[1];
+          std::isfinite(a0) && std::isfinite(a1)
+              ? baseline_.ActFor(estimate_[i], i, Adjustment(i, a0, a1, scale))
+              : std::array<double, kActionDim>{a0, a1};
+      std::copy(a.begin(), a.end(), executed.begin() + i * kActionDim);
       continue;
     }
     const std::array<double, kActionDim> base = baseline_.ActFor(estimate_[i], i);
