@@ -1,5 +1,9 @@
 // Every message type survives write -> DDS (loopback.xml) -> take with all fields intact.
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
 
 #include "dds_test_util.h"
 
@@ -143,6 +147,27 @@ TEST(DdsRoundTrip, BadRunIdAndDomainAreErrorsNotCrashes) {
   EXPECT_EQ(Reader<StatusMsg>::Create(p, *topic, "run*").status().code(),
             ErrorCode::kInvalidArgument);
   EXPECT_EQ(Participant::Create({999, ""}).status().code(), ErrorCode::kInvalidArgument);
+}
+
+// Cyclone refuses an unknown element. The wrapper used to deadlock on its own registry lock
+// on that path, so a typo in a user's XML hung the process instead of naming the problem;
+// the child gets 20 s before SIGALRM fails the test.
+TEST(DdsRoundTrip, AConfigurationCycloneRefusesIsAnErrorNotAHang) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const std::string bad =
+      "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain Id=\"any\"><Threads>"
+      "<Thread Name=\"no-such-thread\"><Scheduling><Class>default</Class></Scheduling>"
+      "</Thread></Threads></Domain></CycloneDDS>";
+  EXPECT_EXIT(
+      {
+        alarm(20);
+        Result<Participant> p = Participant::Create({7, bad});
+        const bool named = !p.ok() && p.status().ToString().find(
+                                          "refused the DDS configuration") != std::string::npos;
+        std::fprintf(stderr, "%s\n", p.ok() ? "created" : p.status().ToString().c_str());
+        std::_Exit(named ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "refused the DDS configuration");
 }
 
 }  // namespace

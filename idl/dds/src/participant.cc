@@ -48,15 +48,20 @@ Result<std::shared_ptr<detail::DomainRef>> AcquireDomain(uint32_t domain_id,
     }
     return existing;
   }
+  const dds_entity_t domain = dds_create_domain(domain_id, config.c_str());
+  // The ref is made only once the domain exists: a ref dropped here, under the lock its
+  // destructor takes, would deadlock this thread (a configuration Cyclone refuses did).
+  if (domain < 0 && domain != DDS_RETCODE_PRECONDITION_NOT_MET) {
+    return detail::FromDds(domain, "dds_create_domain(" + std::to_string(domain_id) +
+                                       ") refused the DDS configuration " +
+                                       config.substr(0, 80) +
+                                       " (Cyclone names the offending element on stderr)");
+  }
   auto ref = std::make_shared<detail::DomainRef>();
   ref->config = config;
-  const dds_entity_t domain = dds_create_domain(domain_id, config.c_str());
   if (domain == DDS_RETCODE_PRECONDITION_NOT_MET) {
     // Created implicitly by code outside this wrapper: share it as configured there.
     spdlog::warn("DDS domain {} existed before cemrrl configured it", domain_id);
-  } else if (domain < 0) {
-    return detail::FromDds(domain, "dds_create_domain(" + std::to_string(domain_id) +
-                                       ") with config " + config.substr(0, 80));
   } else {
     ref->domain = detail::Entity(domain);
   }
