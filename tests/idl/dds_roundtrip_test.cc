@@ -170,5 +170,14 @@ TEST(DdsRoundTrip, AConfigurationCycloneRefusesIsAnErrorNotAHang) {
       ::testing::ExitedWithCode(0), "refused the DDS configuration");
 }
 
+TEST(DdsRoundTrip, AMissingConfigurationFileIsNamed) {
+  Result<Participant> p = Participant::Create({7, "/nonexistent/cyclone.xml"});
+  ASSERT_FALSE(p.ok());
+  EXPECT_EQ(p.status().code(), ErrorCode::kNotFound);
+  EXPECT_NE(p.status().ToString().find("/nonexistent/cyclone.xml does not exist"),
+            std::string::npos)
+      << p.status().ToString();
+}
+
 }  // namespace
 }  // namespace cemrrl::idl

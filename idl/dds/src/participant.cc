@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <mutex>
 
@@ -55,7 +56,7 @@ Result<std::shared_ptr<detail::DomainRef>> AcquireDomain(uint32_t domain_id,
     return detail::FromDds(domain, "dds_create_domain(" + std::to_string(domain_id) +
                                        ") refused the DDS configuration " +
                                        config.substr(0, 80) +
-                                       " (Cyclone names the offending element on stderr)");
+                                       " (Cyclone's line before this one says why)");
   }
   auto ref = std::make_shared<detail::DomainRef>();
   ref->config = config;
@@ -94,6 +95,9 @@ Result<Participant> Participant::Create(const ParticipantOptions& options) {
                            ": must be <= 230");
   }
   const std::string config = ResolveDdsConfig(options.config);
+  if (config.rfind("file://", 0) == 0 && !std::filesystem::exists(config.substr(7))) {
+    return NotFound("DDS configuration file " + config.substr(7) + " does not exist");
+  }
   CEMRRL_ASSIGN_OR_RETURN(std::shared_ptr<detail::DomainRef> domain,
                           AcquireDomain(options.domain_id, config));
   const std::string where = "dds_create_participant(domain " +
