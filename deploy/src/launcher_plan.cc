@@ -32,7 +32,8 @@ std::string Absolute(const std::string& path) {
 // file's folder and its ancestors (deploy/configs/x.pbtxt names deploy/cyclonedds/...).
 std::string FindRelative(const std::string& path, const std::string& config_path) {
   std::error_code ec;
-  if (fs::path(path).is_absolute() || fs::exists(path, ec)) return Absolute(path);
+  if (fs::path(path).is_absolute()) return fs::exists(path, ec) ? Absolute(path) : "";
+  if (fs::exists(path, ec)) return Absolute(path);
   fs::path dir = fs::absolute(config_path, ec).parent_path();
   for (int up = 0; up < 4 && !dir.empty(); ++up, dir = dir.parent_path()) {
     if (fs::exists(dir / path, ec)) return (dir / path).lexically_normal().string();
@@ -53,8 +54,14 @@ Result<std::string> ChooseDdsConfig(const LaunchOptions& o, const proto::RunConf
     if (found.empty()) return NotFound("--dds-config '" + wanted + "': no such file");
     return found;
   }
-  const std::string from_config = FindRelative(c.distributed().cyclone_config(), o.config_path);
+  const std::string& named = c.distributed().cyclone_config();
+  const std::string from_config = FindRelative(named, o.config_path);
   if (!from_config.empty()) return from_config;
+  // Only the schema's default may be absent (an install without the source tree); a file
+  // the user named must not silently become the built-in loopback configuration.
+  if (named != proto::DistributedConfig().cyclone_config()) {
+    return NotFound("distributed.cyclone_config '" + named + "': no such file");
+  }
   *write_builtin = true;
   return Absolute(run_dir + "/cyclonedds.xml");
 }

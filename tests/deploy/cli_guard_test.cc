@@ -84,6 +84,22 @@ TEST(CliGuard, LearnerAndActorRefuseNegativeEpisodes) {
                     "cemrrl actor: --episodes -2: must be >= 0 (0 = until stopped)");
 }
 
+// A DDS configuration file that is not there is named before anything starts. An absolute
+// --dds-config used to reach the monitor's participant after the run folder was made (and,
+// before that, hang on the domain registry's lock); a missing distributed.cyclone_config
+// silently became the built-in loopback file.
+TEST(CliGuard, AMissingDdsConfigurationFileIsRefusedBeforeAnythingStarts) {
+  const std::string launch = "launch --config " + Smoke();
+  ExpectRefused("dds_flag", launch + " --dds-config /nonexistent/dds.xml",
+                "--dds-config '/nonexistent/dds.xml': no such file");
+  ExpectRefused("dds_field", launch + " --set distributed.cyclone_config=/nonexistent/dds.xml",
+                "distributed.cyclone_config '/nonexistent/dds.xml': no such file");
+  ExpectProcRefused("dds_actor",
+                    "actor --config " + Smoke() +
+                        " --actor-id 0 --set distributed.cyclone_config=/nonexistent/dds.xml",
+                    "DDS configuration file /nonexistent/dds.xml does not exist");
+}
+
 TEST(CliGuard, NonFiniteConfigValuesAreRefusedNamingTheField) {
   ExpectProcRefused("inf_base", "train --inproc --config " + Smoke() + " --set step_size.base=inf",
                     "field step_size.base: must be finite, got inf");
