@@ -26,6 +26,7 @@ TEST(BenchCli, EveryPushReachesTheActors) {
   EXPECT_NE(r.out.find("| every actor staged it (its status) | 3/3 |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("| every actor acted with it (a transition back) | 3/3 |"),
             std::string::npos) << r.out;
+  if (!HasFailure()) std::filesystem::remove_all(dir);
 }
 
 }  // namespace
