@@ -58,6 +58,11 @@ struct Csv {
 };
 
 Result<Csv> ReadCsv(const std::string& path, std::string_view what) {
+  // A directory opens as a stream, and reading it then throws: refuse it by name first.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return InvalidArgument(std::string(what) + " '" + path + "': is a directory, not a CSV file");
+  }
   std::ifstream file(path, std::ios::binary);
   if (!file) return NotFound(std::string(what) + " '" + path + "': cannot open");
   std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());

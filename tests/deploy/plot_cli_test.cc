@@ -178,6 +178,8 @@ TEST_F(PlotCli, BadInputIsOneLineAndExitTwo) {
   refused(Run("old"), "no column 'ext_return_sum' or 'return_ext'");
   refused(Run("dist") + " --baseline 185", "[0, 100]");
   refused(Run("dist") + " --band wide", "valid: minmax, ci95, none");
+  // A folder where the baseline CSV should be used to abort (the stream read threw).
+  refused(Run("dist") + " --baseline " + (dir_ / "empty").string(), "is a directory");
   const RunResult none = Plot("");
   EXPECT_EQ(none.exit_code, 2);
 }

@@ -119,6 +119,10 @@ TEST_F(ExportedPolicy, BadFilesAreRefusedInOneLine) {
   std::string error;
   EXPECT_FALSE(policy::TeamPolicy::Load((*dir_ / "missing.policy").string(), &error));
   EXPECT_NE(error.find("missing.policy"), std::string::npos) << error;
+  // A folder opens as a stream and its read throws: that used to abort `eval --policy`.
+  std::filesystem::create_directories(*dir_ / "folder.policy");
+  EXPECT_FALSE(policy::TeamPolicy::Load((*dir_ / "folder.policy").string(), &error));
+  EXPECT_NE(error.find("folder.policy': is a directory"), std::string::npos) << error;
   const std::string bytes = testing::ReadFile(File());
   auto write = [&](const std::string& name, const std::string& content) {
     const std::string p = (*dir_ / name).string();

@@ -232,6 +232,12 @@ bool TeamPolicy::Write(const std::string& path, std::string* error) const {
 }
 
 std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string* error) {
+  // A directory opens as a stream, and reading it then throws: refuse it by name first.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    Fail(error, path, "is a directory, not a policy file");
+    return std::nullopt;
+  }
   std::ifstream f(path, std::ios::binary);
   if (!f) {
     Fail(error, path, "cannot be opened (missing or unreadable)");
