@@ -52,16 +52,22 @@ Status EnsureWritableDir(const std::string& dir) {
 
 Status WriteTextFile(const std::string& path, const std::string& contents) {
   const std::string tmp = path + ".tmp";
+  // A failed write or rename must not leave its half-written temporary behind.
+  auto failed = [&tmp](Status s) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    return s;
+  };
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) return InvalidArgument("cannot write '" + path + "'");
     f << contents;
     f.flush();
-    if (!f) return Internal("write to '" + tmp + "' failed");
+    if (!f) return failed(Internal("write to '" + tmp + "' failed"));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) return Internal("rename '" + tmp + "' → '" + path + "': " + ec.message());
+  if (ec) return failed(Internal("rename '" + tmp + "' → '" + path + "': " + ec.message()));
   return OkStatus();
 }
 

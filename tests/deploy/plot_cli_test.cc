@@ -180,6 +180,12 @@ TEST_F(PlotCli, BadInputIsOneLineAndExitTwo) {
   refused(Run("dist") + " --band wide", "valid: minmax, ci95, none");
   // A folder where the baseline CSV should be used to abort (the stream read threw).
   refused(Run("dist") + " --baseline " + (dir_ / "empty").string(), "is a directory");
+  // An --out that is a folder fails at the rename, and leaves no temporary beside it.
+  fs::create_directories(dir_ / "taken.svg");
+  const RunResult taken = Plot(Run("dist") + " --out " + (dir_ / "taken.svg").string());
+  EXPECT_NE(taken.exit_code, 0) << taken.err;
+  EXPECT_NE(taken.err.find("taken.svg"), std::string::npos) << taken.err;
+  EXPECT_FALSE(fs::exists(dir_ / "taken.svg.tmp"));
   const RunResult none = Plot("");
   EXPECT_EQ(none.exit_code, 2);
 }

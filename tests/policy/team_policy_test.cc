@@ -123,6 +123,12 @@ TEST_F(ExportedPolicy, BadFilesAreRefusedInOneLine) {
   std::filesystem::create_directories(*dir_ / "folder.policy");
   EXPECT_FALSE(policy::TeamPolicy::Load((*dir_ / "folder.policy").string(), &error));
   EXPECT_NE(error.find("folder.policy': is a directory"), std::string::npos) << error;
+  // Writing onto that folder fails at the rename and leaves no temporary behind.
+  std::optional<policy::TeamPolicy> good = policy::TeamPolicy::Load(File(), &error);
+  ASSERT_TRUE(good.has_value()) << error;
+  EXPECT_FALSE(good->Write((*dir_ / "folder.policy").string(), &error));
+  EXPECT_NE(error.find("rename"), std::string::npos) << error;
+  EXPECT_FALSE(std::filesystem::exists(*dir_ / "folder.policy.tmp"));
   const std::string bytes = testing::ReadFile(File());
   auto write = [&](const std::string& name, const std::string& content) {
     const std::string p = (*dir_ / name).string();

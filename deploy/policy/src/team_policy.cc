@@ -218,16 +218,22 @@ bool TeamPolicy::Write(const std::string& path, std::string* error) const {
   const uint64_t sum = Fnv1a(body.data(), body.size());
   body.append(reinterpret_cast<const char*>(&sum), sizeof(sum));
   const std::string tmp = path + ".tmp";
+  // A failed write or rename must not leave its half-written temporary behind.
+  auto failed = [&](const std::string& what) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    return Fail(error, path, what);
+  };
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) return Fail(error, path, "cannot open '" + tmp + "' for writing");
     f.write(body.data(), static_cast<std::streamsize>(body.size()));
     f.flush();
-    if (!f) return Fail(error, path, "writing failed (disk full?)");
+    if (!f) return failed("writing failed (disk full?)");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) return Fail(error, path, "rename from '" + tmp + "' failed: " + ec.message());
+  if (ec) return failed("rename from '" + tmp + "' failed: " + ec.message());
   return true;
 }
 
