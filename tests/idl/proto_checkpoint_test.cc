@@ -87,6 +87,16 @@ TEST(ProtoCheckpoint, OverwriteReplacesAtomically) {
   EXPECT_EQ(back->counters().episodes(), 13);
 }
 
+// A write that fails (here the rename, onto a folder) leaves no partial .tmp behind: on a
+// full disk it would hold the space the next checkpoint needs.
+TEST(ProtoCheckpoint, AFailedWriteLeavesNoTemporary) {
+  const std::string path = TempPath("taken.ckpt");
+  std::filesystem::create_directories(path + "/inside");
+  EXPECT_FALSE(WriteCheckpointAtomic(path, MakeCheckpoint()).ok());
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  std::filesystem::remove_all(path);
+}
+
 TEST(ProtoCheckpoint, TruncatedFilesAreDataLoss) {
   const std::string path = TempPath("full.ckpt");
   ASSERT_TRUE(WriteCheckpointAtomic(path, MakeCheckpoint()).ok());

@@ -115,8 +115,16 @@ Status WriteCheckpointAtomic(const std::string& path, const proto::Checkpoint& c
   PutLe(&header, payload.size(), 8);
   PutLe(&header, Fnv1a64(payload.data(), payload.size()), 8);
   const std::string tmp = path + ".tmp";
-  CEMRRL_RETURN_IF_ERROR(WriteAndSync(tmp, header, payload));
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return IoError("rename from " + tmp, path);
+  // A failed write must not leave its partial file behind: on a full disk it holds the
+  // space the next checkpoint needs.
+  Status written = WriteAndSync(tmp, header, payload);
+  if (written.ok() && std::rename(tmp.c_str(), path.c_str()) != 0) {
+    written = IoError("rename from " + tmp, path);
+  }
+  if (!written.ok()) {
+    ::unlink(tmp.c_str());
+    return written;
+  }
   SyncParentDir(path);
   return OkStatus();
 }
