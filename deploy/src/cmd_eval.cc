@@ -24,6 +24,7 @@ struct EvalOptions {
   bool baseline = false;
   bool perceived_baseline = false;
   double perceived_filter = 1.0;
+  std::string perceived_prediction = "last_velocity";
   std::vector<std::string> checkpoints;
   std::vector<std::string> runs;
   std::string policy;
@@ -37,6 +38,9 @@ std::string CommandLine(const EvalOptions& o) {
   if (o.baseline) s += " --baseline";
   if (o.perceived_baseline) s += " --perceived-baseline";
   if (o.perceived_filter != 1.0) s += " --perceived-filter " + std::to_string(o.perceived_filter);
+  if (o.perceived_prediction != "last_velocity") {
+    s += " --perceived-prediction " + o.perceived_prediction;
+  }
   for (const std::string& c : o.checkpoints) s += " --checkpoint " + c;
   for (const std::string& r : o.runs) s += " --runs " + r;
   if (!o.policy.empty()) s += " --policy " + o.policy;
@@ -70,7 +74,10 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
     sources->push_back("scripted");
   }
   if (o.perceived_baseline) {
-    methods.push_back(PerceivedBaselineMethod(o.perceived_filter));
+    const sim::TrackerPrediction prediction = o.perceived_prediction == "measured_velocity"
+                                                  ? sim::TrackerPrediction::kMeasuredVelocity
+                                                  : sim::TrackerPrediction::kLastVelocity;
+    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, prediction));
     sources->push_back("scripted, perceived");
   }
   if (methods.empty()) {
@@ -132,6 +139,11 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "Gain of that controller's position filter, in (0, 1] (1: none; see the "
                   "scenario parameter residual_filter)")
       ->check(CLI::Range(1e-9, 1.0))
+      ->capture_default_str();
+  sub->add_option("--perceived-prediction", o->perceived_prediction,
+                  "How that filter predicts an agent one step on: last_velocity or "
+                  "measured_velocity (see the scenario parameter tracker_prediction)")
+      ->check(CLI::IsMember({"last_velocity", "measured_velocity"}))
       ->capture_default_str();
   sub->add_option("--checkpoint", o->checkpoints,
                   "Evaluate the trained policies in this checkpoint (deterministic actions); "

@@ -126,17 +126,24 @@ Status Export(const ExportOptions& o) {
   if (world.residual_scale > 0.0) {
     header["residual_scale"] = Num(world.residual_scale);
     header["residual_filter"] = Num(world.residual_filter);
+    if (world.residual_filter < 1.0) {
+      header["tracker_prediction"] = sim::TrackerPredictionName(world.tracker_prediction);
+    }
     header["controller"] =
         "the ORCA formation controller (cemrrl::sim::FormationBaseline, default parameters) on "
-        "the robot's own perception, positions filtered with gain residual_filter (1: none); "
+        "the robot's own perception, positions filtered with gain residual_filter (1: none; "
+        "prediction as tracker_prediction); "
         "action = clip(controller + residual_scale * output, -1, 1)";
   }
   if (world.perception_filter < 1.0) {
     header["perception_filter"] = Num(world.perception_filter);
+    header["tracker_prediction"] = sim::TrackerPredictionName(world.tracker_prediction);
     header["tracker"] =
         "every perceived position: estimate = prediction + perception_filter * (measurement - "
-        "prediction), prediction = last estimate + its measured velocity * time_step; "
-        "velocities as measured; restart from the measurement at each episode's first step";
+        "prediction), prediction = last estimate's position + v * time_step, where v is the "
+        "velocity measured a step earlier (tracker_prediction=last_velocity) or now "
+        "(measured_velocity); velocities as measured; restart from the measurement at each "
+        "episode's first step";
   }
   if (trained->attention) {
     header["attention_rows"] = std::to_string(trained->actor.encoder.rows);

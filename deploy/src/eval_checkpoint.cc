@@ -120,12 +120,14 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
     auto policy = std::make_shared<TrainedPolicy>();
     policy->attention = opts.attention;
     policy->obs.resize(config.encoder.obs_dim);
-    policy->tracker = std::make_unique<sim::PerceptionTracker>(opts.world.perception_filter);
+    policy->tracker = std::make_unique<sim::PerceptionTracker>(opts.world.perception_filter,
+                                                               opts.world.tracker_prediction);
     if (opts.world.residual_scale > 0.0) {
       // Its controller read the tracked perception, or filtered the raw one itself (the
       // scenario refuses both): the same filter either way.
       policy->residual = std::make_unique<sim::ResidualController>(
-          world, std::min(opts.world.residual_filter, opts.world.perception_filter));
+          world, std::min(opts.world.residual_filter, opts.world.perception_filter),
+          opts.world.tracker_prediction);
       policy->residual_scale = opts.world.residual_scale;
     }
     for (int r = 0; r < sim::kNumRobots; ++r) {

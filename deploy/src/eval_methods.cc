@@ -24,18 +24,22 @@ EvalMethod BaselineMethod() {
   return m;
 }
 
-EvalMethod PerceivedBaselineMethod(double position_filter) {
+EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction) {
   EvalMethod m;
   m.name = "ORCA-formation (perceived";
   if (position_filter != 1.0) {
     char gain[32];
     std::snprintf(gain, sizeof(gain), ", filter %g", position_filter);
     m.name += gain;
+    if (prediction != sim::TrackerPrediction::kLastVelocity) {
+      m.name += std::string(", ") + sim::TrackerPredictionName(prediction);
+    }
   }
   m.name += ")";
-  m.make = [position_filter](const sim::WorldModel& model) -> Result<EvalPolicy> {
+  m.make = [position_filter, prediction](const sim::WorldModel& model) -> Result<EvalPolicy> {
     CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
-    auto controller = std::make_shared<sim::ResidualController>(model, position_filter);
+    auto controller =
+        std::make_shared<sim::ResidualController>(model, position_filter, prediction);
     return EvalPolicy([controller](const sim::Env& env) {
       return controller->Executed(env, sim::JointAction{}, 0.0);
     });

@@ -33,8 +33,9 @@ Status PlainTestWorld(const sim::WorldModel& model);
 
 // The same controller, each robot running it on its own noisy perception (the information a
 // learned policy has; a residual policy's controller), "ORCA-formation (perceived)".
-// position_filter: the controller's position-filter gain (WorldModel::residual_filter; 1: none).
-EvalMethod PerceivedBaselineMethod(double position_filter = 1.0);
+// position_filter, prediction: the controller's position filter (WorldModel::residual_filter,
+// 1: none; tracker_prediction).
+EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction);
 
 // The trained policies of a checkpoint, acting deterministically (tanh of the mean; the
 // greedy action for MR-Att-RL).

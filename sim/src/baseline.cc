@@ -199,8 +199,9 @@ std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state
   return RobotAction(state, robot, DesiredVelocities(state, robot, adjustment)[robot]);
 }
 
-ResidualController::ResidualController(const WorldModel& model, double position_filter)
-    : baseline_(model), tracker_(position_filter), mode_(model.residual_mode),
+ResidualController::ResidualController(const WorldModel& model, double position_filter,
+                                       TrackerPrediction prediction)
+    : baseline_(model), tracker_(position_filter, prediction), mode_(model.residual_mode),
       v_max_(model.v_max) {}
 
 void ResidualController::Track(const Env& env) {

@@ -21,7 +21,8 @@ OrcaParams OrcaParamsFor(const WorldModel& model) {
 Env::Env(WorldModel model, uint64_t seed)
     : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)) {
   if (model_.residual_scale > 0.0) {
-    residual_ = std::make_unique<ResidualController>(model_, model_.residual_filter);
+    residual_ = std::make_unique<ResidualController>(model_, model_.residual_filter,
+                                                     model_.tracker_prediction);
   }
   Reset();
 }
@@ -40,7 +41,10 @@ void Env::Perceive() {
   const bool track = model_.perception_filter < 1.0 && state_.step > 0;
   for (int i = 0; i < kNumRobots; ++i) {
     sim::Perceive(model_, state_, i, noise, track ? &measured_ : &perception_[i]);
-    if (track) TrackPerception(measured_, model_.perception_filter, model_.time_step, &perception_[i]);
+    if (track) {
+      TrackPerception(measured_, model_.perception_filter, model_.time_step,
+                      model_.tracker_prediction, &perception_[i]);
+    }
   }
 }
 
@@ -90,7 +94,8 @@ void Env::JointObs(std::span<float> out) const {
   JointView(state_, perception_, out);
 }
 
-PerceptionTracker::PerceptionTracker(double gain) : gain_(gain) {
+PerceptionTracker::PerceptionTracker(double gain, TrackerPrediction prediction)
+    : gain_(gain), prediction_(prediction) {
   CEMRRL_CHECK(gain_ > 0.0 && gain_ <= 1.0);
 }
 
@@ -102,7 +107,7 @@ const std::array<Perception, kNumRobots>& PerceptionTracker::Track(const Env& en
     if (restart) {
       estimate_[i] = env.perception(i);
     } else {
-      TrackPerception(env.perception(i), gain_, env.model().time_step, &estimate_[i]);
+      TrackPerception(env.perception(i), gain_, env.model().time_step, prediction_, &estimate_[i]);
     }
   }
   env_ = &env;

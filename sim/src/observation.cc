@@ -94,20 +94,26 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
   for (Agent& a : out->humans) AddNoise(model.obs_noise, noise_rng, &a);
 }
 
-void TrackAgent(const Agent& measured, double gain, double dt, Agent* estimate) {
-  const Vec2 predicted = estimate->position + estimate->velocity * dt;
+void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction prediction,
+                Agent* estimate) {
+  const Vec2 velocity =
+      prediction == TrackerPrediction::kMeasuredVelocity ? measured.velocity : estimate->velocity;
+  const Vec2 predicted = estimate->position + velocity * dt;
   *estimate = measured;
   estimate->position = predicted + (measured.position - predicted) * gain;
 }
 
-void TrackPerception(const Perception& measured, double gain, double dt, Perception* estimate) {
+void TrackPerception(const Perception& measured, double gain, double dt,
+                     TrackerPrediction prediction, Perception* estimate) {
   if (estimate->humans.size() != measured.humans.size()) {
     *estimate = measured;
     return;
   }
-  for (int j = 0; j < kNumRobots; ++j) TrackAgent(measured.robots[j], gain, dt, &estimate->robots[j]);
+  for (int j = 0; j < kNumRobots; ++j) {
+    TrackAgent(measured.robots[j], gain, dt, prediction, &estimate->robots[j]);
+  }
   for (size_t j = 0; j < measured.humans.size(); ++j) {
-    TrackAgent(measured.humans[j], gain, dt, &estimate->humans[j]);
+    TrackAgent(measured.humans[j], gain, dt, prediction, &estimate->humans[j]);
   }
 }
 

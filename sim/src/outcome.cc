@@ -19,4 +19,12 @@ const char* ResidualModeName(ResidualMode m) {
   }
   return "unknown";
 }
+
+const char* TrackerPredictionName(TrackerPrediction p) {
+  switch (p) {
+    case TrackerPrediction::kLastVelocity: return "last_velocity";
+    case TrackerPrediction::kMeasuredVelocity: return "measured_velocity";
+  }
+  return "unknown";
+}
 }  // namespace cemrrl::sim

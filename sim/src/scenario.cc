@@ -176,6 +176,13 @@ Status SetResidualMode(WorldModel& m, std::string_view k, std::string_view v) {
   return OkStatus();
 }
 
+Status SetTrackerPrediction(WorldModel& m, std::string_view k, std::string_view v) {
+  if (v == "last_velocity") m.tracker_prediction = TrackerPrediction::kLastVelocity;
+  else if (v == "measured_velocity") m.tracker_prediction = TrackerPrediction::kMeasuredVelocity;
+  else return BadValue(k, v, "last_velocity or measured_velocity");
+  return OkStatus();
+}
+
 Status SetNoise(WorldModel& m, std::string_view k, std::string_view v) {
   CEMRRL_ASSIGN_OR_RETURN(const double sigma, ParseDouble(k, v));
   m.obs_noise = sigma;
@@ -325,6 +332,13 @@ const std::vector<ParamRow>& ParamTable() {
                           "ours: gain of each robot's position tracker, read by the policy, "
                           "the intrinsic learner and the residual controller (1: none)",
                           CEMRRL_FIELD(m.perception_filter)));
+    t.push_back({"tracker_prediction",
+                 "ours: how the position trackers predict an agent one step on: by the "
+                 "velocity measured a step earlier (last_velocity) or the one measured now "
+                 "(measured_velocity), which moved it",
+                 SetTrackerPrediction, [](const WorldModel& m) -> std::optional<std::string> {
+                   return TrackerPredictionName(m.tracker_prediction);
+                 }});
     return t;
   }();
   return table;
@@ -367,6 +381,13 @@ Status Validate(const WorldModel& m) {
   }
   if (!(m.perception_filter > 0.0 && m.perception_filter <= 1.0)) {
     return bad("perception_filter must lie in (0, 1] (1: no filter)");
+  }
+  const bool tracks =
+      m.perception_filter < 1.0 || (m.residual_scale > 0.0 && m.residual_filter < 1.0);
+  if (m.tracker_prediction != TrackerPrediction::kLastVelocity && !tracks) {
+    return bad(std::string("tracker_prediction=") + TrackerPredictionName(m.tracker_prediction) +
+               " needs a tracker: perception_filter < 1, or residual_filter < 1 with "
+               "residual_scale > 0");
   }
   if (m.residual_mode != ResidualMode::kAction && m.residual_scale <= 0.0) {
     return bad(std::string("residual_mode=") + ResidualModeName(m.residual_mode) +

@@ -269,6 +269,14 @@ TEST(TrainCli, TrackedPolicyEvaluatesAsItsValidation) {
   fs::remove_all(dir);
 }
 
+// Evaluation must track with the training world's prediction too, not the default one.
+TEST(TrainCli, TrackedPolicyPredictingByTheMeasuredVelocityEvaluatesAsItsValidation) {
+  const fs::path dir = TempDir("train_tracked_measured");
+  ExpectEvalOfCheckpointMatchesValidation(
+      dir, "--set scenario.perception_filter=0.2 --set scenario.tracker_prediction=measured_velocity");
+  fs::remove_all(dir);
+}
+
 void ExpectInSolveModeEvaluatesAndIsNotExported(const std::string& mode) {
   const fs::path dir = TempDir("train_" + mode);
   ExpectEvalOfCheckpointMatchesValidation(dir, "--set scenario.residual_mode=" + mode);

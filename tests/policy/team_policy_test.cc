@@ -172,14 +172,16 @@ void ExpectCheckpointAndFilePlayAlike(const fs::path& dir, const std::string& ck
   EXPECT_EQ(row_rest(at_ckpt), row_rest(at_file));
 }
 
-// A policy trained on tracked perceptions (scenario perception_filter) carries the tracker's
-// gain; evaluated from its file or its checkpoint, it and its controller read the same
-// estimates and play the same episodes; a gain out of range is refused.
+// A policy trained on tracked perceptions (scenario perception_filter, tracker_prediction)
+// carries the tracker's gain and prediction; evaluated from its file or its checkpoint, it
+// and its controller read the same estimates and play the same episodes; a gain out of range
+// or a prediction the reader does not know is refused.
 TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   const fs::path dir = TempDir("export-tracked");
   ASSERT_NO_FATAL_FAILURE(TrainAndExport(dir, "--algo mr-sac --episodes 6 --set "
                                               "scenario.residual_scale=0.5 --set "
-                                              "scenario.perception_filter=0.2"));
+                                              "scenario.perception_filter=0.2 --set "
+                                              "scenario.tracker_prediction=measured_velocity"));
   const std::string ckpt = LatestCkpt(dir);
   const std::string file = PolicyFile(dir);
   std::string error;
@@ -187,8 +189,30 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   ASSERT_TRUE(team) << error;
   EXPECT_EQ(team->perception_filter(), 0.2);
   EXPECT_EQ(team->residual_filter(), 1.0);
+  EXPECT_TRUE(team->tracker_predicts_with_measured_velocity());
   ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, ckpt, file));
   std::string bytes = testing::ReadFile(file);
+  // The field's own line (the scenario line names the prediction too).
+  const std::string measured = "\ntracker_prediction=measured_velocity";
+  const size_t at = bytes.find(measured);
+  ASSERT_NE(at, std::string::npos);
+  // Written by the library with the default prediction, it loads as that...
+  std::map<std::string, std::string> header = team->header();
+  header["tracker_prediction"] = "last_velocity";
+  const policy::TeamPolicy last({team->layers(0), team->layers(1), team->layers(2)}, header,
+                                std::nullopt);
+  const std::string last_file = (dir / "last.policy").string();
+  ASSERT_TRUE(last.Write(last_file, &error)) << error;
+  std::optional<policy::TeamPolicy> reloaded = policy::TeamPolicy::Load(last_file, &error);
+  ASSERT_TRUE(reloaded) << error;
+  EXPECT_FALSE(reloaded->tracker_predicts_with_measured_velocity());
+  // ...and a prediction this reader does not know is refused, naming it.
+  std::string edited = bytes;
+  edited.replace(at, measured.size(), "\ntracker_prediction=next_velocity");
+  const std::string bad_prediction = (dir / "bad-prediction.policy").string();
+  std::ofstream(bad_prediction, std::ios::binary) << edited;
+  EXPECT_FALSE(policy::TeamPolicy::Load(bad_prediction, &error));
+  EXPECT_NE(error.find("tracker_prediction 'next_velocity'"), std::string::npos) << error;
   const size_t f = bytes.find("perception_filter=0.2");
   ASSERT_NE(f, std::string::npos);
   bytes[f + std::strlen("perception_filter=")] = '7';  // 7.2

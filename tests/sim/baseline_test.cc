@@ -216,7 +216,7 @@ TEST(ResidualMode, TheControllerSeesThePerceptionNotTheTruth) {
 
 TEST(ResidualMode, TheFilterChangesTheControllerRestartsEachEpisodeAndStepsOncePerStep) {
   const WorldModel m = MakeModel("circle_crossing(humans=5)");
-  ResidualController raw(m), filtered(m, 0.2), fresh(m, 0.2);
+  ResidualController raw(m, 1.0, TrackerPrediction::kLastVelocity), filtered(m, 0.2, TrackerPrediction::kLastVelocity), fresh(m, 0.2, TrackerPrediction::kLastVelocity);
   Env env(m, 41);
   const JointAction zero{};
   // Step 0: nothing to filter yet, so both act on the perception itself.
@@ -259,8 +259,8 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
   const JointAction zero{};
   std::vector<float> obs_a(a.mlp_obs_dim()), obs_b(b.mlp_obs_dim()), obs_own(a.mlp_obs_dim());
   std::vector<float> att_own(a.attention_obs_dim()), att_b(b.attention_obs_dim());
-  PerceptionTracker own_tracker(0.2);  // what evaluation runs for such a policy
-  PerceptionTracker pass_through(1.0);
+  PerceptionTracker own_tracker(0.2, TrackerPrediction::kLastVelocity);  // what evaluation runs for such a policy
+  PerceptionTracker pass_through(1.0, TrackerPrediction::kLastVelocity);
   double raw_error = 0, tracked_error = 0;
   int steps = 0;
   for (int episode = 0; episode < 3; ++episode) {
@@ -314,6 +314,65 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
                 "perception_filter");
 }
 
+// The world moves every agent by its new velocity, which is what is perceived after the
+// step. Predicting by it, a tracker without measurement noise stays on the truth exactly;
+// predicting by the velocity of a step earlier, it falls behind as soon as an agent turns.
+TEST(TrackerPrediction, TheMeasuredVelocityDoesNotLagAndEvaluationTracksAsTrainingDid) {
+  const std::string noiseless = "circle_crossing(humans=5,obs_noise=0,residual_scale=0.5,"
+                                "perception_filter=0.2,tracker_prediction=";
+  Env measured(MakeModel(noiseless + "measured_velocity)"), 71);
+  Env last(MakeModel(noiseless + "last_velocity)"), 71);
+  const JointAction zero{};  // the controller drives: robots and pedestrians turn
+  double lag = 0.0;
+  int steps = 0;
+  for (; !measured.done() && !last.done(); ++steps) {
+    for (int r = 0; r < kNumRobots; ++r) {
+      for (int i = 0; i < kNumRobots; ++i) {
+        ASSERT_EQ(measured.perception(r).robots[i].position, measured.state().robots[i].position)
+            << "step " << steps;
+      }
+      for (size_t j = 0; j < measured.state().humans.size(); ++j) {
+        ASSERT_EQ(measured.perception(r).humans[j].position, measured.state().humans[j].position)
+            << "step " << steps;
+        lag += Norm(last.perception(r).humans[j].position - last.state().humans[j].position);
+      }
+    }
+    measured.Step(zero);
+    last.Step(zero);
+  }
+  EXPECT_GT(steps, 20);
+  EXPECT_GT(lag, 0.01);
+  // Evaluation runs the same tracker outside a world without one: the policy's views and
+  // its controller's actions are those of the tracked training world.
+  const WorldModel plain = MakeModel("circle_crossing(humans=5)");
+  Env untracked(plain, 72);
+  Env tracked(MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2,"
+                        "tracker_prediction=measured_velocity)"),
+              72);
+  PerceptionTracker tracker(0.2, TrackerPrediction::kMeasuredVelocity);
+  ResidualController controller(plain, 0.2, TrackerPrediction::kMeasuredVelocity);
+  std::vector<float> own(untracked.attention_obs_dim()), trained(tracked.attention_obs_dim());
+  for (int t = 0; !tracked.done(); ++t) {
+    ASSERT_FALSE(untracked.done()) << "step " << t;
+    for (int r = 0; r < kNumRobots; ++r) {
+      tracker.PolicyObs(untracked, r, /*attention=*/true, own);
+      tracked.AttentionObs(r, trained);
+      ASSERT_EQ(own, trained) << "robot " << r << " step " << t;
+    }
+    const JointAction executed = controller.Executed(untracked, zero, 0.5);
+    untracked.Step(executed);
+    tracked.Step(zero);
+    ASSERT_EQ(untracked.state().robots[1].position, tracked.state().robots[1].position)
+        << "step " << t;
+  }
+  ExpectRefused({"circle_crossing(tracker_prediction=next_velocity)",
+                 "circle_crossing(tracker_prediction=)",
+                 // nothing to predict for: no tracker runs
+                 "circle_crossing(tracker_prediction=measured_velocity)",
+                 "circle_crossing(residual_filter=0.2,tracker_prediction=measured_velocity)"},
+                "tracker_prediction");
+}
+
 // The same action for every robot.
 JointAction EveryRobot(const std::array<double, kActionDim>& a) {
   JointAction joint{};
@@ -335,7 +394,7 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   }
   // A correction moves each robot's preferred velocity (along its heading, to its left, in
   // units of scale·v_max) and the controller solves for it: not an addition to its action.
-  ResidualController controller(preferred_model);
+  ResidualController controller(preferred_model, 1.0, TrackerPrediction::kLastVelocity);
   // Each its own: a solver's result depends on the calls before it (its agent tree).
   FormationBaseline reference(plain_model), additive(plain_model);
   Env env(plain_model, 53);
@@ -367,7 +426,7 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   Env fresh(plain_model, 54);
   JointAction bad{};
   bad[2] = std::numeric_limits<double>::quiet_NaN();
-  const JointAction executed = ResidualController(preferred_model).Executed(fresh, bad, 0.5);
+  const JointAction executed = ResidualController(preferred_model, 1.0, TrackerPrediction::kLastVelocity).Executed(fresh, bad, 0.5);
   EXPECT_TRUE(std::isnan(executed[2]));
   EXPECT_TRUE(std::isfinite(executed[0]));
   ExpectRefused({"circle_crossing(residual_mode=preferred)", "circle_crossing(residual_mode=parameters)",
@@ -385,7 +444,7 @@ TEST(ResidualMode, ParametersScaleThePreferredVelocityAndThePedestrianMarginOfTh
   EXPECT_TRUE(StepBoth(zero, plain, baseline, {0.0, 0.0}, 0.5).empty());
   // Solved with preferred velocity × (1 + s·a0) and margin × (1 + s·a1); a margin that is
   // ignored would equal the solve with the speed factor alone.
-  ResidualController controller(parameters_model);
+  ResidualController controller(parameters_model, 1.0, TrackerPrediction::kLastVelocity);
   FormationBaseline reference(plain_model), speed_only(plain_model);
   Env env(plain_model, 62);
   const std::array<double, kActionDim> a = {-0.4, -0.8};

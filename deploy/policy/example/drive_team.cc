@@ -46,10 +46,15 @@ int main(int argc, char** argv) {
   std::optional<cemrrl::sim::ResidualController> controller;
   // Trained on tracked perceptions: the robot tracks what it perceives the same way, and
   // its controller reads the same estimates.
+  const cemrrl::sim::TrackerPrediction prediction =
+      team->tracker_predicts_with_measured_velocity()
+          ? cemrrl::sim::TrackerPrediction::kMeasuredVelocity
+          : cemrrl::sim::TrackerPrediction::kLastVelocity;
   if (team->residual_scale() > 0.0) {
-    controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()));
+    controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()),
+                       prediction);
   }
-  cemrrl::sim::PerceptionTracker tracker(team->perception_filter());
+  cemrrl::sim::PerceptionTracker tracker(team->perception_filter(), prediction);
   std::vector<float> obs(obs_dim);
   int success = 0;
   for (int e = 0; e < episodes; ++e) {

@@ -155,6 +155,9 @@ TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
   residual_scale_ = number("residual_scale", 0.0);
   residual_filter_ = number("residual_filter", 1.0);
   perception_filter_ = number("perception_filter", 1.0);
+  const auto prediction = header_.find("tracker_prediction");
+  measured_velocity_prediction_ =
+      prediction != header_.end() && prediction->second == "measured_velocity";
   header_["format_version"] = std::to_string(
       attention() ? kAttentionFormatVersion
                   : (residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion));
@@ -310,6 +313,14 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
   }
   if (!in_range("perception_filter", 1.0, 0.0, 1.0)) {
     Fail(error, path, "perception_filter '" + field("perception_filter") + "' is not in (0, 1]");
+    return std::nullopt;
+  }
+  // A robot that tracked with the other prediction would feed the policy estimates it was
+  // not trained on, so a rule this reader does not know is refused, not guessed.
+  if (const std::string p = field("tracker_prediction");
+      !p.empty() && p != "last_velocity" && p != "measured_velocity") {
+    Fail(error, path,
+         "tracker_prediction '" + p + "' is neither last_velocity nor measured_velocity");
     return std::nullopt;
   }
   std::optional<AttentionEncoder> shape;

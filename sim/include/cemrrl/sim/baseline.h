@@ -96,8 +96,10 @@ class FormationBaseline {
 // actions in a world without it, so the policy carries its controller with it.
 class ResidualController {
  public:
-  // position_filter: WorldModel::residual_filter of the policy's training world (1: none).
-  explicit ResidualController(const WorldModel& model, double position_filter = 1.0);
+  // position_filter, prediction: WorldModel::residual_filter (1: none) and
+  // tracker_prediction of the policy's training world.
+  ResidualController(const WorldModel& model, double position_filter,
+                     TrackerPrediction prediction);
 
   // Precondition: !env.done(). A non-finite residual component passes through unchanged,
   // so the world still ends the episode on it. The filter restarts at every episode's first

@@ -76,7 +76,9 @@ class Env {
 // runs its own and gets exactly the estimates its training env gave it.
 class PerceptionTracker {
  public:
-  explicit PerceptionTracker(double gain);  // gain in (0, 1]; 1 passes perceptions through
+  // gain in (0, 1]; 1 passes perceptions through. The training world's perception_filter and
+  // tracker_prediction give a policy the estimates it was trained on.
+  PerceptionTracker(double gain, TrackerPrediction prediction);
   // The estimates for env's current step, from env.perception(): updated once per env step,
   // restarted at an episode's first step, on another env or after a skipped step.
   const std::array<Perception, kNumRobots>& Track(const Env& env);
@@ -88,6 +90,7 @@ class PerceptionTracker {
 
  private:
   double gain_;
+  TrackerPrediction prediction_;
   std::array<Perception, kNumRobots> estimate_;
   const Env* env_ = nullptr;
   int step_ = -1;

@@ -37,11 +37,14 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
 
 // One step of the position tracker (WorldModel::perception_filter, residual_filter):
 // estimate ← prediction + gain·(measurement − prediction), where the prediction moves the
-// last estimate by its velocity for dt. Everything else (the velocity included) is taken as
-// measured: filtered velocities lag when pedestrians turn.
-void TrackAgent(const Agent& measured, double gain, double dt, Agent* estimate);
+// last estimate's position for dt by the velocity `prediction` names. Everything else (the
+// velocity included) is taken as measured: filtered velocities lag when pedestrians turn,
+// and that costs the controller more than their noise (docs/results/tuning.md §7).
+void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction prediction,
+                Agent* estimate);
 // Tracks every agent of a perception; a change in the number of pedestrians restarts it.
-void TrackPerception(const Perception& measured, double gain, double dt, Perception* estimate);
+void TrackPerception(const Perception& measured, double gain, double dt,
+                     TrackerPrediction prediction, Perception* estimate);
 
 // Self part (kSelfDim values) of robot i: d_goal, v' (2), cos(ψ − ρ), sin(ψ − ρ), radius,
 // v_pref, slot error p⁰ + f^i − p^i rotated (zeros for the leader; f^i =

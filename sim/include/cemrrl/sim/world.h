@@ -27,6 +27,15 @@ enum class ResidualMode { kAction, kPreferred, kParameters };
 enum class Outcome { kRunning, kSuccess, kCollision, kTimeout };
 const char* OutcomeName(Outcome o);
 const char* ResidualModeName(ResidualMode m);  // as the scenario parameter spells it
+// Ours: how a position tracker (perception_filter, residual_filter) predicts an agent one
+// step on. The world moves each agent by its new velocity, and that new velocity is what is
+// perceived after the step, so the measured velocity is the one that moved it:
+// - kLastVelocity: by the last estimate's velocity, the one measured a step earlier. It lags
+//   by a step whenever an agent turns, brakes or accelerates (every tracked run before
+//   2026-12-22 used it, so it stays the default);
+// - kMeasuredVelocity: by the velocity measured now, which does not lag.
+enum class TrackerPrediction { kLastVelocity, kMeasuredVelocity };
+const char* TrackerPredictionName(TrackerPrediction p);  // as the scenario parameter spells it
 
 // Reward constants of docs/behaviour.md §3; the profile picks the branch structure.
 struct RewardParams {
@@ -105,7 +114,7 @@ struct WorldModel {
   double residual_scale = 0.0;
   // Ours, residual control only: the controller smooths each perceived position over time,
   // estimate ← prediction + residual_filter·(measurement − prediction), the prediction moving
-  // the last estimate by its measured velocity for one step; 1 = no filter.
+  // the last estimate one step on (tracker_prediction); 1 = no filter.
   double residual_filter = 1.0;
   // Ours, residual control only, with s = residual_scale:
   // - kAction: the executed action is clip(controller + s·a, −1, 1);
@@ -121,6 +130,8 @@ struct WorldModel {
   // reads the estimate: the policy's views, the intrinsic learner's joint view and the
   // residual controller. With it the policy sees exactly what its controller acts on.
   double perception_filter = 1.0;
+  // Ours: the prediction of both trackers above (TrackerPrediction).
+  TrackerPrediction tracker_prediction = TrackerPrediction::kLastVelocity;
 };
 
 struct Agent {

@@ -98,13 +98,18 @@ class TeamPolicy {
   // perception_filter; 1: the raw perception). Feed it that tracker's estimates, and give a
   // residual policy's controller the same estimates (docs/observation.md, "Tracking").
   double perception_filter() const { return perception_filter_; }
+  // How those filters predicted an agent one step on (header tracker_prediction): by the
+  // velocity measured a step earlier (false; the default of files without the field) or by
+  // the velocity measured now (true).
+  bool tracker_predicts_with_measured_velocity() const { return measured_velocity_prediction_; }
   std::array<float, kActionDim> ActOnController(int robot, std::span<const float> observation,
                                                 std::array<float, kActionDim> controller);
 
   // Every header field: format_version, observation_spec_version, obs_dim, action_dim,
   // activation, layers, action_mapping, v_max, w_max, time_step, kinematics, algorithm,
   // scenario, policy_version, source; residual files add residual_scale and controller,
-  // files trained on tracked perceptions perception_filter and tracker,
+  // files trained on tracked perceptions perception_filter and tracker, files whose filters
+  // predict by the measured velocity tracker_prediction=measured_velocity,
   // attention files encoder=attention and attention_{self_dim,row_dim,model_dim,heads,ffn_dim}.
   const std::map<std::string, std::string>& header() const { return header_; }
   const std::vector<Layer>& layers(int robot) const { return robots_.at(robot); }
@@ -120,6 +125,7 @@ class TeamPolicy {
   double residual_scale_ = 0.0;
   double residual_filter_ = 1.0;
   double perception_filter_ = 1.0;
+  bool measured_velocity_prediction_ = false;
   struct Scratch;  // activations, allocated and freed inside the library
   std::shared_ptr<Scratch> scratch_;
 };
