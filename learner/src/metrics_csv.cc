@@ -159,14 +159,24 @@ Status TruncateMetricsFrom(const std::string& path, int64_t episode) {
   in.close();
   if (!dropped) return OkStatus();
   const std::string tmp = path + ".tmp";
+  std::error_code ec;
   {
     std::ofstream out(tmp, std::ios::trunc);
+    if (!out.is_open()) return Internal("cannot write '" + tmp + "'");  // nothing of ours there
     out << kept;
-    if (!out) return Internal("cannot write '" + tmp + "'");
+    out.close();
+    // A partial copy left behind would hold space that a full disk is already short of.
+    if (!out) {
+      std::filesystem::remove(tmp, ec);
+      return Internal("cannot write '" + tmp + "'");
+    }
   }
-  std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) return Internal("cannot replace '" + path + "': " + ec.message());
+  if (ec) {
+    const std::string why = ec.message();
+    std::filesystem::remove(tmp, ec);
+    return Internal("cannot replace '" + path + "': " + why);
+  }
   return OkStatus();
 }
 
