@@ -74,10 +74,13 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
     sources->push_back("scripted");
   }
   if (o.perceived_baseline) {
-    const sim::TrackerPrediction prediction = o.perceived_prediction == "measured_velocity"
-                                                  ? sim::TrackerPrediction::kMeasuredVelocity
-                                                  : sim::TrackerPrediction::kLastVelocity;
-    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, prediction));
+    const std::optional<sim::TrackerPrediction> prediction =
+        sim::TrackerPredictionFromName(o.perceived_prediction);
+    if (!prediction) {
+      return InvalidArgument("--perceived-prediction '" + o.perceived_prediction +
+                             "' is neither last_velocity nor measured_velocity");
+    }
+    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, *prediction));
     sources->push_back("scripted, perceived");
   }
   if (methods.empty()) {

@@ -41,15 +41,18 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
         attention ? sim::kSelfDim + (2 + model.num_humans) * sim::kRowDim : od);
     // A residual file's corrections go onto the controller run on each robot's perception,
     // exactly as a residual checkpoint's do, so the two give the same table.
-    const sim::TrackerPrediction prediction = team->tracker_predicts_with_measured_velocity()
-                                                  ? sim::TrackerPrediction::kMeasuredVelocity
-                                                  : sim::TrackerPrediction::kLastVelocity;
+    const std::optional<sim::TrackerPrediction> prediction =
+        sim::TrackerPredictionFromName(team->tracker_prediction());
+    if (!prediction) {
+      return InvalidArgument("--policy '" + path + "': tracker_prediction '" +
+                             team->tracker_prediction() + "' is not one this simulator runs");
+    }
     std::shared_ptr<sim::ResidualController> controller;
     if (team->residual_scale() > 0.0) {
       controller = std::make_shared<sim::ResidualController>(
-          model, std::min(team->residual_filter(), team->perception_filter()), prediction);
+          model, std::min(team->residual_filter(), team->perception_filter()), *prediction);
     }
-    auto tracker = std::make_shared<sim::PerceptionTracker>(team->perception_filter(), prediction);
+    auto tracker = std::make_shared<sim::PerceptionTracker>(team->perception_filter(), *prediction);
     return EvalPolicy([team, obs, controller, tracker, attention](const sim::Env& env) {
       sim::JointAction joint{};
       for (int r = 0; r < sim::kNumRobots; ++r) {

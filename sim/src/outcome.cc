@@ -27,4 +27,12 @@ const char* TrackerPredictionName(TrackerPrediction p) {
   }
   return "unknown";
 }
+
+std::optional<TrackerPrediction> TrackerPredictionFromName(std::string_view name) {
+  for (const TrackerPrediction p :
+       {TrackerPrediction::kLastVelocity, TrackerPrediction::kMeasuredVelocity}) {
+    if (name == TrackerPredictionName(p)) return p;
+  }
+  return std::nullopt;
+}
 }  // namespace cemrrl::sim

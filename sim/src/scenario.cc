@@ -177,9 +177,9 @@ Status SetResidualMode(WorldModel& m, std::string_view k, std::string_view v) {
 }
 
 Status SetTrackerPrediction(WorldModel& m, std::string_view k, std::string_view v) {
-  if (v == "last_velocity") m.tracker_prediction = TrackerPrediction::kLastVelocity;
-  else if (v == "measured_velocity") m.tracker_prediction = TrackerPrediction::kMeasuredVelocity;
-  else return BadValue(k, v, "last_velocity or measured_velocity");
+  const std::optional<TrackerPrediction> p = TrackerPredictionFromName(v);
+  if (!p) return BadValue(k, v, "last_velocity or measured_velocity");
+  m.tracker_prediction = *p;
   return OkStatus();
 }
 

@@ -189,7 +189,7 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   ASSERT_TRUE(team) << error;
   EXPECT_EQ(team->perception_filter(), 0.2);
   EXPECT_EQ(team->residual_filter(), 1.0);
-  EXPECT_TRUE(team->tracker_predicts_with_measured_velocity());
+  EXPECT_EQ(team->tracker_prediction(), "measured_velocity");
   ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, ckpt, file));
   std::string bytes = testing::ReadFile(file);
   // The field's own line (the scenario line names the prediction too).
@@ -205,7 +205,7 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   ASSERT_TRUE(last.Write(last_file, &error)) << error;
   std::optional<policy::TeamPolicy> reloaded = policy::TeamPolicy::Load(last_file, &error);
   ASSERT_TRUE(reloaded) << error;
-  EXPECT_FALSE(reloaded->tracker_predicts_with_measured_velocity());
+  EXPECT_EQ(reloaded->tracker_prediction(), "last_velocity");
   // ...and a prediction this reader does not know is refused, naming it.
   std::string edited = bytes;
   edited.replace(at, measured.size(), "\ntracker_prediction=next_velocity");

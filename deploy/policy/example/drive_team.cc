@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,15 +47,18 @@ int main(int argc, char** argv) {
   std::optional<cemrrl::sim::ResidualController> controller;
   // Trained on tracked perceptions: the robot tracks what it perceives the same way, and
   // its controller reads the same estimates.
-  const cemrrl::sim::TrackerPrediction prediction =
-      team->tracker_predicts_with_measured_velocity()
-          ? cemrrl::sim::TrackerPrediction::kMeasuredVelocity
-          : cemrrl::sim::TrackerPrediction::kLastVelocity;
+  const std::optional<cemrrl::sim::TrackerPrediction> prediction =
+      cemrrl::sim::TrackerPredictionFromName(team->tracker_prediction());
+  if (!prediction) {
+    std::fprintf(stderr, "error: the policy's tracker_prediction '%s' is not one the "
+                 "simulator runs\n", team->tracker_prediction().c_str());
+    return 2;
+  }
   if (team->residual_scale() > 0.0) {
     controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()),
-                       prediction);
+                       *prediction);
   }
-  cemrrl::sim::PerceptionTracker tracker(team->perception_filter(), prediction);
+  cemrrl::sim::PerceptionTracker tracker(team->perception_filter(), *prediction);
   std::vector<float> obs(obs_dim);
   int success = 0;
   for (int e = 0; e < episodes; ++e) {

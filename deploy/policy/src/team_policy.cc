@@ -156,8 +156,7 @@ TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
   residual_filter_ = number("residual_filter", 1.0);
   perception_filter_ = number("perception_filter", 1.0);
   const auto prediction = header_.find("tracker_prediction");
-  measured_velocity_prediction_ =
-      prediction != header_.end() && prediction->second == "measured_velocity";
+  tracker_prediction_ = prediction == header_.end() ? "last_velocity" : prediction->second;
   header_["format_version"] = std::to_string(
       attention() ? kAttentionFormatVersion
                   : (residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion));

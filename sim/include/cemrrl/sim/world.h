@@ -6,7 +6,9 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "cemrrl/base/rng.h"
@@ -36,6 +38,8 @@ const char* ResidualModeName(ResidualMode m);  // as the scenario parameter spel
 // - kMeasuredVelocity: by the velocity measured now, which does not lag.
 enum class TrackerPrediction { kLastVelocity, kMeasuredVelocity };
 const char* TrackerPredictionName(TrackerPrediction p);  // as the scenario parameter spells it
+// The inverse of TrackerPredictionName; nullopt for a name that is neither.
+std::optional<TrackerPrediction> TrackerPredictionFromName(std::string_view name);
 
 // Reward constants of docs/behaviour.md §3; the profile picks the branch structure.
 struct RewardParams {

@@ -98,10 +98,10 @@ class TeamPolicy {
   // perception_filter; 1: the raw perception). Feed it that tracker's estimates, and give a
   // residual policy's controller the same estimates (docs/observation.md, "Tracking").
   double perception_filter() const { return perception_filter_; }
-  // How those filters predicted an agent one step on (header tracker_prediction): by the
-  // velocity measured a step earlier (false; the default of files without the field) or by
-  // the velocity measured now (true).
-  bool tracker_predicts_with_measured_velocity() const { return measured_velocity_prediction_; }
+  // How those filters predicted an agent one step on (header tracker_prediction):
+  // "last_velocity", by the velocity measured a step earlier (the default of files without
+  // the field), or "measured_velocity", by the velocity measured now. Load refuses others.
+  const std::string& tracker_prediction() const { return tracker_prediction_; }
   std::array<float, kActionDim> ActOnController(int robot, std::span<const float> observation,
                                                 std::array<float, kActionDim> controller);
 
@@ -125,7 +125,7 @@ class TeamPolicy {
   double residual_scale_ = 0.0;
   double residual_filter_ = 1.0;
   double perception_filter_ = 1.0;
-  bool measured_velocity_prediction_ = false;
+  std::string tracker_prediction_ = "last_velocity";
   struct Scratch;  // activations, allocated and freed inside the library
   std::shared_ptr<Scratch> scratch_;
 };
