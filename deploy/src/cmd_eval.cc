@@ -25,6 +25,7 @@ struct EvalOptions {
   bool perceived_baseline = false;
   double perceived_filter = 1.0;
   std::string perceived_prediction = "last_velocity";
+  sim::BaselineParams controller;
   std::vector<std::string> checkpoints;
   std::vector<std::string> runs;
   std::string policy;
@@ -40,6 +41,10 @@ std::string CommandLine(const EvalOptions& o) {
   if (o.perceived_filter != 1.0) s += " --perceived-filter " + std::to_string(o.perceived_filter);
   if (o.perceived_prediction != "last_velocity") {
     s += " --perceived-prediction " + o.perceived_prediction;
+  }
+  if (o.controller.full_avoidance_of_humans) s += " --controller-full-avoidance";
+  if (o.controller.human_margin != sim::BaselineParams{}.human_margin) {
+    s += " --controller-human-margin " + std::to_string(o.controller.human_margin);
   }
   for (const std::string& c : o.checkpoints) s += " --checkpoint " + c;
   for (const std::string& r : o.runs) s += " --runs " + r;
@@ -70,7 +75,7 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
     sources->push_back(o.policy);
   }
   if (o.baseline) {
-    methods.push_back(BaselineMethod());
+    methods.push_back(BaselineMethod(o.controller));
     sources->push_back("scripted");
   }
   if (o.perceived_baseline) {
@@ -80,8 +85,17 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
       return InvalidArgument("--perceived-prediction '" + o.perceived_prediction +
                              "' is neither last_velocity nor measured_velocity");
     }
-    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, *prediction));
+    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, *prediction, o.controller));
     sources->push_back("scripted, perceived");
+  }
+  const bool controller_changed =
+      o.controller.full_avoidance_of_humans ||
+      o.controller.human_margin != sim::BaselineParams{}.human_margin;
+  if (controller_changed && !o.baseline && !o.perceived_baseline) {
+    // A trained residual policy brings its own controller (its scenario's controller_*).
+    return InvalidArgument("--controller-full-avoidance and --controller-human-margin change "
+                           "the scripted controller of --baseline and --perceived-baseline; "
+                           "give one of those");
   }
   if (methods.empty()) {
     return InvalidArgument("nothing to evaluate: give --baseline, --perceived-baseline, "
@@ -147,6 +161,15 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "How that filter predicts an agent one step on: last_velocity or "
                   "measured_velocity (see the scenario parameter tracker_prediction)")
       ->check(CLI::IsMember({"last_velocity", "measured_velocity"}))
+      ->capture_default_str();
+  sub->add_flag("--controller-full-avoidance", o->controller.full_avoidance_of_humans,
+                "The scripted controller of --baseline and --perceived-baseline takes all of "
+                "avoiding a pedestrian instead of ORCA's half (see the scenario parameter "
+                "controller_full_avoidance)");
+  sub->add_option("--controller-human-margin", o->controller.human_margin,
+                  "The clearance (m) that controller's solve adds to pedestrians (see "
+                  "controller_human_margin)")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option("--checkpoint", o->checkpoints,
                   "Evaluate the trained policies in this checkpoint (deterministic actions); "

@@ -129,8 +129,12 @@ Status Export(const ExportOptions& o) {
     if (world.residual_filter < 1.0) {
       header["tracker_prediction"] = sim::TrackerPredictionName(world.tracker_prediction);
     }
+    header["controller_full_avoidance"] = world.controller_full_avoidance ? "true" : "false";
+    header["controller_human_margin"] = Num(world.controller_human_margin);
     header["controller"] =
-        "the ORCA formation controller (cemrrl::sim::FormationBaseline, default parameters) on "
+        "the ORCA formation controller (cemrrl::sim::FormationBaseline, default parameters "
+        "but its pedestrian margin controller_human_margin and, with "
+        "controller_full_avoidance=true, all of avoiding a pedestrian taken by the robot) on "
         "the robot's own perception, positions filtered with gain residual_filter (1: none; "
         "prediction as tracker_prediction); "
         "action = clip(controller + residual_scale * output, -1, 1)";

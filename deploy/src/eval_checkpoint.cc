@@ -127,7 +127,7 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
       // scenario refuses both): the same filter either way.
       policy->residual = std::make_unique<sim::ResidualController>(
           world, std::min(opts.world.residual_filter, opts.world.perception_filter),
-          opts.world.tracker_prediction);
+          opts.world.tracker_prediction, sim::ControllerParams(opts.world));
       policy->residual_scale = opts.world.residual_scale;
     }
     for (int r = 0; r < sim::kNumRobots; ++r) {

@@ -13,18 +13,38 @@ Status PlainTestWorld(const sim::WorldModel& model) {
                          "property of a policy: a residual checkpoint or file applies its own)");
 }
 
-EvalMethod BaselineMethod() {
+namespace {
+
+// ", full avoidance, margin 0.2" for the controller's departures from the paper's.
+std::string ControllerChanges(const sim::BaselineParams& controller) {
+  std::string s;
+  if (controller.full_avoidance_of_humans) s += ", full avoidance";
+  if (controller.human_margin != sim::BaselineParams{}.human_margin) {
+    char margin[48];
+    std::snprintf(margin, sizeof(margin), ", margin %g", controller.human_margin);
+    s += margin;
+  }
+  return s;
+}
+
+}  // namespace
+
+EvalMethod BaselineMethod(const sim::BaselineParams& controller) {
   EvalMethod m;
   m.name = "ORCA-formation";
-  m.make = [](const sim::WorldModel& model) -> Result<EvalPolicy> {
+  if (const std::string changes = ControllerChanges(controller); !changes.empty()) {
+    m.name += " (" + changes.substr(2) + ")";
+  }
+  m.make = [controller](const sim::WorldModel& model) -> Result<EvalPolicy> {
     CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
-    auto baseline = std::make_shared<sim::FormationBaseline>(model);
+    auto baseline = std::make_shared<sim::FormationBaseline>(model, controller);
     return EvalPolicy([baseline](const sim::Env& env) { return baseline->Act(env); });
   };
   return m;
 }
 
-EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction) {
+EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction,
+                                   const sim::BaselineParams& controller) {
   EvalMethod m;
   m.name = "ORCA-formation (perceived";
   if (position_filter != 1.0) {
@@ -35,13 +55,14 @@ EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPredictio
       m.name += std::string(", ") + sim::TrackerPredictionName(prediction);
     }
   }
-  m.name += ")";
-  m.make = [position_filter, prediction](const sim::WorldModel& model) -> Result<EvalPolicy> {
+  m.name += ControllerChanges(controller) + ")";
+  m.make = [position_filter, prediction,
+            controller](const sim::WorldModel& model) -> Result<EvalPolicy> {
     CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
-    auto controller =
-        std::make_shared<sim::ResidualController>(model, position_filter, prediction);
-    return EvalPolicy([controller](const sim::Env& env) {
-      return controller->Executed(env, sim::JointAction{}, 0.0);
+    auto perceiving = std::make_shared<sim::ResidualController>(model, position_filter,
+                                                                prediction, controller);
+    return EvalPolicy([perceiving](const sim::Env& env) {
+      return perceiving->Executed(env, sim::JointAction{}, 0.0);
     });
   };
   return m;

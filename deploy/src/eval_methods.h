@@ -7,6 +7,7 @@
 
 #include "cemrrl/base/result.h"
 #include "cemrrl/proto/config.pb.h"
+#include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/env.h"
 
 namespace cemrrl::deploy {
@@ -24,7 +25,8 @@ struct EvalMethod {
 std::string MethodName(const proto::RunConfig& c);
 
 // The scripted ORCA formation baseline ("ORCA-formation", privileged: reads the true state).
-EvalMethod BaselineMethod();
+// A controller other than the paper's (BaselineParams{}) names its changes in the row.
+EvalMethod BaselineMethod(const sim::BaselineParams& controller = {});
 
 // Every method's make() refuses a test world with residual_scale > 0: residual checkpoints and
 // files bring their own controller, so such a world would add a second one (or, for the
@@ -35,7 +37,8 @@ Status PlainTestWorld(const sim::WorldModel& model);
 // learned policy has; a residual policy's controller), "ORCA-formation (perceived)".
 // position_filter, prediction: the controller's position filter (WorldModel::residual_filter,
 // 1: none; tracker_prediction).
-EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction);
+EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction,
+                                   const sim::BaselineParams& controller = {});
 
 // The trained policies of a checkpoint, acting deterministically (tanh of the mean; the
 // greedy action for MR-Att-RL).

@@ -70,6 +70,7 @@ FormationBaseline::FormationBaseline(const WorldModel& model, BaselineParams par
         return p;
       }()) {
   CEMRRL_CHECK(params_.slot_time > 0.0 && params_.leader_speed > 0.0);
+  CEMRRL_CHECK(params_.human_margin >= 0.0);
 }
 
 Vec2 FormationBaseline::LeaderPreferred(const WorldState& state) const {
@@ -123,6 +124,7 @@ std::array<Vec2, kNumRobots> FormationBaseline::DesiredVelocities(
     a.pref_velocity = h.velocity;
     a.radius = h.radius + margin;
     a.max_speed = h.v_pref;
+    a.reciprocates = !params_.full_avoidance_of_humans;
   }
   solver_.ComputeVelocities(agents_, velocities_);
   return {velocities_[0], velocities_[1], velocities_[2]};
@@ -199,10 +201,18 @@ std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state
   return RobotAction(state, robot, DesiredVelocities(state, robot, adjustment)[robot]);
 }
 
+BaselineParams ControllerParams(const WorldModel& trained) {
+  BaselineParams p;
+  p.full_avoidance_of_humans = trained.controller_full_avoidance;
+  p.human_margin = trained.controller_human_margin;
+  return p;
+}
+
 ResidualController::ResidualController(const WorldModel& model, double position_filter,
-                                       TrackerPrediction prediction)
-    : baseline_(model), tracker_(position_filter, prediction), mode_(model.residual_mode),
-      v_max_(model.v_max) {}
+                                       TrackerPrediction prediction,
+                                       const BaselineParams& controller)
+    : baseline_(model, controller), tracker_(position_filter, prediction),
+      mode_(model.residual_mode), v_max_(model.v_max) {}
 
 void ResidualController::Track(const Env& env) {
   // Noisy positions and velocities of everyone (itself included); headings, goals and

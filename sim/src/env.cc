@@ -21,8 +21,8 @@ OrcaParams OrcaParamsFor(const WorldModel& model) {
 Env::Env(WorldModel model, uint64_t seed)
     : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)) {
   if (model_.residual_scale > 0.0) {
-    residual_ = std::make_unique<ResidualController>(model_, model_.residual_filter,
-                                                     model_.tracker_prediction);
+    residual_ = std::make_unique<ResidualController>(
+        model_, model_.residual_filter, model_.tracker_prediction, ControllerParams(model_));
   }
   Reset();
 }

@@ -22,17 +22,18 @@ inline double Violation(const OrcaLine& line, Vec2 v) {
 }
 
 // ORCA half-plane from the smallest change u = push·unit_w of the relative velocity that
-// leaves the velocity obstacle: boundary through v + u/2 (each agent takes half the
-// responsibility, the paper's reciprocity), normal unit_w, allowed side along unit_w.
-inline OrcaLine HalfResponsibility(Vec2 velocity, Vec2 unit_w, double push) {
+// leaves the velocity obstacle: boundary through v + share·u, normal unit_w, allowed side
+// along unit_w. share = 1/2 is the paper's reciprocity (each agent takes half); 1 is for a
+// neighbour that will not take its half.
+inline OrcaLine ShareOfAvoidance(Vec2 velocity, Vec2 unit_w, double push, double share) {
   const Vec2 u = unit_w * push;
-  return {velocity + u * 0.5, Vec2{unit_w.y, -unit_w.x}};
+  return {velocity + u * share, Vec2{unit_w.y, -unit_w.x}};
 }
 
 // Not colliding: the velocity obstacle is the cone of the two tangents (legs) truncated by
 // the cut-off circle of radius r/τ centred at p_rel/τ. Projects v_rel onto its boundary.
 OrcaLine NonCollidingLine(Vec2 velocity, Vec2 rel_pos, Vec2 rel_vel, double r,
-                          double inv_tau) {
+                          double inv_tau, double share) {
   const double dist_sq = AbsSq(rel_pos);
   const double r_sq = r * r;
   const Vec2 w = rel_vel - rel_pos * inv_tau;  // from cut-off centre to v_rel
@@ -41,7 +42,7 @@ OrcaLine NonCollidingLine(Vec2 velocity, Vec2 rel_pos, Vec2 rel_vel, double r,
   if (dot1 < 0.0 && dot1 * dot1 > r_sq * w_len_sq) {
     // Closest boundary point lies on the cut-off circle.
     const double w_len = std::sqrt(w_len_sq);
-    return HalfResponsibility(velocity, w / w_len, r * inv_tau - w_len);
+    return ShareOfAvoidance(velocity, w / w_len, r * inv_tau - w_len, share);
   }
   // Closest boundary point lies on a leg; pick the leg on w's side of p_rel.
   const double leg = std::sqrt(dist_sq - r_sq);
@@ -54,13 +55,13 @@ OrcaLine NonCollidingLine(Vec2 velocity, Vec2 rel_pos, Vec2 rel_vel, double r,
                 dist_sq;
   }
   const Vec2 u = direction * Dot(rel_vel, direction) - rel_vel;
-  return {velocity + u * 0.5, direction};
+  return {velocity + u * share, direction};
 }
 
 // Already overlapping: resolve within one time step, i.e. use the cut-off circle of
 // radius r/Δt centred at p_rel/Δt (RVO2's collision branch).
 OrcaLine CollidingLine(Vec2 velocity, Vec2 rel_pos, Vec2 rel_vel, double r,
-                       double inv_dt, bool tie_sign) {
+                       double inv_dt, bool tie_sign, double share) {
   const Vec2 w = rel_vel - rel_pos * inv_dt;
   const double w_len = Norm(w);
   Vec2 unit_w;
@@ -75,7 +76,7 @@ OrcaLine CollidingLine(Vec2 velocity, Vec2 rel_pos, Vec2 rel_vel, double r,
       unit_w = tie_sign ? Vec2{1.0, 0.0} : Vec2{-1.0, 0.0};
     }
   }
-  return HalfResponsibility(velocity, unit_w, r * inv_dt - w_len);
+  return ShareOfAvoidance(velocity, unit_w, r * inv_dt - w_len, share);
 }
 
 // LP1: optimise along line `line_no` subject to lines[0, line_no) and the speed disc.
@@ -232,10 +233,12 @@ Vec2 OrcaSolver::ComputeVelocity(std::span<const OrcaAgent> agents, int self,
     const Vec2 rel_pos = b.position - a.position;
     const Vec2 rel_vel = a.velocity - b.velocity;
     const double r = a.radius + b.radius + 2.0 * params_.radius_padding;
+    const double share = b.reciprocates ? 0.5 : 1.0;
     if (AbsSq(rel_pos) > r * r) {
-      lines_.push_back(NonCollidingLine(a.velocity, rel_pos, rel_vel, r, inv_tau));
+      lines_.push_back(NonCollidingLine(a.velocity, rel_pos, rel_vel, r, inv_tau, share));
     } else {
-      lines_.push_back(CollidingLine(a.velocity, rel_pos, rel_vel, r, inv_dt, self < j));
+      lines_.push_back(
+          CollidingLine(a.velocity, rel_pos, rel_vel, r, inv_dt, self < j, share));
     }
   }
   // Closest velocity to the preferred one that satisfies all half-planes; else the one

@@ -339,6 +339,14 @@ const std::vector<ParamRow>& ParamTable() {
                  SetTrackerPrediction, [](const WorldModel& m) -> std::optional<std::string> {
                    return TrackerPredictionName(m.tracker_prediction);
                  }});
+    t.push_back(BoolRow("controller_full_avoidance",
+                        "ours, residual control: the controller takes all of avoiding a "
+                        "pedestrian (who does not see the robots) instead of ORCA's half",
+                        CEMRRL_FIELD(m.controller_full_avoidance)));
+    t.push_back(DoubleRow("controller_human_margin",
+                          "ours, residual control: clearance the controller's solve adds to "
+                          "pedestrians (m)",
+                          CEMRRL_FIELD(m.controller_human_margin)));
     return t;
   }();
   return table;
@@ -400,6 +408,15 @@ Status Validate(const WorldModel& m) {
   if (m.perception_filter < 1.0 && m.residual_filter < 1.0) {
     return bad("perception_filter and residual_filter both filter: the residual controller "
                "already reads the tracked perception, so set residual_filter=1");
+  }
+  if (!(m.controller_human_margin >= 0.0 && m.controller_human_margin <= 1.0)) {
+    return bad("controller_human_margin must lie in [0, 1] m");
+  }
+  const bool controller_changed = m.controller_full_avoidance ||
+                                  m.controller_human_margin != WorldModel{}.controller_human_margin;
+  if (controller_changed && m.residual_scale <= 0.0) {
+    return bad("controller_full_avoidance and controller_human_margin set the controller of "
+               "residual control: they need residual_scale > 0");
   }
   if (m.stop_ped < -1 || m.stop_ped >= m.num_humans) {
     return bad("stop_ped=" + std::to_string(m.stop_ped) + " is not -1 or a pedestrian index");

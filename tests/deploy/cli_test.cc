@@ -70,6 +70,33 @@ TEST(CliTest, PerceivedBaselineIsItsOwnRowAndLosesWithoutTheTruth) {
   fs::remove_all(dir);
 }
 
+// --controller-* change the scripted controller of both baseline rows, which name it; noise
+// free, the two rows agree again, and they differ from the paper's controller. Without a
+// baseline row to change, the flags are refused.
+TEST(CliTest, TheBaselinesControllerCanBeChangedAndItsRowsSaySo) {
+  const fs::path dir = TempDir("eval_controller");
+  const std::string exact = " --humans 5 --episodes 20 --scenario 'circle_crossing(obs_noise=0)'";
+  const RunResult paper = Cemrrl("eval --baseline" + exact, dir);
+  const RunResult changed =
+      Cemrrl("eval --baseline --perceived-baseline --controller-full-avoidance "
+             "--controller-human-margin 0.2" + exact, dir);
+  ASSERT_EQ(paper.exit_code, 0) << paper.err;
+  ASSERT_EQ(changed.exit_code, 0) << changed.err;
+  const auto rest = [](const RunResult& r, const std::string& label) {
+    const size_t at = r.out.find(label);
+    EXPECT_NE(at, std::string::npos) << r.out;
+    const size_t start = at + label.size();
+    return r.out.substr(start, r.out.find('\n', start) - start);
+  };
+  const std::string truth = rest(changed, "| ORCA-formation (full avoidance, margin 0.2) |");
+  EXPECT_EQ(truth, rest(changed, "| ORCA-formation (perceived, full avoidance, margin 0.2) |"));
+  EXPECT_NE(truth, rest(paper, "| ORCA-formation |"));
+  const RunResult alone = Cemrrl("eval --controller-full-avoidance --humans 5 --episodes 2", dir);
+  EXPECT_EQ(alone.exit_code, 2);
+  EXPECT_NE(alone.err.find("--controller-full-avoidance"), std::string::npos) << alone.err;
+  fs::remove_all(dir);
+}
+
 TEST(CliTest, EvalIsDeterministicForASeed) {
   const fs::path dir = TempDir("eval_det");
   const RunResult a = Cemrrl("eval --baseline --humans 5 --episodes 4 --seed 77", dir);

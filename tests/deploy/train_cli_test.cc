@@ -269,6 +269,15 @@ TEST(TrainCli, TrackedPolicyEvaluatesAsItsValidation) {
   fs::remove_all(dir);
 }
 
+// And play the training world's controller, not the paper's.
+TEST(TrainCli, ResidualPolicyOnAnotherControllerEvaluatesAsItsValidation) {
+  const fs::path dir = TempDir("train_controller");
+  ExpectEvalOfCheckpointMatchesValidation(
+      dir, "--set scenario.controller_full_avoidance=true "
+           "--set scenario.controller_human_margin=0.2");
+  fs::remove_all(dir);
+}
+
 // Evaluation must track with the training world's prediction too, not the default one.
 TEST(TrainCli, TrackedPolicyPredictingByTheMeasuredVelocityEvaluatesAsItsValidation) {
   const fs::path dir = TempDir("train_tracked_measured");

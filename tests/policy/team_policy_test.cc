@@ -223,6 +223,39 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   fs::remove_all(dir);
 }
 
+// A residual policy trained on another controller than the paper's (scenario
+// controller_full_avoidance, controller_human_margin) carries it: from its file it plays as
+// its checkpoint, and a damaged field is refused, naming it.
+TEST(ExportedResidualPolicy, CarriesItsControllerAndEvaluatesAsItsCheckpoint) {
+  const fs::path dir = TempDir("export-controller");
+  ASSERT_NO_FATAL_FAILURE(TrainAndExport(dir, "--algo mr-sac --episodes 6 --set "
+                                              "scenario.residual_scale=0.5 --set "
+                                              "scenario.controller_full_avoidance=true --set "
+                                              "scenario.controller_human_margin=0.2"));
+  const std::string file = PolicyFile(dir);
+  std::string error;
+  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
+  ASSERT_TRUE(team) << error;
+  EXPECT_TRUE(team->controller_full_avoidance());
+  EXPECT_EQ(team->controller_human_margin(), 0.2);
+  ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, LatestCkpt(dir), file));
+  const std::string bytes = testing::ReadFile(file);
+  const auto refused = [&](const std::string& key, const std::string& value) {
+    std::string edited = bytes;
+    const size_t at = edited.find("\n" + key + "=");
+    ASSERT_NE(at, std::string::npos) << key;
+    const size_t from = at + key.size() + 2;
+    edited.replace(from, edited.find('\n', from) - from, value);
+    const std::string bad = (dir / "bad.policy").string();
+    std::ofstream(bad, std::ios::binary) << edited;
+    EXPECT_FALSE(policy::TeamPolicy::Load(bad, &error)) << key << "=" << value;
+    EXPECT_NE(error.find(key + " '" + value + "'"), std::string::npos) << error;
+  };
+  refused("controller_full_avoidance", "maybe");
+  refused("controller_human_margin", "7.2");
+  fs::remove_all(dir);
+}
+
 // A residual policy (scenario residual_scale) exports as format 2 with its scale, its
 // corrections land on the controller as the checkpoint's do, and a file whose version and
 // scale disagree is refused.

@@ -470,6 +470,44 @@ TEST(ResidualMode, ParametersScaleThePreferredVelocityAndThePedestrianMarginOfTh
   EXPECT_GT(margin_mattered, 0);
 }
 
+// The scenario's controller_* fields choose the controller under the residual, in training
+// (Env) and wherever ControllerParams is read; the paper's baseline is the default.
+TEST(ResidualMode, TheScenarioChoosesTheControllerUnderTheResidual) {
+  const WorldModel plain_model = MakeModel("circle_crossing(humans=5,obs_noise=0)");
+  const WorldModel model =
+      MakeModel("circle_crossing(humans=5,obs_noise=0,residual_scale=0.5,"
+                "controller_full_avoidance=true,controller_human_margin=0.2)");
+  const BaselineParams controller = ControllerParams(model);
+  EXPECT_TRUE(controller.full_avoidance_of_humans);
+  EXPECT_EQ(controller.human_margin, 0.2);
+  EXPECT_FALSE(ControllerParams(plain_model).full_avoidance_of_humans);
+  EXPECT_EQ(ControllerParams(plain_model).human_margin, BaselineParams{}.human_margin);
+  int diverged_from_paper = 0;
+  for (uint64_t seed : {81u, 82u, 83u}) {
+    FormationBaseline chosen(plain_model, controller), paper(plain_model);
+    Env residual(model, seed), plain(plain_model, seed);
+    EXPECT_TRUE(StepBoth(residual, plain, chosen, {0.0, 0.0}, 0.5).empty()) << seed;
+    Env residual_again(model, seed), plain_again(plain_model, seed);
+    diverged_from_paper += !StepBoth(residual_again, plain_again, paper, {0.0, 0.0}, 0.5).empty();
+  }
+  EXPECT_GT(diverged_from_paper, 0);
+  // Each field on its own changes the solve.
+  for (const char* one : {"controller_full_avoidance=true", "controller_human_margin=0.2"}) {
+    const WorldModel m =
+        MakeModel(std::string("circle_crossing(humans=5,obs_noise=0,residual_scale=0.5,") + one +
+                  ")");
+    FormationBaseline paper(plain_model);
+    Env residual(m, 84), plain(plain_model, 84);
+    EXPECT_FALSE(StepBoth(residual, plain, paper, {0.0, 0.0}, 0.5).empty()) << one;
+  }
+  ExpectRefused({"circle_crossing(controller_full_avoidance=true)",
+                 "circle_crossing(controller_human_margin=0.2)",
+                 "circle_crossing(residual_scale=0.5,controller_human_margin=-0.1)",
+                 "circle_crossing(residual_scale=0.5,controller_human_margin=1.5)",
+                 "circle_crossing(residual_scale=0.5,controller_full_avoidance=maybe)"},
+                "controller_");
+}
+
 TEST(ResidualMode, ScaleOutsideItsRangeIsRefused) {
   ExpectRefused({"circle_crossing(residual_scale=-0.1)", "circle_crossing(residual_scale=2.5)",
                  "circle_crossing(residual_scale=nan)",

@@ -138,6 +138,52 @@ OrcaParams Rvo2DemoParams() {
 // every linear program is feasible; where a crowd makes one infeasible, LP3's least
 // maximum violation lets discs overlap a little, the more the coarser Δt is relative to
 // the radius (at Δt = 0.05 s the 60-agent circle stays within 1%).
+// Pedestrians do not see the robots: an agent that knows a neighbour will not take its half
+// of avoiding it takes all of it, twice ORCA's reciprocal change of velocity, and then a
+// neighbour that holds its course (as such a pedestrian does) is cleared where, 1.4 m between them,
+// taking half of it each step ends in contact.
+TEST(Orca, ANeighbourThatDoesNotReciprocateIsAvoidedAlone) {
+  OrcaAgent robot = MakeAgent({-1.0, 0.1});
+  robot.velocity = robot.pref_velocity = {1.0, 0.0};
+  OrcaAgent pedestrian = MakeAgent({1.0, 0.0});
+  pedestrian.velocity = pedestrian.pref_velocity = {-1.0, 0.0};
+  const auto robot_velocity = [&](bool reciprocates) {
+    OrcaSolver solver;
+    std::vector<OrcaAgent> agents{robot, pedestrian};
+    agents[1].reciprocates = reciprocates;
+    std::vector<Vec2> v(2);
+    solver.ComputeVelocities(agents, v);
+    return v[0];
+  };
+  const Vec2 half = robot_velocity(true) - robot.velocity;
+  const Vec2 full = robot_velocity(false) - robot.velocity;
+  ASSERT_GT(Norm(half), 1e-3);  // the pair is on a collision course within the horizon
+  EXPECT_NEAR(full.x, 2.0 * half.x, 1e-12);
+  EXPECT_NEAR(full.y, 2.0 * half.y, 1e-12);
+  // Closed loop against a pedestrian that never turns: only the full share keeps clear.
+  const auto min_gap = [&](bool reciprocates) {
+    OrcaSolver solver;
+    std::vector<OrcaAgent> agents{robot, pedestrian};
+    agents[1].reciprocates = reciprocates;
+    std::vector<Vec2> v(2);
+    double gap = 1e9;
+    for (int t = 0; t < 40; ++t) {
+      solver.ComputeVelocities(agents, v);
+      v[1] = pedestrian.velocity;
+      gap = std::min(gap, MinDistanceOverStep(agents[1].position - agents[0].position,
+                                              (v[1] - v[0]) * kDt) -
+                              agents[0].radius - agents[1].radius);
+      for (int i = 0; i < 2; ++i) {
+        agents[i].velocity = v[i];
+        agents[i].position += v[i] * kDt;
+      }
+    }
+    return gap;
+  };
+  EXPECT_GE(min_gap(false), -kOverlapTol);
+  EXPECT_LT(min_gap(true), -10.0 * kOverlapTol);  // half the change is too little this close
+}
+
 TEST(Orca, CircleSwap20) {
   const RunResult r = CircleSwap({20, 20.0, 1.0, 1.5, 2.0, Rvo2DemoParams()}, 800);
   EXPECT_TRUE(r.all_reached) << r.steps << " steps";

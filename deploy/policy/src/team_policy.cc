@@ -157,6 +157,9 @@ TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
   perception_filter_ = number("perception_filter", 1.0);
   const auto prediction = header_.find("tracker_prediction");
   tracker_prediction_ = prediction == header_.end() ? "last_velocity" : prediction->second;
+  const auto full_avoidance = header_.find("controller_full_avoidance");
+  controller_full_avoidance_ = full_avoidance != header_.end() && full_avoidance->second == "true";
+  controller_human_margin_ = number("controller_human_margin", 0.3);
   header_["format_version"] = std::to_string(
       attention() ? kAttentionFormatVersion
                   : (residual_scale_ > 0.0 ? kResidualFormatVersion : kFormatVersion));
@@ -320,6 +323,19 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
       !p.empty() && p != "last_velocity" && p != "measured_velocity") {
     Fail(error, path,
          "tracker_prediction '" + p + "' is neither last_velocity nor measured_velocity");
+    return std::nullopt;
+  }
+  // The controller a residual policy corrects: one it was not trained on would take its
+  // corrections somewhere else.
+  if (const std::string f = field("controller_full_avoidance");
+      !f.empty() && f != "true" && f != "false") {
+    Fail(error, path, "controller_full_avoidance '" + f + "' is neither true nor false");
+    return std::nullopt;
+  }
+  if (!field("controller_human_margin").empty() &&
+      !in_range("controller_human_margin", 0.3, -1e-12, 1.0)) {
+    Fail(error, path, "controller_human_margin '" + field("controller_human_margin") +
+                          "' is not in [0, 1] m");
     return std::nullopt;
   }
   std::optional<AttentionEncoder> shape;

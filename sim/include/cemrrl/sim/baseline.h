@@ -29,6 +29,9 @@ struct BaselineParams {
   // Pedestrians do not see the robots, so ORCA's shared responsibility is an illusion:
   // their radii are inflated by this margin in the robots' solve.
   double human_margin = 0.3;    // m
+  // Ours: the robots' solve takes all of avoiding a pedestrian instead of ORCA's half (the
+  // paper's ORCA baseline, as CrowdNav's, shares it with pedestrians that never take theirs).
+  bool full_avoidance_of_humans = false;
   double robot_margin = 0.05;   // m: added to the robots' own radii
   double reverse_speed = 0.0;   // fraction of v_max, see VelocityToAction
   // Unicycle safety filter on the executed forward speed (ORCA plans holonomic velocities
@@ -90,6 +93,10 @@ class FormationBaseline {
   std::vector<Vec2> velocities_;
 };
 
+// The controller that a residual policy trained in `trained` corrects: the baseline's
+// defaults with the world's controller_* fields.
+BaselineParams ControllerParams(const WorldModel& trained);
+
 // Residual control (WorldModel::residual_scale): each robot's executed action is the
 // formation controller run on that robot's own perception plus scale·residual, clipped to
 // [−1, 1]. Env applies it in residual mode; evaluation applies it to a residual policy's
@@ -98,8 +105,9 @@ class ResidualController {
  public:
   // position_filter, prediction: WorldModel::residual_filter (1: none) and
   // tracker_prediction of the policy's training world.
+  // controller: ControllerParams of that world.
   ResidualController(const WorldModel& model, double position_filter,
-                     TrackerPrediction prediction);
+                     TrackerPrediction prediction, const BaselineParams& controller = {});
 
   // Precondition: !env.done(). A non-finite residual component passes through unchanged,
   // so the world still ends the episode on it. The filter restarts at every episode's first

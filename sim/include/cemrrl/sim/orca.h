@@ -26,6 +26,9 @@ struct OrcaAgent {
   Vec2 pref_velocity;
   double radius = 0.3;
   double max_speed = 1.0;
+  // False for a neighbour that will not take its half of avoiding anyone (a pedestrian
+  // that does not see the robots): agents that avoid it then take all of it.
+  bool reciprocates = true;
 };
 
 // A half-plane constraint: velocities left of `direction` through `point` are allowed.

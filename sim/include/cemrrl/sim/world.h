@@ -136,6 +136,13 @@ struct WorldModel {
   double perception_filter = 1.0;
   // Ours: the prediction of both trackers above (TrackerPrediction).
   TrackerPrediction tracker_prediction = TrackerPrediction::kLastVelocity;
+  // Ours, residual control only: the controller a residual policy corrects, by two of its
+  // parameters (sim::BaselineParams; the defaults are the paper's ORCA baseline's). ORCA
+  // lets each agent take half of avoiding another, but pedestrians do not see the robots:
+  // controller_full_avoidance makes the robots take all of it for pedestrians, and
+  // controller_human_margin is the clearance the robots' solve adds to pedestrians.
+  bool controller_full_avoidance = false;
+  double controller_human_margin = 0.3;
 };
 
 struct Agent {

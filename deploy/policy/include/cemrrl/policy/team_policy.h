@@ -102,14 +102,20 @@ class TeamPolicy {
   // "last_velocity", by the velocity measured a step earlier (the default of files without
   // the field), or "measured_velocity", by the velocity measured now. Load refuses others.
   const std::string& tracker_prediction() const { return tracker_prediction_; }
+  // A residual policy's controller (headers controller_full_avoidance, controller_human_margin;
+  // files without them had the paper's: false, 0.3 m): whether the robot takes all of
+  // avoiding a pedestrian, and the clearance its solve adds to pedestrians.
+  bool controller_full_avoidance() const { return controller_full_avoidance_; }
+  double controller_human_margin() const { return controller_human_margin_; }
   std::array<float, kActionDim> ActOnController(int robot, std::span<const float> observation,
                                                 std::array<float, kActionDim> controller);
 
   // Every header field: format_version, observation_spec_version, obs_dim, action_dim,
   // activation, layers, action_mapping, v_max, w_max, time_step, kinematics, algorithm,
-  // scenario, policy_version, source; residual files add residual_scale and controller,
-  // files trained on tracked perceptions perception_filter and tracker, files whose filters
-  // predict by the measured velocity tracker_prediction=measured_velocity,
+  // scenario, policy_version, source; residual files add residual_scale, controller,
+  // controller_full_avoidance and controller_human_margin, files trained on tracked
+  // perceptions perception_filter and tracker, files whose filters predict by the measured
+  // velocity tracker_prediction=measured_velocity,
   // attention files encoder=attention and attention_{self_dim,row_dim,model_dim,heads,ffn_dim}.
   const std::map<std::string, std::string>& header() const { return header_; }
   const std::vector<Layer>& layers(int robot) const { return robots_.at(robot); }
@@ -126,6 +132,8 @@ class TeamPolicy {
   double residual_filter_ = 1.0;
   double perception_filter_ = 1.0;
   std::string tracker_prediction_ = "last_velocity";
+  bool controller_full_avoidance_ = false;
+  double controller_human_margin_ = 0.3;
   struct Scratch;  // activations, allocated and freed inside the library
   std::shared_ptr<Scratch> scratch_;
 };
