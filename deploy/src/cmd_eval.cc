@@ -32,6 +32,7 @@ struct EvalOptions {
   EvalSpec spec;
   std::string humans = "5,7,9";
   std::string out;
+  bool force = false;
 };
 
 std::string CommandLine(const EvalOptions& o) {
@@ -115,6 +116,12 @@ int Run(EvalOptions o) {
   }
   if (!o.out.empty()) {
     if (Status s = EnsureWritableDir(o.out); !s.ok()) return ReportError("eval", s);
+    // An earlier table is a result someone may cite; replacing it takes a decision.
+    if (std::filesystem::exists(o.out + "/eval.md") && !o.force) {
+      return ReportError("eval", InvalidArgument("--out " + o.out + " already holds an eval.md "
+                                                 "(an earlier table): give another directory, "
+                                                 "or --force to replace it"));
+    }
   }
   std::vector<std::string> sources;
   Result<std::vector<EvalMethod>> methods = CollectMethods(o, &sources);
@@ -192,6 +199,7 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--seed", o->spec.seed, "Base test seed (scenario h uses seed + h*1e6 + k)")
       ->capture_default_str();
   sub->add_option("--out", o->out, "Directory for eval.md and eval.csv (default: stdout only)");
+  sub->add_flag("--force", o->force, "Replace the tables an earlier eval wrote into --out");
   return [o] { return Run(*o); };
 }
 

@@ -39,6 +39,16 @@ TEST(CliTest, EvalBaselinePrintsOneRowPerPedestrianCountAndWritesFiles) {
   int lines = 0;
   for (char c : csv) lines += c == '\n';
   EXPECT_EQ(lines, 3) << csv;  // header + 2 rows
+  // A second table into the same folder would replace this one: refused, unless --force.
+  const RunResult again = Cemrrl("eval --baseline --humans 5 --episodes 2 --out " +
+                                     (dir / "out").string(), dir);
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("already holds an eval.md"), std::string::npos) << again.err;
+  EXPECT_EQ(ReadFile(dir / "out" / "eval.md"), md);
+  const RunResult forced = Cemrrl("eval --baseline --humans 5 --episodes 2 --force --out " +
+                                      (dir / "out").string(), dir);
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_EQ(ReadFile(dir / "out" / "eval.md").find("| ORCA-formation | 7 |"), std::string::npos);
   fs::remove_all(dir);
 }
 
