@@ -89,10 +89,7 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
     methods.push_back(PerceivedBaselineMethod(o.perceived_filter, *prediction, o.controller));
     sources->push_back("scripted, perceived");
   }
-  const bool controller_changed =
-      o.controller.full_avoidance_of_humans ||
-      o.controller.human_margin != sim::BaselineParams{}.human_margin;
-  if (controller_changed && !o.baseline && !o.perceived_baseline) {
+  if (sim::ChangesTheController(o.controller) && !o.baseline && !o.perceived_baseline) {
     // A trained residual policy brings its own controller (its scenario's controller_*).
     return InvalidArgument("--controller-full-avoidance and --controller-human-margin change "
                            "the scripted controller of --baseline and --perceived-baseline; "

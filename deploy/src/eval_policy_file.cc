@@ -49,12 +49,10 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
     }
     std::shared_ptr<sim::ResidualController> controller;
     if (team->residual_scale() > 0.0) {
-      sim::BaselineParams corrected;
-      corrected.full_avoidance_of_humans = team->controller_full_avoidance();
-      corrected.human_margin = team->controller_human_margin();
       controller = std::make_shared<sim::ResidualController>(
           model, std::min(team->residual_filter(), team->perception_filter()), *prediction,
-          corrected);
+          sim::ControllerParams(team->controller_full_avoidance(),
+                                team->controller_human_margin()));
     }
     auto tracker = std::make_shared<sim::PerceptionTracker>(team->perception_filter(), *prediction);
     return EvalPolicy([team, obs, controller, tracker, attention](const sim::Env& env) {

@@ -202,10 +202,20 @@ std::array<double, kActionDim> FormationBaseline::ActFor(const WorldState& state
 }
 
 BaselineParams ControllerParams(const WorldModel& trained) {
+  return ControllerParams(trained.controller_full_avoidance, trained.controller_human_margin);
+}
+
+BaselineParams ControllerParams(bool full_avoidance_of_humans, double human_margin) {
   BaselineParams p;
-  p.full_avoidance_of_humans = trained.controller_full_avoidance;
-  p.human_margin = trained.controller_human_margin;
+  p.full_avoidance_of_humans = full_avoidance_of_humans;
+  p.human_margin = human_margin;
   return p;
+}
+
+bool ChangesTheController(const BaselineParams& controller) {
+  const BaselineParams paper;
+  return controller.full_avoidance_of_humans != paper.full_avoidance_of_humans ||
+         controller.human_margin != paper.human_margin;
 }
 
 ResidualController::ResidualController(const WorldModel& model, double position_filter,

@@ -10,6 +10,7 @@
 #include <optional>
 #include <system_error>
 
+#include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/observation.h"
 
 namespace cemrrl::sim {
@@ -412,9 +413,7 @@ Status Validate(const WorldModel& m) {
   if (!(m.controller_human_margin >= 0.0 && m.controller_human_margin <= 1.0)) {
     return bad("controller_human_margin must lie in [0, 1] m");
   }
-  const bool controller_changed = m.controller_full_avoidance ||
-                                  m.controller_human_margin != WorldModel{}.controller_human_margin;
-  if (controller_changed && m.residual_scale <= 0.0) {
+  if (ChangesTheController(ControllerParams(m)) && m.residual_scale <= 0.0) {
     return bad("controller_full_avoidance and controller_human_margin set the controller of "
                "residual control: they need residual_scale > 0");
   }

@@ -44,6 +44,30 @@ void TrainAndExport(const fs::path& dir, const std::string& train_args) {
   ASSERT_EQ(e.exit_code, 0) << e.err;
 }
 
+// Loads PolicyFile(dir); a refusal fails the test and returns nothing.
+std::optional<policy::TeamPolicy> LoadExported(const fs::path& dir) {
+  std::string error;
+  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(PolicyFile(dir), &error);
+  if (!team) ADD_FAILURE() << error;
+  return team;
+}
+
+// `bytes` (a policy file) with header field `key` set to `value` is refused, and the error
+// names the field and the value.
+void ExpectFieldRefused(const fs::path& dir, const std::string& bytes, const std::string& key,
+                        const std::string& value) {
+  std::string edited = bytes;
+  const size_t at = edited.find("\n" + key + "=");
+  ASSERT_NE(at, std::string::npos) << key;
+  const size_t from = at + key.size() + 2;
+  edited.replace(from, edited.find('\n', from) - from, value);
+  const std::string bad = (dir / "bad.policy").string();
+  std::ofstream(bad, std::ios::binary) << edited;
+  std::string error;
+  EXPECT_FALSE(policy::TeamPolicy::Load(bad, &error)) << key << "=" << value;
+  EXPECT_NE(error.find(key + " '" + value + "'"), std::string::npos) << error;
+}
+
 class ExportedPolicy : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -184,42 +208,27 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
                                               "scenario.tracker_prediction=measured_velocity"));
   const std::string ckpt = LatestCkpt(dir);
   const std::string file = PolicyFile(dir);
-  std::string error;
-  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
-  ASSERT_TRUE(team) << error;
+  const std::optional<policy::TeamPolicy> team = LoadExported(dir);
+  ASSERT_TRUE(team);
   EXPECT_EQ(team->perception_filter(), 0.2);
   EXPECT_EQ(team->residual_filter(), 1.0);
   EXPECT_EQ(team->tracker_prediction(), "measured_velocity");
   ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, ckpt, file));
-  std::string bytes = testing::ReadFile(file);
-  // The field's own line (the scenario line names the prediction too).
-  const std::string measured = "\ntracker_prediction=measured_velocity";
-  const size_t at = bytes.find(measured);
-  ASSERT_NE(at, std::string::npos);
   // Written by the library with the default prediction, it loads as that...
   std::map<std::string, std::string> header = team->header();
   header["tracker_prediction"] = "last_velocity";
   const policy::TeamPolicy last({team->layers(0), team->layers(1), team->layers(2)}, header,
                                 std::nullopt);
   const std::string last_file = (dir / "last.policy").string();
+  std::string error;
   ASSERT_TRUE(last.Write(last_file, &error)) << error;
   std::optional<policy::TeamPolicy> reloaded = policy::TeamPolicy::Load(last_file, &error);
   ASSERT_TRUE(reloaded) << error;
   EXPECT_EQ(reloaded->tracker_prediction(), "last_velocity");
-  // ...and a prediction this reader does not know is refused, naming it.
-  std::string edited = bytes;
-  edited.replace(at, measured.size(), "\ntracker_prediction=next_velocity");
-  const std::string bad_prediction = (dir / "bad-prediction.policy").string();
-  std::ofstream(bad_prediction, std::ios::binary) << edited;
-  EXPECT_FALSE(policy::TeamPolicy::Load(bad_prediction, &error));
-  EXPECT_NE(error.find("tracker_prediction 'next_velocity'"), std::string::npos) << error;
-  const size_t f = bytes.find("perception_filter=0.2");
-  ASSERT_NE(f, std::string::npos);
-  bytes[f + std::strlen("perception_filter=")] = '7';  // 7.2
-  const std::string bad = (dir / "bad-tracker.policy").string();
-  std::ofstream(bad, std::ios::binary) << bytes;
-  EXPECT_FALSE(policy::TeamPolicy::Load(bad, &error));
-  EXPECT_NE(error.find("perception_filter"), std::string::npos) << error;
+  // ...and a prediction this reader does not know, or a gain out of range, is refused.
+  const std::string bytes = testing::ReadFile(file);
+  ExpectFieldRefused(dir, bytes, "tracker_prediction", "next_velocity");
+  ExpectFieldRefused(dir, bytes, "perception_filter", "7.2");
   fs::remove_all(dir);
 }
 
@@ -233,26 +242,14 @@ TEST(ExportedResidualPolicy, CarriesItsControllerAndEvaluatesAsItsCheckpoint) {
                                               "scenario.controller_full_avoidance=true --set "
                                               "scenario.controller_human_margin=0.2"));
   const std::string file = PolicyFile(dir);
-  std::string error;
-  std::optional<policy::TeamPolicy> team = policy::TeamPolicy::Load(file, &error);
-  ASSERT_TRUE(team) << error;
+  const std::optional<policy::TeamPolicy> team = LoadExported(dir);
+  ASSERT_TRUE(team);
   EXPECT_TRUE(team->controller_full_avoidance());
   EXPECT_EQ(team->controller_human_margin(), 0.2);
   ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, LatestCkpt(dir), file));
   const std::string bytes = testing::ReadFile(file);
-  const auto refused = [&](const std::string& key, const std::string& value) {
-    std::string edited = bytes;
-    const size_t at = edited.find("\n" + key + "=");
-    ASSERT_NE(at, std::string::npos) << key;
-    const size_t from = at + key.size() + 2;
-    edited.replace(from, edited.find('\n', from) - from, value);
-    const std::string bad = (dir / "bad.policy").string();
-    std::ofstream(bad, std::ios::binary) << edited;
-    EXPECT_FALSE(policy::TeamPolicy::Load(bad, &error)) << key << "=" << value;
-    EXPECT_NE(error.find(key + " '" + value + "'"), std::string::npos) << error;
-  };
-  refused("controller_full_avoidance", "maybe");
-  refused("controller_human_margin", "7.2");
+  ExpectFieldRefused(dir, bytes, "controller_full_avoidance", "maybe");
+  ExpectFieldRefused(dir, bytes, "controller_human_margin", "7.2");
   fs::remove_all(dir);
 }
 
@@ -288,14 +285,7 @@ TEST(ExportedResidualPolicy, CarriesItsScaleAndEvaluatesAsItsCheckpoint) {
   EXPECT_FALSE(policy::TeamPolicy::Load(downgraded, &error));
   EXPECT_NE(error.find("residual_scale"), std::string::npos) << error;
   EXPECT_EQ(team->residual_filter(), 1.0);  // trained without the filter
-  std::string filtered = testing::ReadFile(file);
-  const size_t f = filtered.find("residual_filter=1");
-  ASSERT_NE(f, std::string::npos);
-  filtered[f + std::strlen("residual_filter=")] = '7';
-  const std::string bad_filter = (dir / "bad-filter.policy").string();
-  std::ofstream(bad_filter, std::ios::binary) << filtered;
-  EXPECT_FALSE(policy::TeamPolicy::Load(bad_filter, &error));
-  EXPECT_NE(error.find("residual_filter"), std::string::npos) << error;
+  ExpectFieldRefused(dir, testing::ReadFile(file), "residual_filter", "7");
   // A residual test world would put a second controller under every method.
   const RunResult world = Cemrrl("eval --baseline --checkpoint " + ckpt + " --scenario "
                                  "'circle_crossing(residual_scale=0.5)' --humans 3 --episodes 2", dir);

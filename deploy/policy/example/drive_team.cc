@@ -55,11 +55,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (team->residual_scale() > 0.0) {
-    cemrrl::sim::BaselineParams corrected;
-    corrected.full_avoidance_of_humans = team->controller_full_avoidance();
-    corrected.human_margin = team->controller_human_margin();
     controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()),
-                       *prediction, corrected);
+                       *prediction,
+                       cemrrl::sim::ControllerParams(team->controller_full_avoidance(),
+                                                     team->controller_human_margin()));
   }
   cemrrl::sim::PerceptionTracker tracker(team->perception_filter(), *prediction);
   std::vector<float> obs(obs_dim);

@@ -96,6 +96,12 @@ class FormationBaseline {
 // The controller that a residual policy trained in `trained` corrects: the baseline's
 // defaults with the world's controller_* fields.
 BaselineParams ControllerParams(const WorldModel& trained);
+// The same from the two fields as a policy file carries them.
+BaselineParams ControllerParams(bool full_avoidance_of_humans, double human_margin);
+
+// Whether `controller` departs from the paper's baseline in a field that a scenario or a
+// policy file can set (the controller_* fields), so that rows and refusals can say so.
+bool ChangesTheController(const BaselineParams& controller);
 
 // Residual control (WorldModel::residual_scale): each robot's executed action is the
 // formation controller run on that robot's own perception plus scale·residual, clipped to
