@@ -33,10 +33,21 @@ Result<std::string> RunFolderPolicy(const std::string& run_dir) {
 
 namespace {
 
-const char* AlgorithmName(const proto::RunConfig& c) {
-  if (c.ablation() == proto::RunConfig::EB_PE) return "EB-PE";
-  if (c.ablation() == proto::RunConfig::NF_PE) return "NF-PE";
-  if (c.ablation() == proto::RunConfig::NF_EB) return "NF-EB";
+std::string AblationName(proto::RunConfig::Ablation ablation) {
+  switch (ablation) {
+    case proto::RunConfig::EB_PE: return "EB-PE";
+    case proto::RunConfig::NF_PE: return "NF-PE";
+    case proto::RunConfig::NF_EB: return "NF-EB";
+    default: return "";
+  }
+}
+
+std::string AlgorithmName(const proto::RunConfig& c) {
+  if (c.ablation() != proto::RunConfig::NONE) {
+    // Apart from CEMRRL's, so that a table over seeds never averages the two encoders.
+    const bool attention = c.algorithm() == proto::RunConfig::CEMRRL_ATT;
+    return AblationName(c.ablation()) + (attention ? "-Att" : "");
+  }
   switch (c.algorithm()) {
     case proto::RunConfig::MR_SAC: return "MR-SAC";
     case proto::RunConfig::CEMRRL_ATT: return "CEMRRL-Att";
@@ -51,7 +62,7 @@ const char* AlgorithmName(const proto::RunConfig& c) {
 std::string MethodName(const proto::RunConfig& c) {
   const Result<sim::WorldModel> world = sim::MakeScenario(c.scenario());
   const bool residual = world.ok() && world->residual_scale > 0.0;
-  return std::string(AlgorithmName(c)) + (residual ? " (residual)" : "");
+  return AlgorithmName(c) + (residual ? " (residual)" : "");
 }
 
 namespace {

@@ -77,6 +77,26 @@ TEST(TrainCli, TrainWritesMetricsAndCheckpointsThatEvalLoads) {
   fs::remove_all(dir);
 }
 
+// An ablation of CEMRRL-Att is named apart from the same ablation of CEMRRL, so that a table
+// over seeds never averages the two.
+TEST(TrainCli, AnAblationOfCemrrlAttIsNamedApartFromCemrrls) {
+  const fs::path dir = TempDir("train-ablation-att");
+  for (const std::string algo : {"nf-eb", "cemrrl-att --set ablation=NF_EB"}) {
+    const RunResult t = Cemrrl("train --inproc --config " + kSmoke + " --algo " + algo +
+                                   " --episodes 2 --eval-episodes 0 --out " +
+                                   (dir / "run").string(), dir);
+    ASSERT_EQ(t.exit_code, 0) << t.err;
+    const RunResult e = Cemrrl("eval --runs " + (dir / "run").string() + " --humans 1 --episodes 1",
+                               dir);
+    ASSERT_EQ(e.exit_code, 0) << e.err;
+    const bool attention = algo != "nf-eb";
+    EXPECT_EQ(e.out.find("| NF-EB-Att | 1 | 1 |") != std::string::npos, attention) << e.out;
+    EXPECT_EQ(e.out.find("| NF-EB | 1 | 1 |") != std::string::npos, !attention) << e.out;
+    fs::remove_all(dir / "run");
+  }
+  fs::remove_all(dir);
+}
+
 // MR-Att-RL through the same commands: metrics carry epsilon in alpha_<i> and the TD loss in
 // critic_loss_<i>, eval reads its checkpoint (greedy Q-policies), export refuses it in one
 // line, and a SAC-only field is refused for it.
