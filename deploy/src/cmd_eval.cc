@@ -25,6 +25,7 @@ struct EvalOptions {
   bool perceived_baseline = false;
   double perceived_filter = 1.0;
   std::string perceived_prediction = "last_velocity";
+  bool perceived_self_along_heading = false;
   sim::BaselineParams controller;
   std::vector<std::string> checkpoints;
   std::vector<std::string> runs;
@@ -43,6 +44,7 @@ std::string CommandLine(const EvalOptions& o) {
   if (o.perceived_prediction != "last_velocity") {
     s += " --perceived-prediction " + o.perceived_prediction;
   }
+  if (o.perceived_self_along_heading) s += " --perceived-self-along-heading";
   if (o.controller.full_avoidance_of_humans) s += " --controller-full-avoidance";
   if (o.controller.human_margin != sim::BaselineParams{}.human_margin) {
     s += " --controller-human-margin " + std::to_string(o.controller.human_margin);
@@ -86,7 +88,12 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
       return InvalidArgument("--perceived-prediction '" + o.perceived_prediction +
                              "' is neither last_velocity nor measured_velocity");
     }
-    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, *prediction, o.controller));
+    if (o.perceived_self_along_heading && o.perceived_filter == 1.0) {
+      return InvalidArgument("--perceived-self-along-heading is a way of the controller's "
+                             "filter to track the robot: it needs --perceived-filter < 1");
+    }
+    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, *prediction, o.controller,
+                                              o.perceived_self_along_heading));
     sources->push_back("scripted, perceived");
   }
   if (sim::ChangesTheController(o.controller) && !o.baseline && !o.perceived_baseline) {
@@ -166,6 +173,9 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "measured_velocity (see the scenario parameter tracker_prediction)")
       ->check(CLI::IsMember({"last_velocity", "measured_velocity"}))
       ->capture_default_str();
+  sub->add_flag("--perceived-self-along-heading", o->perceived_self_along_heading,
+                "That filter takes each robot's own velocity along the heading it faces now "
+                "(see the scenario parameter tracker_self_along_heading)");
   sub->add_flag("--controller-full-avoidance", o->controller.full_avoidance_of_humans,
                 "The scripted controller of --baseline and --perceived-baseline takes all of "
                 "avoiding a pedestrian instead of ORCA's half (see the scenario parameter "

@@ -128,6 +128,7 @@ Status Export(const ExportOptions& o) {
     header["residual_filter"] = Num(world.residual_filter);
     if (world.residual_filter < 1.0) {
       header["tracker_prediction"] = sim::TrackerPredictionName(world.tracker_prediction);
+      header["tracker_self_along_heading"] = world.tracker_self_along_heading ? "true" : "false";
     }
     header["controller_full_avoidance"] = world.controller_full_avoidance ? "true" : "false";
     header["controller_human_margin"] = Num(world.controller_human_margin);
@@ -142,12 +143,15 @@ Status Export(const ExportOptions& o) {
   if (world.perception_filter < 1.0) {
     header["perception_filter"] = Num(world.perception_filter);
     header["tracker_prediction"] = sim::TrackerPredictionName(world.tracker_prediction);
+    header["tracker_self_along_heading"] = world.tracker_self_along_heading ? "true" : "false";
     header["tracker"] =
         "every perceived position: estimate = prediction + perception_filter * (measurement - "
         "prediction), prediction = last estimate's position + v * time_step, where v is the "
         "velocity measured a step earlier (tracker_prediction=last_velocity) or now "
-        "(measured_velocity); velocities as measured; restart from the measurement at each "
-        "episode's first step";
+        "(measured_velocity); velocities as measured, but with tracker_self_along_heading=true "
+        "the robot's own measured velocity is first projected onto its current heading "
+        "(h (h . v), h = (cos psi, sin psi)); restart from the measurement at each episode's "
+        "first step";
   }
   if (trained->attention) {
     header["attention_rows"] = std::to_string(trained->actor.encoder.rows);

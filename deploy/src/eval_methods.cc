@@ -44,7 +44,8 @@ EvalMethod BaselineMethod(const sim::BaselineParams& controller) {
 }
 
 EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction,
-                                   const sim::BaselineParams& controller) {
+                                   const sim::BaselineParams& controller,
+                                   bool self_along_heading) {
   EvalMethod m;
   m.name = "ORCA-formation (perceived";
   if (position_filter != 1.0) {
@@ -54,13 +55,14 @@ EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPredictio
     if (prediction != sim::TrackerPrediction::kLastVelocity) {
       m.name += std::string(", ") + sim::TrackerPredictionName(prediction);
     }
+    if (self_along_heading) m.name += ", self along heading";
   }
   m.name += ControllerChanges(controller) + ")";
-  m.make = [position_filter, prediction,
-            controller](const sim::WorldModel& model) -> Result<EvalPolicy> {
+  m.make = [position_filter, prediction, controller,
+            self_along_heading](const sim::WorldModel& model) -> Result<EvalPolicy> {
     CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
-    auto perceiving = std::make_shared<sim::ResidualController>(model, position_filter,
-                                                                prediction, controller);
+    auto perceiving = std::make_shared<sim::ResidualController>(
+        model, position_filter, prediction, controller, self_along_heading);
     return EvalPolicy([perceiving](const sim::Env& env) {
       return perceiving->Executed(env, sim::JointAction{}, 0.0);
     });

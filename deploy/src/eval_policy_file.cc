@@ -52,9 +52,11 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
       controller = std::make_shared<sim::ResidualController>(
           model, std::min(team->residual_filter(), team->perception_filter()), *prediction,
           sim::ControllerParams(team->controller_full_avoidance(),
-                                team->controller_human_margin()));
+                                team->controller_human_margin()),
+          team->tracker_self_along_heading());
     }
-    auto tracker = std::make_shared<sim::PerceptionTracker>(team->perception_filter(), *prediction);
+    auto tracker = std::make_shared<sim::PerceptionTracker>(
+        team->perception_filter(), *prediction, team->tracker_self_along_heading());
     return EvalPolicy([team, obs, controller, tracker, attention](const sim::Env& env) {
       sim::JointAction joint{};
       for (int r = 0; r < sim::kNumRobots; ++r) {

@@ -220,8 +220,9 @@ bool ChangesTheController(const BaselineParams& controller) {
 
 ResidualController::ResidualController(const WorldModel& model, double position_filter,
                                        TrackerPrediction prediction,
-                                       const BaselineParams& controller)
-    : baseline_(model, controller), tracker_(position_filter, prediction),
+                                       const BaselineParams& controller,
+                                       bool self_along_heading)
+    : baseline_(model, controller), tracker_(position_filter, prediction, self_along_heading),
       mode_(model.residual_mode), v_max_(model.v_max) {}
 
 void ResidualController::Track(const Env& env) {

@@ -22,7 +22,8 @@ Env::Env(WorldModel model, uint64_t seed)
     : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)) {
   if (model_.residual_scale > 0.0) {
     residual_ = std::make_unique<ResidualController>(
-        model_, model_.residual_filter, model_.tracker_prediction, ControllerParams(model_));
+        model_, model_.residual_filter, model_.tracker_prediction, ControllerParams(model_),
+        model_.tracker_self_along_heading);
   }
   Reset();
 }
@@ -43,7 +44,8 @@ void Env::Perceive() {
     sim::Perceive(model_, state_, i, noise, track ? &measured_ : &perception_[i]);
     if (track) {
       TrackPerception(measured_, model_.perception_filter, model_.time_step,
-                      model_.tracker_prediction, &perception_[i]);
+                      model_.tracker_prediction, &perception_[i],
+                      model_.tracker_self_along_heading ? i : -1);
     }
   }
 }
@@ -94,8 +96,9 @@ void Env::JointObs(std::span<float> out) const {
   JointView(state_, perception_, out);
 }
 
-PerceptionTracker::PerceptionTracker(double gain, TrackerPrediction prediction)
-    : gain_(gain), prediction_(prediction) {
+PerceptionTracker::PerceptionTracker(double gain, TrackerPrediction prediction,
+                                     bool self_along_heading)
+    : gain_(gain), prediction_(prediction), self_along_heading_(self_along_heading) {
   CEMRRL_CHECK(gain_ > 0.0 && gain_ <= 1.0);
 }
 
@@ -107,7 +110,8 @@ const std::array<Perception, kNumRobots>& PerceptionTracker::Track(const Env& en
     if (restart) {
       estimate_[i] = env.perception(i);
     } else {
-      TrackPerception(env.perception(i), gain_, env.model().time_step, prediction_, &estimate_[i]);
+      TrackPerception(env.perception(i), gain_, env.model().time_step, prediction_, &estimate_[i],
+                      self_along_heading_ ? i : -1);
     }
   }
   env_ = &env;

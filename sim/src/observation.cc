@@ -94,23 +94,33 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
   for (Agent& a : out->humans) AddNoise(model.obs_noise, noise_rng, &a);
 }
 
+Vec2 AlongHeading(Vec2 velocity, double heading) {
+  const Vec2 h{std::cos(heading), std::sin(heading)};
+  return h * (velocity.x * h.x + velocity.y * h.y);
+}
+
 void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction prediction,
-                Agent* estimate) {
+                Agent* estimate, bool along_heading) {
+  const Vec2 measured_velocity =
+      along_heading ? AlongHeading(measured.velocity, measured.heading) : measured.velocity;
   const Vec2 velocity =
-      prediction == TrackerPrediction::kMeasuredVelocity ? measured.velocity : estimate->velocity;
+      prediction == TrackerPrediction::kMeasuredVelocity ? measured_velocity : estimate->velocity;
   const Vec2 predicted = estimate->position + velocity * dt;
   *estimate = measured;
   estimate->position = predicted + (measured.position - predicted) * gain;
+  estimate->velocity = measured_velocity;
 }
 
 void TrackPerception(const Perception& measured, double gain, double dt,
-                     TrackerPrediction prediction, Perception* estimate) {
+                     TrackerPrediction prediction, Perception* estimate,
+                     int self_along_heading) {
   if (estimate->humans.size() != measured.humans.size()) {
     *estimate = measured;
     return;
   }
   for (int j = 0; j < kNumRobots; ++j) {
-    TrackAgent(measured.robots[j], gain, dt, prediction, &estimate->robots[j]);
+    TrackAgent(measured.robots[j], gain, dt, prediction, &estimate->robots[j],
+               j == self_along_heading);
   }
   for (size_t j = 0; j < measured.humans.size(); ++j) {
     TrackAgent(measured.humans[j], gain, dt, prediction, &estimate->humans[j]);

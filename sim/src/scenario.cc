@@ -340,6 +340,11 @@ const std::vector<ParamRow>& ParamTable() {
                  SetTrackerPrediction, [](const WorldModel& m) -> std::optional<std::string> {
                    return TrackerPredictionName(m.tracker_prediction);
                  }});
+    t.push_back(BoolRow("tracker_self_along_heading",
+                        "ours: each robot's tracker takes its own velocity along the heading it "
+                        "faces now (a unicycle moves only along its heading), for the policy "
+                        "and the residual controller",
+                        CEMRRL_FIELD(m.tracker_self_along_heading)));
     t.push_back(BoolRow("controller_full_avoidance",
                         "ours, residual control: the controller takes all of avoiding a "
                         "pedestrian (who does not see the robots) instead of ORCA's half",
@@ -397,6 +402,14 @@ Status Validate(const WorldModel& m) {
     return bad(std::string("tracker_prediction=") + TrackerPredictionName(m.tracker_prediction) +
                " needs a tracker: perception_filter < 1, or residual_filter < 1 with "
                "residual_scale > 0");
+  }
+  if (m.tracker_self_along_heading && !tracks) {
+    return bad("tracker_self_along_heading=true needs a tracker: perception_filter < 1, or "
+               "residual_filter < 1 with residual_scale > 0");
+  }
+  if (m.tracker_self_along_heading && m.kinematics != Kinematics::kUnicycle) {
+    return bad("tracker_self_along_heading=true needs kinematics=unicycle (a holonomic robot "
+               "does not move along its heading)");
   }
   if (m.residual_mode != ResidualMode::kAction && m.residual_scale <= 0.0) {
     return bad(std::string("residual_mode=") + ResidualModeName(m.residual_mode) +

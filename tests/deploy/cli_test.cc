@@ -107,6 +107,33 @@ TEST(CliTest, TheBaselinesControllerCanBeChangedAndItsRowsSaySo) {
   fs::remove_all(dir);
 }
 
+// --perceived-self-along-heading changes how the perceived controller's filter tracks the
+// robot: its row says so and plays otherwise; without a filter to change it is refused.
+TEST(CliTest, ThePerceivedControllersFilterCanTakeTheRobotAlongItsHeading) {
+  const fs::path dir = TempDir("eval_along_heading");
+  const std::string filter = "eval --perceived-baseline --perceived-filter 0.2 --humans 5 "
+                             "--episodes 40";
+  const RunResult measured = Cemrrl(filter, dir);
+  const RunResult along = Cemrrl(filter + " --perceived-self-along-heading", dir);
+  ASSERT_EQ(measured.exit_code, 0) << measured.err;
+  ASSERT_EQ(along.exit_code, 0) << along.err;
+  const auto rest = [](const RunResult& r, const std::string& label) {
+    const size_t at = r.out.find(label);
+    EXPECT_NE(at, std::string::npos) << r.out;
+    const size_t start = at + label.size();
+    return r.out.substr(start, r.out.find('\n', start) - start);
+  };
+  EXPECT_NE(rest(measured, "| ORCA-formation (perceived, filter 0.2) |"),
+            rest(along, "| ORCA-formation (perceived, filter 0.2, self along heading) |"));
+  const RunResult unfiltered =
+      Cemrrl("eval --perceived-baseline --perceived-self-along-heading --humans 5 --episodes 2",
+             dir);
+  EXPECT_EQ(unfiltered.exit_code, 2);
+  EXPECT_NE(unfiltered.err.find("--perceived-self-along-heading"), std::string::npos)
+      << unfiltered.err;
+  fs::remove_all(dir);
+}
+
 TEST(CliTest, EvalIsDeterministicForASeed) {
   const fs::path dir = TempDir("eval_det");
   const RunResult a = Cemrrl("eval --baseline --humans 5 --episodes 4 --seed 77", dir);

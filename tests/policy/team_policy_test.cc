@@ -196,16 +196,18 @@ void ExpectCheckpointAndFilePlayAlike(const fs::path& dir, const std::string& ck
   EXPECT_EQ(row_rest(at_ckpt), row_rest(at_file));
 }
 
-// A policy trained on tracked perceptions (scenario perception_filter, tracker_prediction)
-// carries the tracker's gain and prediction; evaluated from its file or its checkpoint, it
-// and its controller read the same estimates and play the same episodes; a gain out of range
-// or a prediction the reader does not know is refused.
+// A policy trained on tracked perceptions (scenario perception_filter, tracker_prediction,
+// tracker_self_along_heading) carries the tracker's gain, prediction and projection;
+// evaluated from its file or its checkpoint, it and its controller read the same estimates
+// and play the same episodes; a gain out of range or a rule the reader does not know is
+// refused.
 TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   const fs::path dir = TempDir("export-tracked");
   ASSERT_NO_FATAL_FAILURE(TrainAndExport(dir, "--algo mr-sac --episodes 6 --set "
                                               "scenario.residual_scale=0.5 --set "
                                               "scenario.perception_filter=0.2 --set "
-                                              "scenario.tracker_prediction=measured_velocity"));
+                                              "scenario.tracker_prediction=measured_velocity "
+                                              "--set scenario.tracker_self_along_heading=true"));
   const std::string ckpt = LatestCkpt(dir);
   const std::string file = PolicyFile(dir);
   const std::optional<policy::TeamPolicy> team = LoadExported(dir);
@@ -213,6 +215,7 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   EXPECT_EQ(team->perception_filter(), 0.2);
   EXPECT_EQ(team->residual_filter(), 1.0);
   EXPECT_EQ(team->tracker_prediction(), "measured_velocity");
+  EXPECT_TRUE(team->tracker_self_along_heading());
   ASSERT_NO_FATAL_FAILURE(ExpectCheckpointAndFilePlayAlike(dir, ckpt, file));
   // Written by the library with the default prediction, it loads as that...
   std::map<std::string, std::string> header = team->header();
@@ -228,6 +231,7 @@ TEST(ExportedTrackedPolicy, CarriesItsTrackerAndEvaluatesAsItsCheckpoint) {
   // ...and a prediction this reader does not know, or a gain out of range, is refused.
   const std::string bytes = testing::ReadFile(file);
   ExpectFieldRefused(dir, bytes, "tracker_prediction", "next_velocity");
+  ExpectFieldRefused(dir, bytes, "tracker_self_along_heading", "yes");
   ExpectFieldRefused(dir, bytes, "perception_filter", "7.2");
   fs::remove_all(dir);
 }

@@ -373,6 +373,84 @@ TEST(TrackerPrediction, TheMeasuredVelocityDoesNotLagAndEvaluationTracksAsTraini
                 "tracker_prediction");
 }
 
+// A robot that takes its own velocity along its heading (tracker_self_along_heading) projects
+// only its own measured velocity, and exactly so; its partners and the pedestrians are
+// tracked as before. The same world and actions without the field give the measurements.
+TEST(TrackerSelfAlongHeading, ProjectsOnlyTheRobotsOwnVelocityOntoItsHeading) {
+  const std::string tracked = "circle_crossing(humans=5,perception_filter=0.2,"
+                              "tracker_prediction=measured_velocity";
+  Env along(MakeModel(tracked + ",tracker_self_along_heading=true)"), 81);
+  Env as_measured(MakeModel(tracked + ")"), 81);
+  JointAction turning{};
+  for (int i = 0; i < kNumRobots; ++i) {
+    turning[i * kActionDim] = 0.6;       // forward
+    turning[i * kActionDim + 1] = 0.4;   // and turning, so old and new headings differ
+  }
+  double across = 0.0;  // the measured velocity's component across the heading, summed
+  int steps = 0;
+  for (; !along.done(); ++steps) {
+    ASSERT_FALSE(as_measured.done());
+    for (int r = 0; r < kNumRobots; ++r) {
+      const Agent& self = along.perception(r).robots[r];
+      const Agent& measured_self = as_measured.perception(r).robots[r];
+      if (steps == 0) {  // the tracker starts from the measurement
+        ASSERT_EQ(self.velocity, measured_self.velocity) << "robot " << r;
+        continue;
+      }
+      ASSERT_EQ(self.velocity, AlongHeading(measured_self.velocity, measured_self.heading))
+          << "robot " << r << " step " << steps;
+      const Vec2 left{-std::sin(self.heading), std::cos(self.heading)};
+      EXPECT_NEAR(self.velocity.x * left.x + self.velocity.y * left.y, 0.0, 1e-12);
+      across += std::abs(measured_self.velocity.x * left.x + measured_self.velocity.y * left.y);
+      for (int j = 0; j < kNumRobots; ++j) {
+        if (j == r) continue;
+        ASSERT_EQ(along.perception(r).robots[j].velocity,
+                  as_measured.perception(r).robots[j].velocity);
+      }
+      for (size_t j = 0; j < along.perception(r).humans.size(); ++j) {
+        ASSERT_EQ(along.perception(r).humans[j].position,
+                  as_measured.perception(r).humans[j].position);
+      }
+    }
+    along.Step(turning);
+    as_measured.Step(turning);
+    ASSERT_EQ(along.state().robots[0].position, as_measured.state().robots[0].position);
+  }
+  EXPECT_GT(steps, 20);
+  EXPECT_GT(across, 0.1 * steps);  // there was something to project away
+  // Evaluation's own tracker and controller, outside a tracked world, do the same.
+  PerceptionTracker tracker(0.2, TrackerPrediction::kMeasuredVelocity,
+                            /*self_along_heading=*/true);
+  const WorldModel plain = MakeModel("circle_crossing(humans=5)");
+  Env untracked(plain, 82);
+  Env trained(MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2,"
+                        "tracker_prediction=measured_velocity,tracker_self_along_heading=true)"),
+              82);
+  ResidualController controller(plain, 0.2, TrackerPrediction::kMeasuredVelocity, {},
+                                /*self_along_heading=*/true);
+  std::vector<float> own(untracked.attention_obs_dim()), training(trained.attention_obs_dim());
+  const JointAction zero{};
+  for (int t = 0; !trained.done(); ++t) {
+    ASSERT_FALSE(untracked.done()) << "step " << t;
+    for (int r = 0; r < kNumRobots; ++r) {
+      tracker.PolicyObs(untracked, r, /*attention=*/true, own);
+      trained.AttentionObs(r, training);
+      ASSERT_EQ(own, training) << "robot " << r << " step " << t;
+    }
+    untracked.Step(controller.Executed(untracked, zero, 0.5));
+    trained.Step(zero);
+    ASSERT_EQ(untracked.state().robots[2].position, trained.state().robots[2].position)
+        << "step " << t;
+  }
+  ExpectRefused({"circle_crossing(tracker_self_along_heading=maybe)",
+                 // no tracker to take it
+                 "circle_crossing(tracker_self_along_heading=true)",
+                 // a holonomic robot does not move along its heading
+                 "circle_crossing(kinematics=holonomic,perception_filter=0.2,"
+                 "tracker_self_along_heading=true)"},
+                "tracker_self_along_heading");
+}
+
 // The same action for every robot.
 JointAction EveryRobot(const std::array<double, kActionDim>& a) {
   JointAction joint{};

@@ -58,9 +58,11 @@ int main(int argc, char** argv) {
     controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()),
                        *prediction,
                        cemrrl::sim::ControllerParams(team->controller_full_avoidance(),
-                                                     team->controller_human_margin()));
+                                                     team->controller_human_margin()),
+                       team->tracker_self_along_heading());
   }
-  cemrrl::sim::PerceptionTracker tracker(team->perception_filter(), *prediction);
+  cemrrl::sim::PerceptionTracker tracker(team->perception_filter(), *prediction,
+                                         team->tracker_self_along_heading());
   std::vector<float> obs(obs_dim);
   int success = 0;
   for (int e = 0; e < episodes; ++e) {

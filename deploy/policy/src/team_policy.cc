@@ -157,6 +157,8 @@ TeamPolicy::TeamPolicy(std::array<std::vector<Layer>, kRobots> robots,
   perception_filter_ = number("perception_filter", 1.0);
   const auto prediction = header_.find("tracker_prediction");
   tracker_prediction_ = prediction == header_.end() ? "last_velocity" : prediction->second;
+  const auto along_heading = header_.find("tracker_self_along_heading");
+  tracker_self_along_heading_ = along_heading != header_.end() && along_heading->second == "true";
   const auto full_avoidance = header_.find("controller_full_avoidance");
   controller_full_avoidance_ = full_avoidance != header_.end() && full_avoidance->second == "true";
   controller_human_margin_ = number("controller_human_margin", 0.3);
@@ -323,6 +325,11 @@ std::optional<TeamPolicy> TeamPolicy::Load(const std::string& path, std::string*
       !p.empty() && p != "last_velocity" && p != "measured_velocity") {
     Fail(error, path,
          "tracker_prediction '" + p + "' is neither last_velocity nor measured_velocity");
+    return std::nullopt;
+  }
+  if (const std::string a = field("tracker_self_along_heading");
+      !a.empty() && a != "true" && a != "false") {
+    Fail(error, path, "tracker_self_along_heading '" + a + "' is neither true nor false");
     return std::nullopt;
   }
   // The controller a residual policy corrects: one it was not trained on would take its

@@ -76,9 +76,10 @@ class Env {
 // runs its own and gets exactly the estimates its training env gave it.
 class PerceptionTracker {
  public:
-  // gain in (0, 1]; 1 passes perceptions through. The training world's perception_filter and
-  // tracker_prediction give a policy the estimates it was trained on.
-  PerceptionTracker(double gain, TrackerPrediction prediction);
+  // gain in (0, 1]; 1 passes perceptions through. The training world's perception_filter,
+  // tracker_prediction and tracker_self_along_heading give a policy the estimates it was
+  // trained on.
+  PerceptionTracker(double gain, TrackerPrediction prediction, bool self_along_heading = false);
   // The estimates for env's current step, from env.perception(): updated once per env step,
   // restarted at an episode's first step, on another env or after a skipped step.
   const std::array<Perception, kNumRobots>& Track(const Env& env);
@@ -91,6 +92,7 @@ class PerceptionTracker {
  private:
   double gain_;
   TrackerPrediction prediction_;
+  bool self_along_heading_;
   std::array<Perception, kNumRobots> estimate_;
   const Env* env_ = nullptr;
   int step_ = -1;

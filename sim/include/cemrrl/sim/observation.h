@@ -40,11 +40,18 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
 // last estimate's position for dt by the velocity `prediction` names. Everything else (the
 // velocity included) is taken as measured: filtered velocities lag when pedestrians turn,
 // and that costs the controller more than their noise (docs/results/tuning.md §7).
+// With along_heading (a robot tracking itself, WorldModel::tracker_self_along_heading), the
+// measured velocity is first projected onto the measured heading (AlongHeading).
 void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction prediction,
-                Agent* estimate);
+                Agent* estimate, bool along_heading = false);
 // Tracks every agent of a perception; a change in the number of pedestrians restarts it.
+// self_along_heading: the robot whose perception this is, when it takes its own velocity
+// along its heading; -1 when no agent's velocity is projected.
 void TrackPerception(const Perception& measured, double gain, double dt,
-                     TrackerPrediction prediction, Perception* estimate);
+                     TrackerPrediction prediction, Perception* estimate,
+                     int self_along_heading = -1);
+// velocity's component along the unit vector of heading, as a vector.
+Vec2 AlongHeading(Vec2 velocity, double heading);
 
 // Self part (kSelfDim values) of robot i: d_goal, v' (2), cos(ψ − ρ), sin(ψ − ρ), radius,
 // v_pref, slot error p⁰ + f^i − p^i rotated (zeros for the leader; f^i =

@@ -136,6 +136,12 @@ struct WorldModel {
   double perception_filter = 1.0;
   // Ours: the prediction of both trackers above (TrackerPrediction).
   TrackerPrediction tracker_prediction = TrackerPrediction::kLastVelocity;
+  // Ours, off in both profiles: each robot's tracker takes its own velocity as the measured
+  // one projected onto the heading the robot faces now (sim::AlongHeading). A unicycle moves
+  // only along its heading, and the world turned it after moving it, so the measured
+  // velocity points along the heading it had: the projection is the velocity it carries into
+  // the next step, and it drops the noise across the heading.
+  bool tracker_self_along_heading = false;
   // Ours, residual control only: the controller a residual policy corrects, by two of its
   // parameters (sim::BaselineParams; the defaults are the paper's ORCA baseline's). ORCA
   // lets each agent take half of avoiding another, but pedestrians do not see the robots:

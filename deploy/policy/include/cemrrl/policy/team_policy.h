@@ -102,6 +102,9 @@ class TeamPolicy {
   // "last_velocity", by the velocity measured a step earlier (the default of files without
   // the field), or "measured_velocity", by the velocity measured now. Load refuses others.
   const std::string& tracker_prediction() const { return tracker_prediction_; }
+  // Whether those filters took the robot's own velocity along its current heading (header
+  // tracker_self_along_heading; files without it: false). Load refuses values but true, false.
+  bool tracker_self_along_heading() const { return tracker_self_along_heading_; }
   // A residual policy's controller (headers controller_full_avoidance, controller_human_margin;
   // files without them had the paper's: false, 0.3 m): whether the robot takes all of
   // avoiding a pedestrian, and the clearance its solve adds to pedestrians.
@@ -115,7 +118,7 @@ class TeamPolicy {
   // scenario, policy_version, source; residual files add residual_scale, controller,
   // controller_full_avoidance and controller_human_margin, files trained on tracked
   // perceptions perception_filter and tracker, files whose filters predict by the measured
-  // velocity tracker_prediction=measured_velocity,
+  // velocity tracker_prediction=measured_velocity, tracked files tracker_self_along_heading,
   // attention files encoder=attention and attention_{self_dim,row_dim,model_dim,heads,ffn_dim}.
   const std::map<std::string, std::string>& header() const { return header_; }
   const std::vector<Layer>& layers(int robot) const { return robots_.at(robot); }
@@ -132,6 +135,7 @@ class TeamPolicy {
   double residual_filter_ = 1.0;
   double perception_filter_ = 1.0;
   std::string tracker_prediction_ = "last_velocity";
+  bool tracker_self_along_heading_ = false;
   bool controller_full_avoidance_ = false;
   double controller_human_margin_ = 0.3;
   struct Scratch;  // activations, allocated and freed inside the library
