@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cemrrl/idl/checkpoint.h"
+#include "cemrrl/idl/config.h"
 #include "cemrrl/learner/checkpointing.h"
 #include "cemrrl/learner/learner_checkpoint.h"
 #include "cemrrl/learner/options.h"
@@ -45,8 +46,7 @@ std::string AblationName(proto::RunConfig::Ablation ablation) {
 std::string AlgorithmName(const proto::RunConfig& c) {
   if (c.ablation() != proto::RunConfig::NONE) {
     // Apart from CEMRRL's, so that a table over seeds never averages the two encoders.
-    const bool attention = c.algorithm() == proto::RunConfig::CEMRRL_ATT;
-    return AblationName(c.ablation()) + (attention ? "-Att" : "");
+    return AblationName(c.ablation()) + (idl::IsAttention(c.algorithm()) ? "-Att" : "");
   }
   switch (c.algorithm()) {
     case proto::RunConfig::MR_SAC: return "MR-SAC";

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "cemrrl/idl/config.h"
 #include "cemrrl/learner/sac_nets.h"
 #include "cemrrl/nn/squashed_gaussian.h"
 #include "cemrrl/sim/evaluation.h"
@@ -25,12 +26,6 @@ std::string Str(T v) {
   return std::to_string(v);
 }
 
-bool IsCemrrlFamily(RunConfig::Algorithm a) {
-  return a == RunConfig::CEMRRL || a == RunConfig::CEMRRL_ATT;
-}
-bool IsAttention(RunConfig::Algorithm a) {
-  return a == RunConfig::CEMRRL_ATT || a == RunConfig::MR_SAC_ATT || a == RunConfig::MR_ATT_RL;
-}
 
 std::vector<int> Sizes(int in, const google::protobuf::RepeatedField<int32_t>& hidden,
                        std::vector<int> fallback, int out) {
@@ -163,7 +158,7 @@ Status ValidateRanges(const RunConfig& c) {
     CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.turn_rates", q.turn_rates()));
     CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.headings", q.headings()));
   }
-  if (c.ablation() != RunConfig::NONE && !IsCemrrlFamily(c.algorithm())) {
+  if (c.ablation() != RunConfig::NONE && !idl::HasIntrinsic(c.algorithm())) {
     return FieldError("ablation", "applies to CEMRRL / CEMRRL_ATT only",
                       RunConfig::Ablation_Name(c.ablation()) + " with " +
                           RunConfig::Algorithm_Name(c.algorithm()));
@@ -240,7 +235,7 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
   o.critic_hidden = Hidden(c.networks().critic_hidden());
   o.critic_style.separate_twins = c.networks().critic_separate_twins();
   o.critic_style.layer_norm = c.networks().critic_layer_norm();
-  o.attention = IsAttention(c.algorithm());
+  o.attention = idl::IsAttention(c.algorithm());
   o.attention_shape.in_dim = sim::kRowDim;
   o.attention_shape.model_dim = c.networks().attention_dim();
   o.attention_shape.heads = c.networks().attention_heads();
@@ -251,7 +246,7 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
   o.initial_alpha = c.sac().initial_alpha();
   o.target_entropy = c.sac().target_entropy();
   // CEMRRL puts c_s = -beta log pi into r_int; NF-EB drops c_s, so SAC's alpha returns.
-  o.entropy_in_reward = IsCemrrlFamily(c.algorithm()) && c.ablation() != RunConfig::NF_EB;
+  o.entropy_in_reward = idl::HasIntrinsic(c.algorithm()) && c.ablation() != RunConfig::NF_EB;
   o.intrinsic_coef = c.sac().critic_intrinsic_coef();
   o.followers_bootstrap_at_goal = c.sac().followers_bootstrap_at_goal();
   // The residual anchor is a squared error on tanh(mu) (a likelihood of a = 0 would also
@@ -318,7 +313,7 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   CEMRRL_ASSIGN_OR_RETURN(sim::WorldModel world, MakeWorld(c));
   TrainOptions o;
   o.world = world;
-  o.attention = IsAttention(c.algorithm());
+  o.attention = idl::IsAttention(c.algorithm());
   if (o.attention && c.networks().attention_heads() > 0 &&
       c.networks().attention_dim() % c.networks().attention_heads() != 0) {
     return FieldError("networks.attention_dim", "must be a multiple of attention_heads",
@@ -334,7 +329,7 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
     o.dims.att_rows = 0;
     o.dims.obs_dim = sim::MlpObsDim(world.k_nearest);
   }
-  o.intrinsic_enabled = IsCemrrlFamily(c.algorithm());
+  o.intrinsic_enabled = idl::HasIntrinsic(c.algorithm());
   o.value_based = c.algorithm() == RunConfig::MR_ATT_RL;
   o.sac = MakeSac(c, o.dims, StepDiscount(c, world));
   o.sac.zero_initial_mean = world.residual_scale > 0.0;

@@ -111,14 +111,6 @@ int ScenarioHumans(const std::string& scenario) {
   return std::min(std::stoi(m[1].str()), kMaxObservedHumans);
 }
 
-bool IsAttention(proto::RunConfig::Algorithm a) {
-  return a == proto::RunConfig::CEMRRL_ATT || a == proto::RunConfig::MR_SAC_ATT ||
-         a == proto::RunConfig::MR_ATT_RL;
-}
-
-bool HasIntrinsic(proto::RunConfig::Algorithm a) {
-  return a == proto::RunConfig::CEMRRL || a == proto::RunConfig::CEMRRL_ATT;
-}
 
 ReplayRecord EstimateRecord(const proto::RunConfig& c) {
   constexpr int kSelf = 9, kRow = 10, kRobots = 3;
@@ -376,3 +368,16 @@ Status Validate(const proto::RunConfig& config, const Locator& locate) {
 }
 
 }  // namespace cemrrl::idl::internal
+
+namespace cemrrl::idl {
+
+bool IsAttention(proto::RunConfig::Algorithm a) {
+  return a == proto::RunConfig::CEMRRL_ATT || a == proto::RunConfig::MR_SAC_ATT ||
+         a == proto::RunConfig::MR_ATT_RL;
+}
+
+bool HasIntrinsic(proto::RunConfig::Algorithm a) {
+  return a == proto::RunConfig::CEMRRL || a == proto::RunConfig::CEMRRL_ATT;
+}
+
+}  // namespace cemrrl::idl

@@ -47,6 +47,12 @@ void ApplyProfileDefaults(RunConfig* config);
 // "<source>: field <path>: <rule>, got <value>".
 Status ValidateConfig(const RunConfig& config, std::string_view source);
 
+// Whether an algorithm reads pedestrians through the attention encoder (CEMRRL_ATT, MR_SAC_ATT,
+// MR_ATT_RL), and whether it learns the intrinsic reward (CEMRRL, CEMRRL_ATT): the two
+// properties validation, the learners and the method names all go by.
+bool IsAttention(RunConfig::Algorithm a);
+bool HasIntrinsic(RunConfig::Algorithm a);
+
 // Text-format rendering (for logs and for writing the effective config of a run).
 std::string ConfigToText(const RunConfig& config);
 
