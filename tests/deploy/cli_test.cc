@@ -23,6 +23,16 @@ using cemrrl::testing::ReadFile;
 using cemrrl::testing::RunResult;
 using cemrrl::testing::TempDir;
 
+// The rest of the table row of r's output that starts with `label` (empty, and a failure,
+// when there is none).
+std::string RowAfter(const RunResult& r, const std::string& label) {
+  const size_t at = r.out.find(label);
+  EXPECT_NE(at, std::string::npos) << label << " in\n" << r.out;
+  if (at == std::string::npos) return "";
+  const size_t start = at + label.size();
+  return r.out.substr(start, r.out.find('\n', start) - start);
+}
+
 TEST(CliTest, EvalBaselinePrintsOneRowPerPedestrianCountAndWritesFiles) {
   const fs::path dir = TempDir("eval");
   const RunResult r = Cemrrl("eval --baseline --humans 5,7 --episodes 6 --out " +
@@ -70,13 +80,8 @@ TEST(CliTest, PerceivedBaselineIsItsOwnRowAndLosesWithoutTheTruth) {
   const RunResult exact = Cemrrl("eval --baseline --perceived-baseline --humans 5 --episodes 20 "
                                  "--scenario 'circle_crossing(obs_noise=0)'", dir);
   ASSERT_EQ(exact.exit_code, 0) << exact.err;
-  const auto rest = [&](const std::string& label) {
-    const size_t at = exact.out.find(label);
-    EXPECT_NE(at, std::string::npos) << exact.out;
-    const size_t start = at + label.size();
-    return exact.out.substr(start, exact.out.find('\n', start) - start);
-  };
-  EXPECT_EQ(rest("| ORCA-formation |"), rest("| ORCA-formation (perceived) |"));
+  EXPECT_EQ(RowAfter(exact, "| ORCA-formation |"),
+            RowAfter(exact, "| ORCA-formation (perceived) |"));
   fs::remove_all(dir);
 }
 
@@ -92,15 +97,9 @@ TEST(CliTest, TheBaselinesControllerCanBeChangedAndItsRowsSaySo) {
              "--controller-human-margin 0.2" + exact, dir);
   ASSERT_EQ(paper.exit_code, 0) << paper.err;
   ASSERT_EQ(changed.exit_code, 0) << changed.err;
-  const auto rest = [](const RunResult& r, const std::string& label) {
-    const size_t at = r.out.find(label);
-    EXPECT_NE(at, std::string::npos) << r.out;
-    const size_t start = at + label.size();
-    return r.out.substr(start, r.out.find('\n', start) - start);
-  };
-  const std::string truth = rest(changed, "| ORCA-formation (full avoidance, margin 0.2) |");
-  EXPECT_EQ(truth, rest(changed, "| ORCA-formation (perceived, full avoidance, margin 0.2) |"));
-  EXPECT_NE(truth, rest(paper, "| ORCA-formation |"));
+  const std::string truth = RowAfter(changed, "| ORCA-formation (full avoidance, margin 0.2) |");
+  EXPECT_EQ(truth, RowAfter(changed, "| ORCA-formation (perceived, full avoidance, margin 0.2) |"));
+  EXPECT_NE(truth, RowAfter(paper, "| ORCA-formation |"));
   const RunResult alone = Cemrrl("eval --controller-full-avoidance --humans 5 --episodes 2", dir);
   EXPECT_EQ(alone.exit_code, 2);
   EXPECT_NE(alone.err.find("--controller-full-avoidance"), std::string::npos) << alone.err;
@@ -117,14 +116,8 @@ TEST(CliTest, ThePerceivedControllersFilterCanTakeTheRobotAlongItsHeading) {
   const RunResult along = Cemrrl(filter + " --perceived-self-along-heading", dir);
   ASSERT_EQ(measured.exit_code, 0) << measured.err;
   ASSERT_EQ(along.exit_code, 0) << along.err;
-  const auto rest = [](const RunResult& r, const std::string& label) {
-    const size_t at = r.out.find(label);
-    EXPECT_NE(at, std::string::npos) << r.out;
-    const size_t start = at + label.size();
-    return r.out.substr(start, r.out.find('\n', start) - start);
-  };
-  EXPECT_NE(rest(measured, "| ORCA-formation (perceived, filter 0.2) |"),
-            rest(along, "| ORCA-formation (perceived, filter 0.2, self along heading) |"));
+  EXPECT_NE(RowAfter(measured, "| ORCA-formation (perceived, filter 0.2) |"),
+            RowAfter(along, "| ORCA-formation (perceived, filter 0.2, self along heading) |"));
   const RunResult unfiltered =
       Cemrrl("eval --perceived-baseline --perceived-self-along-heading --humans 5 --episodes 2",
              dir);

@@ -314,6 +314,37 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
                 "perception_filter");
 }
 
+// A tracked policy's evaluation runs its tracker and controller itself, in a world without
+// them: the policy's views and the team's motion are those of the tracked training world
+// (residual_scale=0.5, perception_filter=0.2 and `tracking`, a zero residual).
+void ExpectEvaluationTracksAsTraining(const std::string& tracking, bool along_heading,
+                                      uint64_t seed) {
+  const WorldModel plain = MakeModel("circle_crossing(humans=5)");
+  Env untracked(plain, seed);
+  Env tracked(MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2," +
+                        tracking + ")"),
+              seed);
+  PerceptionTracker tracker(0.2, TrackerPrediction::kMeasuredVelocity, along_heading);
+  ResidualController controller(plain, 0.2, TrackerPrediction::kMeasuredVelocity, {},
+                                along_heading);
+  std::vector<float> own(untracked.attention_obs_dim()), trained(tracked.attention_obs_dim());
+  const JointAction zero{};
+  for (int t = 0; !tracked.done(); ++t) {
+    ASSERT_FALSE(untracked.done()) << "step " << t;
+    for (int r = 0; r < kNumRobots; ++r) {
+      tracker.PolicyObs(untracked, r, /*attention=*/true, own);
+      tracked.AttentionObs(r, trained);
+      ASSERT_EQ(own, trained) << "robot " << r << " step " << t;
+    }
+    untracked.Step(controller.Executed(untracked, zero, 0.5));
+    tracked.Step(zero);
+    for (int r = 0; r < kNumRobots; ++r) {
+      ASSERT_EQ(untracked.state().robots[r].position, tracked.state().robots[r].position)
+          << "robot " << r << " step " << t;
+    }
+  }
+}
+
 // The world moves every agent by its new velocity, which is what is perceived after the
 // step. Predicting by it, a tracker without measurement noise stays on the truth exactly;
 // predicting by the velocity of a step earlier, it falls behind as soon as an agent turns.
@@ -342,29 +373,8 @@ TEST(TrackerPrediction, TheMeasuredVelocityDoesNotLagAndEvaluationTracksAsTraini
   }
   EXPECT_GT(steps, 20);
   EXPECT_GT(lag, 0.01);
-  // Evaluation runs the same tracker outside a world without one: the policy's views and
-  // its controller's actions are those of the tracked training world.
-  const WorldModel plain = MakeModel("circle_crossing(humans=5)");
-  Env untracked(plain, 72);
-  Env tracked(MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2,"
-                        "tracker_prediction=measured_velocity)"),
-              72);
-  PerceptionTracker tracker(0.2, TrackerPrediction::kMeasuredVelocity);
-  ResidualController controller(plain, 0.2, TrackerPrediction::kMeasuredVelocity);
-  std::vector<float> own(untracked.attention_obs_dim()), trained(tracked.attention_obs_dim());
-  for (int t = 0; !tracked.done(); ++t) {
-    ASSERT_FALSE(untracked.done()) << "step " << t;
-    for (int r = 0; r < kNumRobots; ++r) {
-      tracker.PolicyObs(untracked, r, /*attention=*/true, own);
-      tracked.AttentionObs(r, trained);
-      ASSERT_EQ(own, trained) << "robot " << r << " step " << t;
-    }
-    const JointAction executed = controller.Executed(untracked, zero, 0.5);
-    untracked.Step(executed);
-    tracked.Step(zero);
-    ASSERT_EQ(untracked.state().robots[1].position, tracked.state().robots[1].position)
-        << "step " << t;
-  }
+  // Evaluation runs the same tracker outside a world without one.
+  ExpectEvaluationTracksAsTraining("tracker_prediction=measured_velocity", /*along=*/false, 72);
   ExpectRefused({"circle_crossing(tracker_prediction=next_velocity)",
                  "circle_crossing(tracker_prediction=)",
                  // nothing to predict for: no tracker runs
@@ -419,29 +429,8 @@ TEST(TrackerSelfAlongHeading, ProjectsOnlyTheRobotsOwnVelocityOntoItsHeading) {
   EXPECT_GT(steps, 20);
   EXPECT_GT(across, 0.1 * steps);  // there was something to project away
   // Evaluation's own tracker and controller, outside a tracked world, do the same.
-  PerceptionTracker tracker(0.2, TrackerPrediction::kMeasuredVelocity,
-                            /*self_along_heading=*/true);
-  const WorldModel plain = MakeModel("circle_crossing(humans=5)");
-  Env untracked(plain, 82);
-  Env trained(MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2,"
-                        "tracker_prediction=measured_velocity,tracker_self_along_heading=true)"),
-              82);
-  ResidualController controller(plain, 0.2, TrackerPrediction::kMeasuredVelocity, {},
-                                /*self_along_heading=*/true);
-  std::vector<float> own(untracked.attention_obs_dim()), training(trained.attention_obs_dim());
-  const JointAction zero{};
-  for (int t = 0; !trained.done(); ++t) {
-    ASSERT_FALSE(untracked.done()) << "step " << t;
-    for (int r = 0; r < kNumRobots; ++r) {
-      tracker.PolicyObs(untracked, r, /*attention=*/true, own);
-      trained.AttentionObs(r, training);
-      ASSERT_EQ(own, training) << "robot " << r << " step " << t;
-    }
-    untracked.Step(controller.Executed(untracked, zero, 0.5));
-    trained.Step(zero);
-    ASSERT_EQ(untracked.state().robots[2].position, trained.state().robots[2].position)
-        << "step " << t;
-  }
+  ExpectEvaluationTracksAsTraining(
+      "tracker_prediction=measured_velocity,tracker_self_along_heading=true", /*along=*/true, 82);
   ExpectRefused({"circle_crossing(tracker_self_along_heading=maybe)",
                  // no tracker to take it
                  "circle_crossing(tracker_self_along_heading=true)",
