@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "cemrrl/base/check.h"
+#include "cemrrl/sim/geometry.h"
 
 namespace cemrrl::sim {
 namespace {
@@ -96,7 +97,7 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
 
 Vec2 AlongHeading(Vec2 velocity, double heading) {
   const Vec2 h{std::cos(heading), std::sin(heading)};
-  return h * (velocity.x * h.x + velocity.y * h.y);
+  return h * Dot(velocity, h);
 }
 
 void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction prediction,

@@ -410,8 +410,8 @@ TEST(TrackerSelfAlongHeading, ProjectsOnlyTheRobotsOwnVelocityOntoItsHeading) {
       ASSERT_EQ(self.velocity, AlongHeading(measured_self.velocity, measured_self.heading))
           << "robot " << r << " step " << steps;
       const Vec2 left{-std::sin(self.heading), std::cos(self.heading)};
-      EXPECT_NEAR(self.velocity.x * left.x + self.velocity.y * left.y, 0.0, 1e-12);
-      across += std::abs(measured_self.velocity.x * left.x + measured_self.velocity.y * left.y);
+      EXPECT_NEAR(Dot(self.velocity, left), 0.0, 1e-12);
+      across += std::abs(Dot(measured_self.velocity, left));
       for (int j = 0; j < kNumRobots; ++j) {
         if (j == r) continue;
         ASSERT_EQ(along.perception(r).robots[j].velocity,
