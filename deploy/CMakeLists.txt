@@ -22,7 +22,7 @@ target_include_directories(cemrrl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
 target_link_libraries(cemrrl PRIVATE CLI11::CLI11 cemrrl_logging cemrrl_base)
 # Optional libraries, linked as they come into existence.
 foreach(lib cemrrl_sim cemrrl_nn cemrrl_replay cemrrl_proto cemrrl_idl cemrrl_actor cemrrl_learner
-            cemrrl_inproc cemrrl_policy)
+            cemrrl_inproc cemrrl_policy cemrrl_policy_sim)
   if(TARGET ${lib})
     target_link_libraries(cemrrl PRIVATE ${lib})
   endif()

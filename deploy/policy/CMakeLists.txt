@@ -10,9 +10,16 @@ target_link_libraries(cemrrl_policy PRIVATE Eigen3::Eigen)
 target_compile_features(cemrrl_policy PUBLIC cxx_std_20)
 set_target_properties(cemrrl_policy PROPERTIES EXPORT_NAME policy)
 
+# cemrrl_policy_sim: a team file played in our simulator as its training world ran it (the
+# tracker and the residual controller around the file's actors); for evaluation and the
+# example below, never for a robot.
+add_library(cemrrl_policy_sim sim/src/team_in_simulator.cc)
+target_include_directories(cemrrl_policy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim/include)
+target_link_libraries(cemrrl_policy_sim PUBLIC cemrrl_policy cemrrl_sim)
+
 # An example a robotics user can start from: drives a simulated team with an exported file.
 add_executable(cemrrl-drive-team example/drive_team.cc)
-target_link_libraries(cemrrl-drive-team PRIVATE cemrrl_policy cemrrl_sim)
+target_link_libraries(cemrrl-drive-team PRIVATE cemrrl_policy_sim)
 set_target_properties(cemrrl-drive-team PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 include(GNUInstallDirs)

@@ -92,8 +92,8 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
       return InvalidArgument("--perceived-self-along-heading is a way of the controller's "
                              "filter to track the robot: it needs --perceived-filter < 1");
     }
-    methods.push_back(PerceivedBaselineMethod(o.perceived_filter, *prediction, o.controller,
-                                              o.perceived_self_along_heading));
+    methods.push_back(PerceivedBaselineMethod(
+        {o.perceived_filter, *prediction, o.perceived_self_along_heading}, o.controller));
     sources->push_back("scripted, perceived");
   }
   if (sim::ChangesTheController(o.controller) && !o.baseline && !o.perceived_baseline) {

@@ -131,16 +131,11 @@ Result<EvalMethod> CheckpointMethod(const std::string& path) {
     auto policy = std::make_shared<TrainedPolicy>();
     policy->attention = opts.attention;
     policy->obs.resize(config.encoder.obs_dim);
-    policy->tracker = std::make_unique<sim::PerceptionTracker>(
-        opts.world.perception_filter, opts.world.tracker_prediction,
-        opts.world.tracker_self_along_heading);
+    policy->tracker =
+        std::make_unique<sim::PerceptionTracker>(sim::PerceptionTrackerOf(opts.world));
     if (opts.world.residual_scale > 0.0) {
-      // Its controller read the tracked perception, or filtered the raw one itself (the
-      // scenario refuses both): the same filter either way.
       policy->residual = std::make_unique<sim::ResidualController>(
-          world, std::min(opts.world.residual_filter, opts.world.perception_filter),
-          opts.world.tracker_prediction, sim::ControllerParams(opts.world),
-          opts.world.tracker_self_along_heading);
+          world, sim::ControllerTrackerOf(opts.world), sim::ControllerParams(opts.world));
       policy->residual_scale = opts.world.residual_scale;
     }
     for (int r = 0; r < sim::kNumRobots; ++r) {

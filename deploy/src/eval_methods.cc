@@ -43,26 +43,23 @@ EvalMethod BaselineMethod(const sim::BaselineParams& controller) {
   return m;
 }
 
-EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction,
-                                   const sim::BaselineParams& controller,
-                                   bool self_along_heading) {
+EvalMethod PerceivedBaselineMethod(const sim::TrackerSettings& tracker,
+                                   const sim::BaselineParams& controller) {
   EvalMethod m;
   m.name = "ORCA-formation (perceived";
-  if (position_filter != 1.0) {
+  if (tracker.gain != 1.0) {
     char gain[32];
-    std::snprintf(gain, sizeof(gain), ", filter %g", position_filter);
+    std::snprintf(gain, sizeof(gain), ", filter %g", tracker.gain);
     m.name += gain;
-    if (prediction != sim::TrackerPrediction::kLastVelocity) {
-      m.name += std::string(", ") + sim::TrackerPredictionName(prediction);
+    if (tracker.prediction != sim::TrackerPrediction::kLastVelocity) {
+      m.name += std::string(", ") + sim::TrackerPredictionName(tracker.prediction);
     }
-    if (self_along_heading) m.name += ", self along heading";
+    if (tracker.self_along_heading) m.name += ", self along heading";
   }
   m.name += ControllerChanges(controller) + ")";
-  m.make = [position_filter, prediction, controller,
-            self_along_heading](const sim::WorldModel& model) -> Result<EvalPolicy> {
+  m.make = [tracker, controller](const sim::WorldModel& model) -> Result<EvalPolicy> {
     CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
-    auto perceiving = std::make_shared<sim::ResidualController>(
-        model, position_filter, prediction, controller, self_along_heading);
+    auto perceiving = std::make_shared<sim::ResidualController>(model, tracker, controller);
     return EvalPolicy([perceiving](const sim::Env& env) {
       return perceiving->Executed(env, sim::JointAction{}, 0.0);
     });

@@ -35,11 +35,9 @@ Status PlainTestWorld(const sim::WorldModel& model);
 
 // The same controller, each robot running it on its own noisy perception (the information a
 // learned policy has; a residual policy's controller), "ORCA-formation (perceived)".
-// position_filter, prediction, self_along_heading: the controller's position filter
-// (WorldModel::residual_filter, 1: none; tracker_prediction; tracker_self_along_heading).
-EvalMethod PerceivedBaselineMethod(double position_filter, sim::TrackerPrediction prediction,
-                                   const sim::BaselineParams& controller = {},
-                                   bool self_along_heading = false);
+// tracker: the controller's position filter (gain 1: none).
+EvalMethod PerceivedBaselineMethod(const sim::TrackerSettings& tracker = {},
+                                   const sim::BaselineParams& controller = {});
 
 // The trained policies of a checkpoint, acting deterministically (tanh of the mean; the
 // greedy action for MR-Att-RL).

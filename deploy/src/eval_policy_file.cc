@@ -5,6 +5,7 @@
 #include <memory>
 #include <vector>
 
+#include "cemrrl/policy/team_in_simulator.h"
 #include "cemrrl/policy/team_policy.h"
 #include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/observation.h"
@@ -41,30 +42,19 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
         attention ? sim::kSelfDim + (2 + model.num_humans) * sim::kRowDim : od);
     // A residual file's corrections go onto the controller run on each robot's perception,
     // exactly as a residual checkpoint's do, so the two give the same table.
-    const std::optional<sim::TrackerPrediction> prediction =
-        sim::TrackerPredictionFromName(team->tracker_prediction());
-    if (!prediction) {
-      return InvalidArgument("--policy '" + path + "': tracker_prediction '" +
-                             team->tracker_prediction() + "' is not one this simulator runs");
+    Result<policy::TeamInSimulator> in_simulator = policy::TeamInSimulator::For(*team, model);
+    if (!in_simulator.ok()) {
+      return InvalidArgument("--policy '" + path + "': " + in_simulator.status().message());
     }
-    std::shared_ptr<sim::ResidualController> controller;
-    if (team->residual_scale() > 0.0) {
-      controller = std::make_shared<sim::ResidualController>(
-          model, std::min(team->residual_filter(), team->perception_filter()), *prediction,
-          sim::ControllerParams(team->controller_full_avoidance(),
-                                team->controller_human_margin()),
-          team->tracker_self_along_heading());
-    }
-    auto tracker = std::make_shared<sim::PerceptionTracker>(
-        team->perception_filter(), *prediction, team->tracker_self_along_heading());
-    return EvalPolicy([team, obs, controller, tracker, attention](const sim::Env& env) {
+    auto robots = std::make_shared<policy::TeamInSimulator>(std::move(*in_simulator));
+    return EvalPolicy([team, obs, robots](const sim::Env& env) {
       sim::JointAction joint{};
       for (int r = 0; r < sim::kNumRobots; ++r) {
-        tracker->PolicyObs(env, r, attention, *obs);
+        robots->View(env, r, *obs);
         const std::array<float, policy::kActionDim> a = team->Act(r, *obs);
         for (int k = 0; k < policy::kActionDim; ++k) joint[r * policy::kActionDim + k] = a[k];
       }
-      return controller ? controller->Executed(env, joint, team->residual_scale()) : joint;
+      return robots->Executed(env, joint);
     });
   };
   return m;

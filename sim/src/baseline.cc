@@ -218,11 +218,9 @@ bool ChangesTheController(const BaselineParams& controller) {
          controller.human_margin != paper.human_margin;
 }
 
-ResidualController::ResidualController(const WorldModel& model, double position_filter,
-                                       TrackerPrediction prediction,
-                                       const BaselineParams& controller,
-                                       bool self_along_heading)
-    : baseline_(model, controller), tracker_(position_filter, prediction, self_along_heading),
+ResidualController::ResidualController(const WorldModel& model, const TrackerSettings& tracker,
+                                       const BaselineParams& controller)
+    : baseline_(model, controller), tracker_(tracker),
       mode_(model.residual_mode), v_max_(model.v_max) {}
 
 void ResidualController::Track(const Env& env) {

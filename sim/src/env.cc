@@ -21,9 +21,13 @@ OrcaParams OrcaParamsFor(const WorldModel& model) {
 Env::Env(WorldModel model, uint64_t seed)
     : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)) {
   if (model_.residual_scale > 0.0) {
+    // Its filter runs on the env's perceptions, already tracked when perception_filter < 1
+    // (the scenario refuses both filters at once).
     residual_ = std::make_unique<ResidualController>(
-        model_, model_.residual_filter, model_.tracker_prediction, ControllerParams(model_),
-        model_.tracker_self_along_heading);
+        model_,
+        TrackerSettings{model_.residual_filter, model_.tracker_prediction,
+                        model_.tracker_self_along_heading},
+        ControllerParams(model_));
   }
   Reset();
 }
@@ -43,9 +47,8 @@ void Env::Perceive() {
   for (int i = 0; i < kNumRobots; ++i) {
     sim::Perceive(model_, state_, i, noise, track ? &measured_ : &perception_[i]);
     if (track) {
-      TrackPerception(measured_, model_.perception_filter, model_.time_step,
-                      model_.tracker_prediction, &perception_[i],
-                      model_.tracker_self_along_heading ? i : -1);
+      TrackPerception(measured_, PerceptionTrackerOf(model_), i, model_.time_step,
+                      &perception_[i]);
     }
   }
 }
@@ -96,22 +99,19 @@ void Env::JointObs(std::span<float> out) const {
   JointView(state_, perception_, out);
 }
 
-PerceptionTracker::PerceptionTracker(double gain, TrackerPrediction prediction,
-                                     bool self_along_heading)
-    : gain_(gain), prediction_(prediction), self_along_heading_(self_along_heading) {
-  CEMRRL_CHECK(gain_ > 0.0 && gain_ <= 1.0);
+PerceptionTracker::PerceptionTracker(const TrackerSettings& settings) : settings_(settings) {
+  CEMRRL_CHECK(settings_.gain > 0.0 && settings_.gain <= 1.0);
 }
 
 const std::array<Perception, kNumRobots>& PerceptionTracker::Track(const Env& env) {
   const int step = env.state().step;
   if (&env == env_ && step == step_) return estimate_;
-  const bool restart = step == 0 || &env != env_ || step != step_ + 1 || gain_ == 1.0;
+  const bool restart = step == 0 || &env != env_ || step != step_ + 1 || settings_.gain == 1.0;
   for (int i = 0; i < kNumRobots; ++i) {
     if (restart) {
       estimate_[i] = env.perception(i);
     } else {
-      TrackPerception(env.perception(i), gain_, env.model().time_step, prediction_, &estimate_[i],
-                      self_along_heading_ ? i : -1);
+      TrackPerception(env.perception(i), settings_, i, env.model().time_step, &estimate_[i]);
     }
   }
   env_ = &env;
@@ -131,7 +131,7 @@ void PerceptionTracker::AttentionObs(const Env& env, int robot, std::span<float>
 
 void PerceptionTracker::PolicyObs(const Env& env, int robot, bool attention,
                                   std::span<float> out) {
-  if (gain_ == 1.0) {
+  if (settings_.gain == 1.0) {
     if (attention) {
       env.AttentionObs(robot, out);
     } else {

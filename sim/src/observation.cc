@@ -112,19 +112,18 @@ void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction
   estimate->velocity = measured_velocity;
 }
 
-void TrackPerception(const Perception& measured, double gain, double dt,
-                     TrackerPrediction prediction, Perception* estimate,
-                     int self_along_heading) {
+void TrackPerception(const Perception& measured, const TrackerSettings& tracker, int robot,
+                     double dt, Perception* estimate) {
   if (estimate->humans.size() != measured.humans.size()) {
     *estimate = measured;
     return;
   }
   for (int j = 0; j < kNumRobots; ++j) {
-    TrackAgent(measured.robots[j], gain, dt, prediction, &estimate->robots[j],
-               j == self_along_heading);
+    TrackAgent(measured.robots[j], tracker.gain, dt, tracker.prediction, &estimate->robots[j],
+               tracker.self_along_heading && j == robot);
   }
   for (size_t j = 0; j < measured.humans.size(); ++j) {
-    TrackAgent(measured.humans[j], gain, dt, prediction, &estimate->humans[j]);
+    TrackAgent(measured.humans[j], tracker.gain, dt, tracker.prediction, &estimate->humans[j]);
   }
 }
 

@@ -1,5 +1,7 @@
 #include "cemrrl/sim/world.h"
 
+#include <algorithm>
+
 namespace cemrrl::sim {
 const char* OutcomeName(Outcome o) {
   switch (o) {
@@ -34,5 +36,15 @@ std::optional<TrackerPrediction> TrackerPredictionFromName(std::string_view name
     if (name == TrackerPredictionName(p)) return p;
   }
   return std::nullopt;
+}
+
+TrackerSettings PerceptionTrackerOf(const WorldModel& model) {
+  return {model.perception_filter, model.tracker_prediction, model.tracker_self_along_heading};
+}
+
+TrackerSettings ControllerTrackerOf(const WorldModel& model) {
+  TrackerSettings tracker = PerceptionTrackerOf(model);
+  tracker.gain = std::min(model.residual_filter, model.perception_filter);
+  return tracker;
 }
 }  // namespace cemrrl::sim

@@ -216,7 +216,8 @@ TEST(ResidualMode, TheControllerSeesThePerceptionNotTheTruth) {
 
 TEST(ResidualMode, TheFilterChangesTheControllerRestartsEachEpisodeAndStepsOncePerStep) {
   const WorldModel m = MakeModel("circle_crossing(humans=5)");
-  ResidualController raw(m, 1.0, TrackerPrediction::kLastVelocity), filtered(m, 0.2, TrackerPrediction::kLastVelocity), fresh(m, 0.2, TrackerPrediction::kLastVelocity);
+  const TrackerSettings gain_02{0.2, TrackerPrediction::kLastVelocity};
+  ResidualController raw(m, TrackerSettings{}), filtered(m, gain_02), fresh(m, gain_02);
   Env env(m, 41);
   const JointAction zero{};
   // Step 0: nothing to filter yet, so both act on the perception itself.
@@ -259,8 +260,8 @@ TEST(PerceptionFilter, FeedsTheControllerWhatItsOwnFilterWouldAndThePolicyTheSam
   const JointAction zero{};
   std::vector<float> obs_a(a.mlp_obs_dim()), obs_b(b.mlp_obs_dim()), obs_own(a.mlp_obs_dim());
   std::vector<float> att_own(a.attention_obs_dim()), att_b(b.attention_obs_dim());
-  PerceptionTracker own_tracker(0.2, TrackerPrediction::kLastVelocity);  // what evaluation runs for such a policy
-  PerceptionTracker pass_through(1.0, TrackerPrediction::kLastVelocity);
+  PerceptionTracker own_tracker(PerceptionTrackerOf(tracked));  // what evaluation runs for such a policy
+  PerceptionTracker pass_through(TrackerSettings{});
   double raw_error = 0, tracked_error = 0;
   int steps = 0;
   for (int episode = 0; episode < 3; ++episode) {
@@ -324,9 +325,11 @@ void ExpectEvaluationTracksAsTraining(const std::string& tracking, bool along_he
   Env tracked(MakeModel("circle_crossing(humans=5,residual_scale=0.5,perception_filter=0.2," +
                         tracking + ")"),
               seed);
-  PerceptionTracker tracker(0.2, TrackerPrediction::kMeasuredVelocity, along_heading);
-  ResidualController controller(plain, 0.2, TrackerPrediction::kMeasuredVelocity, {},
-                                along_heading);
+  // What evaluation builds from the training world, as eval_checkpoint.cc does.
+  PerceptionTracker tracker(PerceptionTrackerOf(tracked.model()));
+  ResidualController controller(plain, ControllerTrackerOf(tracked.model()));
+  ASSERT_EQ(ControllerTrackerOf(tracked.model()).gain, 0.2);
+  ASSERT_EQ(PerceptionTrackerOf(tracked.model()).self_along_heading, along_heading);
   std::vector<float> own(untracked.attention_obs_dim()), trained(tracked.attention_obs_dim());
   const JointAction zero{};
   for (int t = 0; !tracked.done(); ++t) {
@@ -461,7 +464,7 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   }
   // A correction moves each robot's preferred velocity (along its heading, to its left, in
   // units of scale·v_max) and the controller solves for it: not an addition to its action.
-  ResidualController controller(preferred_model, 1.0, TrackerPrediction::kLastVelocity);
+  ResidualController controller(preferred_model, TrackerSettings{});
   // Each its own: a solver's result depends on the calls before it (its agent tree).
   FormationBaseline reference(plain_model), additive(plain_model);
   Env env(plain_model, 53);
@@ -493,7 +496,7 @@ TEST(ResidualMode, APreferredVelocityShiftGoesThroughTheControllersSolve) {
   Env fresh(plain_model, 54);
   JointAction bad{};
   bad[2] = std::numeric_limits<double>::quiet_NaN();
-  const JointAction executed = ResidualController(preferred_model, 1.0, TrackerPrediction::kLastVelocity).Executed(fresh, bad, 0.5);
+  const JointAction executed = ResidualController(preferred_model, TrackerSettings{}).Executed(fresh, bad, 0.5);
   EXPECT_TRUE(std::isnan(executed[2]));
   EXPECT_TRUE(std::isfinite(executed[0]));
   ExpectRefused({"circle_crossing(residual_mode=preferred)", "circle_crossing(residual_mode=parameters)",
@@ -511,7 +514,7 @@ TEST(ResidualMode, ParametersScaleThePreferredVelocityAndThePedestrianMarginOfTh
   EXPECT_TRUE(StepBoth(zero, plain, baseline, {0.0, 0.0}, 0.5).empty());
   // Solved with preferred velocity × (1 + s·a0) and margin × (1 + s·a1); a margin that is
   // ignored would equal the solve with the speed factor alone.
-  ResidualController controller(parameters_model, 1.0, TrackerPrediction::kLastVelocity);
+  ResidualController controller(parameters_model, TrackerSettings{});
   FormationBaseline reference(plain_model), speed_only(plain_model);
   Env env(plain_model, 62);
   const std::array<double, kActionDim> a = {-0.4, -0.8};

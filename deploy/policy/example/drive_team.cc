@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "cemrrl/policy/team_in_simulator.h"
 #include "cemrrl/policy/team_policy.h"
-#include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/env.h"
 #include "cemrrl/sim/scenario.h"
 
@@ -42,27 +42,16 @@ int main(int argc, char** argv) {
                  obs_dim, team->obs_dim());
     return 2;
   }
-  // A residual policy corrects the formation controller, which the robot runs itself on its
-  // own perception; here it is the simulator's (docs/observation.md, "Residual policies").
-  std::optional<cemrrl::sim::ResidualController> controller;
-  // Trained on tracked perceptions: the robot tracks what it perceives the same way, and
-  // its controller reads the same estimates.
-  const std::optional<cemrrl::sim::TrackerPrediction> prediction =
-      cemrrl::sim::TrackerPredictionFromName(team->tracker_prediction());
-  if (!prediction) {
-    std::fprintf(stderr, "error: the policy's tracker_prediction '%s' is not one the "
-                 "simulator runs\n", team->tracker_prediction().c_str());
+  // Trained on tracked perceptions, the robot tracks what it perceives the same way; a
+  // residual policy corrects the formation controller, which the robot runs itself on the same
+  // estimates. A robot has its own perception stack and controller for these; here they are
+  // the simulator's (docs/observation.md, "Tracking" and "Residual policies").
+  cemrrl::Result<cemrrl::policy::TeamInSimulator> robots =
+      cemrrl::policy::TeamInSimulator::For(*team, *model);
+  if (!robots.ok()) {
+    std::fprintf(stderr, "error: the policy's %s\n", robots.status().message().c_str());
     return 2;
   }
-  if (team->residual_scale() > 0.0) {
-    controller.emplace(*model, std::min(team->residual_filter(), team->perception_filter()),
-                       *prediction,
-                       cemrrl::sim::ControllerParams(team->controller_full_avoidance(),
-                                                     team->controller_human_margin()),
-                       team->tracker_self_along_heading());
-  }
-  cemrrl::sim::PerceptionTracker tracker(team->perception_filter(), *prediction,
-                                         team->tracker_self_along_heading());
   std::vector<float> obs(obs_dim);
   int success = 0;
   for (int e = 0; e < episodes; ++e) {
@@ -71,12 +60,12 @@ int main(int argc, char** argv) {
     while (!env.done()) {
       cemrrl::sim::JointAction action{};
       for (int r = 0; r < cemrrl::policy::kRobots; ++r) {
-        tracker.PolicyObs(env, r, team->attention(), obs);
+        robots->View(env, r, obs);
         const std::array<float, 2> a = team->Act(r, obs);
         action[2 * r] = a[0];
         action[2 * r + 1] = a[1];
       }
-      env.Step(controller ? controller->Executed(env, action, team->residual_scale()) : action);
+      env.Step(robots->Executed(env, action));
     }
     const cemrrl::sim::EpisodeMetrics& m = env.metrics();
     success += m.outcome == cemrrl::sim::Outcome::kSuccess;

@@ -109,12 +109,11 @@ bool ChangesTheController(const BaselineParams& controller);
 // actions in a world without it, so the policy carries its controller with it.
 class ResidualController {
  public:
-  // position_filter, prediction, self_along_heading: WorldModel::residual_filter (1: none),
-  // tracker_prediction and tracker_self_along_heading of the policy's training world.
-  // controller: ControllerParams of that world.
-  ResidualController(const WorldModel& model, double position_filter,
-                     TrackerPrediction prediction, const BaselineParams& controller = {},
-                     bool self_along_heading = false);
+  // tracker: the filter the controller ran on the perceptions of the policy's training
+  // world (ControllerTrackerOf that world, in a world without a tracker). controller:
+  // ControllerParams of that world.
+  ResidualController(const WorldModel& model, const TrackerSettings& tracker,
+                     const BaselineParams& controller = {});
 
   // Precondition: !env.done(). A non-finite residual component passes through unchanged,
   // so the world still ends the episode on it. The filter restarts at every episode's first

@@ -76,10 +76,8 @@ class Env {
 // runs its own and gets exactly the estimates its training env gave it.
 class PerceptionTracker {
  public:
-  // gain in (0, 1]; 1 passes perceptions through. The training world's perception_filter,
-  // tracker_prediction and tracker_self_along_heading give a policy the estimates it was
-  // trained on.
-  PerceptionTracker(double gain, TrackerPrediction prediction, bool self_along_heading = false);
+  // PerceptionTrackerOf(the training world) gives a policy the estimates it was trained on.
+  explicit PerceptionTracker(const TrackerSettings& settings);
   // The estimates for env's current step, from env.perception(): updated once per env step,
   // restarted at an episode's first step, on another env or after a skipped step.
   const std::array<Perception, kNumRobots>& Track(const Env& env);
@@ -90,9 +88,7 @@ class PerceptionTracker {
   void PolicyObs(const Env& env, int robot, bool attention, std::span<float> out);
 
  private:
-  double gain_;
-  TrackerPrediction prediction_;
-  bool self_along_heading_;
+  TrackerSettings settings_;
   std::array<Perception, kNumRobots> estimate_;
   const Env* env_ = nullptr;
   int step_ = -1;

@@ -44,12 +44,10 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
 // measured velocity is first projected onto the measured heading (AlongHeading).
 void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction prediction,
                 Agent* estimate, bool along_heading = false);
-// Tracks every agent of a perception; a change in the number of pedestrians restarts it.
-// self_along_heading: the robot whose perception this is, when it takes its own velocity
-// along its heading; -1 when no agent's velocity is projected.
-void TrackPerception(const Perception& measured, double gain, double dt,
-                     TrackerPrediction prediction, Perception* estimate,
-                     int self_along_heading = -1);
+// Tracks every agent of robot `robot`'s perception (robot's own velocity along its heading
+// when tracker.self_along_heading); a change in the number of pedestrians restarts it.
+void TrackPerception(const Perception& measured, const TrackerSettings& tracker, int robot,
+                     double dt, Perception* estimate);
 // velocity's component along the unit vector of heading, as a vector.
 Vec2 AlongHeading(Vec2 velocity, double heading);
 

@@ -40,6 +40,14 @@ enum class TrackerPrediction { kLastVelocity, kMeasuredVelocity };
 const char* TrackerPredictionName(TrackerPrediction p);  // as the scenario parameter spells it
 // The inverse of TrackerPredictionName; nullopt for a name that is neither.
 std::optional<TrackerPrediction> TrackerPredictionFromName(std::string_view name);
+// One position tracker: the gain of its filter in (0, 1] (1: it passes perceptions
+// through), how it predicts an agent one step on, and whether each robot takes its own
+// velocity along its heading (WorldModel::tracker_self_along_heading).
+struct TrackerSettings {
+  double gain = 1.0;
+  TrackerPrediction prediction = TrackerPrediction::kLastVelocity;
+  bool self_along_heading = false;
+};
 
 // Reward constants of docs/behaviour.md §3; the profile picks the branch structure.
 struct RewardParams {
@@ -150,6 +158,13 @@ struct WorldModel {
   bool controller_full_avoidance = false;
   double controller_human_margin = 0.3;
 };
+
+// The tracker each robot of `model` runs on what it perceives (perception_filter).
+TrackerSettings PerceptionTrackerOf(const WorldModel& model);
+// The filter that a residual policy's controller in `model` ran on the raw perception: the
+// robots' tracker or its own (residual_filter). The scenario refuses both at once, so a world
+// without a tracker reproduces it with this one filter.
+TrackerSettings ControllerTrackerOf(const WorldModel& model);
 
 struct Agent {
   Vec2 position;
