@@ -81,17 +81,10 @@ int Run(const ActorFlags& f) {
 
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<ActorFlags>();
-  sub->add_option("--config", f->proc.config, "Run configuration (.pbtxt)")->required();
-  sub->add_option("--set", f->proc.sets, kSetHelp);
+  AddProcFlags(sub, &f->proc,
+               "Episodes to play (default: this actor's share of train.episodes; 0 = until "
+               "stopped)");
   sub->add_option("--actor-id", f->actor_id, "This actor's index, 0..num_actors-1")->required();
-  sub->add_option("--run-id", f->proc.run_id, "Run id / DDS partition (default: config run_id)");
-  sub->add_option("--episodes", f->proc.episodes,
-                  "Episodes to play (default: this actor's share of train.episodes; 0 = until "
-                  "stopped)");
-  sub->add_flag("--lockstep", f->proc.lockstep, "Same as --set distributed.lockstep=true");
-  sub->add_option("--security", f->proc.security,
-                  "DDS Security folder (cemrrl security init); same as --set "
-                  "distributed.security.dir=DIR");
   return [f] { return Run(*f); };
 }
 

@@ -178,17 +178,10 @@ int Run(const LearnerFlags& f) {
 
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<LearnerFlags>();
-  sub->add_option("--config", f->proc.config, "Run configuration (.pbtxt)")->required();
-  sub->add_option("--set", f->proc.sets, kSetHelp);
+  AddProcFlags(sub, &f->proc,
+               "Stop after ingesting this many episodes (default: train.episodes; 0 = until "
+               "stopped)");
   sub->add_option("--role", f->role, "intrinsic, actor-critic or both")->required();
-  sub->add_option("--run-id", f->proc.run_id, "Run id / DDS partition (default: config run_id)");
-  sub->add_option("--episodes", f->proc.episodes,
-                  "Stop after ingesting this many episodes (default: train.episodes; 0 = until "
-                  "stopped)");
-  sub->add_flag("--lockstep", f->proc.lockstep, "Same as --set distributed.lockstep=true");
-  sub->add_option("--security", f->proc.security,
-                  "DDS Security folder (cemrrl security init); same as --set "
-                  "distributed.security.dir=DIR");
   sub->add_option("--resume", f->resume,
                   "Restore this role's part from a checkpoint file, or the newest fitting one "
                   "in a folder (checkpoints/ or a run folder)");

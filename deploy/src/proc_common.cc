@@ -1,5 +1,7 @@
 #include "proc_common.h"
 
+#include <CLI/CLI.hpp>
+
 #include <csignal>
 #include <filesystem>
 
@@ -25,6 +27,17 @@ const std::atomic<bool>& InstallStopSignals() {
 }
 
 void RequestStop() { g_stop.store(true); }
+
+void AddProcFlags(CLI::App* sub, ProcFlags* flags, const std::string& episodes_help) {
+  sub->add_option("--config", flags->config, "Run configuration (.pbtxt)")->required();
+  sub->add_option("--set", flags->sets, kSetHelp);
+  sub->add_option("--run-id", flags->run_id, "Run id / DDS partition (default: config run_id)");
+  sub->add_option("--episodes", flags->episodes, episodes_help);
+  sub->add_flag("--lockstep", flags->lockstep, "Same as --set distributed.lockstep=true");
+  sub->add_option("--security", flags->security,
+                  "DDS Security folder (cemrrl security init); same as --set "
+                  "distributed.security.dir=DIR");
+}
 
 Result<proto::RunConfig> LoadProcConfig(const ProcFlags& f) {
   if (f.episodes && *f.episodes < 0) {

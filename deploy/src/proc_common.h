@@ -12,6 +12,10 @@
 #include "cemrrl/idl/security.h"
 #include "cemrrl/proto/config.pb.h"
 
+namespace CLI {
+class App;
+}
+
 namespace cemrrl::deploy {
 
 // Installs SIGINT/SIGTERM handlers that only set the returned flag (async-signal-safe); the
@@ -36,6 +40,10 @@ struct ProcFlags {
   std::optional<int64_t> episodes;  // unset = from the config; a negative one is refused
   std::string security;  // --security DIR: same as --set distributed.security.dir=DIR
 };
+
+// Adds the flags of ProcFlags to `sub` (--config required); episodes_help says what
+// --episodes counts for that process.
+void AddProcFlags(CLI::App* sub, ProcFlags* flags, const std::string& episodes_help);
 
 // LoadConfig(config, sets [+ lockstep]); InvalidArgument also for a negative --episodes,
 // for lockstep with more than one actor or env, or in throughput mode (lock-step is the
