@@ -49,10 +49,13 @@ EndpointOptions WriterOptions() {
 
 // The writer side's checks on the blocking write. In one process the reader's depth
 // bounds what is accepted; across processes Cyclone's receive-side buffering holds more
-// (~180 transitions measured) before acknowledgements stop, still far below 1000.
+// before acknowledgements stop: ~180 transitions on an idle machine, 638 once with both
+// cores busy with trainings. So that case writes up to 5,000 and bounds the accepted at
+// 2,000: a writer that never blocks, or blocks only when a buffer the size of the run
+// fills, still fails.
 void ExpectBlockedThenTimedOut(int written, const Status& status, milliseconds failed_after,
                                int max_accepted = 4 * kReaderDepth) {
-  EXPECT_FALSE(status.ok()) << "1000 writes never blocked on a reader of depth 8";
+  EXPECT_FALSE(status.ok()) << "the writes never blocked on a reader of depth 8";
   EXPECT_EQ(status.code(), ErrorCode::kUnavailable) << status.ToString();
   EXPECT_GE(written, kReaderDepth);
   EXPECT_LE(written, max_accepted);
@@ -150,14 +153,14 @@ TEST(DdsBackPressure, ReaderInAnotherProcessBlocksWriterInsteadOfDropping) {
   milliseconds failed_after{0};
   int written = 0;
   Status status;
-  if (matched.ok()) std::tie(written, status) = WriteUntilBlocked(*writer, l, 1000, &failed_after);
+  if (matched.ok()) std::tie(written, status) = WriteUntilBlocked(*writer, l, 5000, &failed_after);
   const std::string count = std::to_string(written) + "\n";
   EXPECT_EQ(write(to_child[1], count.data(), count.size()), static_cast<ssize_t>(count.size()));
   close(to_child[1]);
   int exit_status = 0;
   ASSERT_EQ(waitpid(child, &exit_status, 0), child);
   ASSERT_TRUE(matched.ok()) << matched.ToString();
-  ExpectBlockedThenTimedOut(written, status, failed_after, /*max_accepted=*/500);
+  ExpectBlockedThenTimedOut(written, status, failed_after, /*max_accepted=*/2000);
   ASSERT_TRUE(WIFEXITED(exit_status));
   EXPECT_EQ(WEXITSTATUS(exit_status), 0) << "the slow reader lost or reordered samples";
 }
