@@ -1,7 +1,6 @@
 // Exported-policy evaluation (`eval --policy team.policy`): the deployable library's
 // inference, fed with the simulator's MLP view (or, for an attention file, the view of every
 // perceived agent), so a file is judged exactly as a robot would run it.
-#include <algorithm>
 #include <memory>
 #include <vector>
 

@@ -3,7 +3,6 @@
 // its own perception, in the layout of docs/observation.md), call Act, map the action to a
 // command (docs/observation.md, "Actions"). Usage:
 //   cemrrl-drive-team team.policy [scenario] [episodes] [seed]
-#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
