@@ -19,7 +19,8 @@ OrcaParams OrcaParamsFor(const WorldModel& model) {
 }  // namespace
 
 Env::Env(WorldModel model, uint64_t seed)
-    : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)) {
+    : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)),
+      tracker_(PerceptionTrackerOf(model_)) {
   if (model_.residual_scale > 0.0) {
     // Its filter runs on the env's perceptions, already tracked when perception_filter < 1
     // (the scenario refuses both filters at once).
@@ -47,8 +48,7 @@ void Env::Perceive() {
   for (int i = 0; i < kNumRobots; ++i) {
     sim::Perceive(model_, state_, i, noise, track ? &measured_ : &perception_[i]);
     if (track) {
-      TrackPerception(measured_, PerceptionTrackerOf(model_), i, model_.time_step,
-                      &perception_[i]);
+      TrackPerception(measured_, tracker_, i, model_.time_step, &perception_[i]);
     }
   }
 }

@@ -69,6 +69,7 @@ class Env {
   Perception measured_;  // the raw perception while a tracker runs (scratch)
   EpisodeMetrics metrics_;
   std::unique_ptr<ResidualController> residual_;  // residual mode only
+  TrackerSettings tracker_;  // PerceptionTrackerOf(model_), used while perception_filter < 1
 };
 
 // Each robot's tracked perception of an env (WorldModel::perception_filter's tracker), kept
