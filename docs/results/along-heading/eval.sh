@@ -1,8 +1,9 @@
 #!/bin/bash
-# Test-seed evaluation of the tracker_self_along_heading runs (tuning.md §15-16), each run's
+# Test-seed evaluation of the tracker_self_along_heading runs (tuning.md §15-17), each run's
 # best.ckpt (by validation):
 #   docs/results/along-heading/eval.sh mrsac:ah-s cemrrl:ah-cemrrl-s     (runs/ah-s1..3, runs/ah-cemrrl-s1..3)
 #   SEEDS="1 2 3 4 5" SUFFIX=-5seeds docs/results/along-heading/eval.sh mrsac:ah-s cemrrl:ah-cemrrl-s
+#   SEEDS="1 2 3 4 5 6 7 8" SUFFIX=-8seeds docs/results/along-heading/eval.sh mrsac:ah-s cemrrl:ah-cemrrl-s
 set -e
 B=build/bin/cemrrl
 D=docs/results/along-heading
