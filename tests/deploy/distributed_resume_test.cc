@@ -222,7 +222,7 @@ TEST(DistributedResume, LearnerRestartedWithoutResumeIsFollowed) {
   TestProcess launcher({CEMRRL_BIN, "launch", "--config", Smoke(), "--learners", "none",
                         "--actors", "1", "--episodes", "3000", "--run-id", run, "--runs-dir",
                         (dir / "runs").string(), "--domain", domain, "--dds-config",
-                        xml.string(), "--eval-episodes", "0", "--max-seconds", "50"},
+                        xml.string(), "--eval-episodes", "0", "--max-seconds", "80"},
                        dir / "launcher.log", env);
   ASSERT_TRUE(WaitUntil([&] {
     const std::vector<long long> v = Versions(run_dir / "metrics.csv");
@@ -232,15 +232,19 @@ TEST(DistributedResume, LearnerRestartedWithoutResumeIsFollowed) {
   const size_t at_kill = Versions(run_dir / "metrics.csv").size();
   TestProcess second(learner, dir / "learner2.log", env);
   // The new learner counts from 0; the actor takes its weights, resends what the dead one
-  // had not acknowledged (so the new one's versions soon pass the old), and goes on.
+  // had not acknowledged (so the new one's versions soon pass the old), and goes on. The
+  // new learner's first update can come seconds after its first weights on a loaded
+  // machine, so the run waits for an episode played with a trained version rather than
+  // looking at whichever episode happens to be last.
   ASSERT_TRUE(WaitUntil([&] {
     const std::string actor_log = ReadText(run_dir / "logs" / "actor-0.log");
+    const std::vector<long long> v = Versions(run_dir / "metrics.csv");
     return actor_log.find("from a new learner instance") != std::string::npos &&
-           actor_log.find("] resent ") != std::string::npos &&
-           Versions(run_dir / "metrics.csv").size() >= at_kill + 5;
-  }, seconds(30))) << ReadText(dir / "launcher.log") << ReadText(run_dir / "logs" / "actor-0.log");
+           actor_log.find("] resent ") != std::string::npos && v.size() >= at_kill + 5 &&
+           v.back() > 0;
+  }, seconds(40))) << ReadText(dir / "launcher.log") << ReadText(run_dir / "logs" / "actor-0.log")
+                   << ReadText(dir / "learner2.log");
   EXPECT_NE(ReadText(dir / "learner2.log").find("learner: run"), std::string::npos);
-  EXPECT_GT(Versions(run_dir / "metrics.csv").back(), 0) << "the new learner's weights";
   launcher.Signal(SIGTERM);
   EXPECT_EQ(launcher.Wait(seconds(30)), 0) << ReadText(dir / "launcher.log");
   second.Signal(SIGTERM);
