@@ -4,19 +4,22 @@
 #   docs/results/along-heading/eval.sh mrsac:ah-s cemrrl:ah-cemrrl-s     (runs/ah-s1..3, runs/ah-cemrrl-s1..3)
 #   SEEDS="1 2 3 4 5" SUFFIX=-5seeds docs/results/along-heading/eval.sh mrsac:ah-s cemrrl:ah-cemrrl-s
 #   SEEDS="1 2 3 4 5 6 7 8" SUFFIX=-8seeds docs/results/along-heading/eval.sh mrsac:ah-s cemrrl:ah-cemrrl-s
+# The methods without attention on the same config (tuning.md §18), into their own folder:
+#   SEEDS="1 2 3 4 5 6 7 8" SUFFIX=-8seeds ENCODER= D=docs/results/no-attention docs/results/along-heading/eval.sh mrsac:mlp3k-mr-sac-s cemrrl:mlp3k-cemrrl-s
 set -e
 B=build/bin/cemrrl
-D=docs/results/along-heading
+D=${D:-docs/results/along-heading}
+ENCODER=${ENCODER--att}  # the tables' names: eval-<method><encoder>...
 SEEDS=${SEEDS:-1 2 3}
 SUFFIX=${SUFFIX:-}
 ev() { local name=$1; shift; nice $B eval "$@" --out $D/$name$SUFFIX --force 2>&1 | grep '^| ' | grep -v '^| method\|^|---' ; }
 for m in "$@"; do
   tag=${m%%:*}; pre=${m#*:}
   R=""; for s in $SEEDS; do R="$R --runs runs/${pre}$s"; done
-  ev eval-$tag-att $R --humans 5,7,9 --episodes 1000
-  ev eval5k-$tag-att $R --humans 5,7,9 --episodes 5000
+  ev eval-$tag$ENCODER $R --humans 5,7,9 --episodes 1000
+  ev eval5k-$tag$ENCODER $R --humans 5,7,9 --episodes 5000
   for sc in sudden_stop reversal 'circle_crossing(human_v_pref=1.3)' 'circle_crossing(human_radius=0.4)'; do
     d=$(echo "$sc" | tr '()_=.' '  - -' | tr -s ' ' | sed 's/ *$//; s/ /-/g')
-    ev eval-$tag-att-$d $R --scenario "$sc" --humans 5 --episodes 1000
+    ev eval-$tag$ENCODER-$d $R --scenario "$sc" --humans 5 --episodes 1000
   done
 done
