@@ -2,8 +2,10 @@
 # Test-seed evaluation of the ablations on tuned.pbtxt (tracker_self_along_heading), at 5
 # pedestrians: each variant's best.ckpt (of 500 and 1,000 episodes, by validation), and
 # CEMRRL-Att's own 1,000-episode checkpoints (its best of the two on every seed) for its row.
-#   docs/results/ablations/eval-along-heading.sh "1 2"
+# Run from anywhere; run folders are read from runs/ at the repository's root.
+#   tools/eval_ablations.sh "1 2 3"
 set -e
+cd "$(dirname "$0")/.."
 B=build/bin/cemrrl
 D=docs/results/ablations
 SEEDS=${1:-1 2}

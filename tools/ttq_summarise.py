@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Means over seeds (± 95 % CI across seeds, Student t) of time_to_quality.py's ttq.csv.
 
-  python3 docs/results/scaling/summarise.py runs/ttq/ttq.csv > docs/results/scaling/ttq.md
+  python3 tools/ttq_summarise.py runs/ttq/ttq.csv > docs/results/scaling/ttq.md
 Also writes ttq-summary.csv next to ttq.csv (one row per actors × ratio, for plot_xy.py)."""
 import csv, os, statistics, sys
 

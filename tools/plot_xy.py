@@ -5,7 +5,7 @@ usage: plot_xy.py OUT.svg --x COL --y COL [--ylabel T] [--xlabel T] [--hline Y=L
                   LABEL@file.csv[:COL=VALUE] ...
 Each LABEL@file draws column --y against --x; ':COL=VALUE' keeps only the rows whose COL is
 VALUE (e.g. one seed of a multi-seed CSV). --hline draws a dashed reference line.
-Used for docs/results/pendulum.svg and docs/results/screens-*.svg.
+Used for docs/results/pendulum.svg and docs/results/archive/cloning/screens-seed3.svg.
 """
 import csv
 import sys

@@ -1,10 +1,12 @@
 #!/bin/bash
-# Test-seed evaluation for tuning.md §18: the four SAC methods on tuned.pbtxt at the same
+# Test-seed evaluation for journal §18: the four SAC methods on tuned.pbtxt at the same
 # budget of 1,500 episodes, seeds 1-3. Each run's checkpoint is the best of its 500, 1,000 and
 # 1,500-episode validations (the first on a tie), read from its validation.csv; the attention
 # runs (runs/ah-s*, runs/ah-cemrrl-s*) trained on to 3,000, so theirs come from kept/.
-#   docs/results/no-attention/eval.sh
+# Run from anywhere; run folders are read from runs/ at the repository's root.
+#   tools/eval_no_attention.sh
 set -e
+cd "$(dirname "$0")/.."
 B=${B:-build/bin/cemrrl}
 D=docs/results/no-attention
 SEEDS=${SEEDS:-1 2 3}

@@ -7,7 +7,7 @@ run is stopped at the first checkpoint at or above the target success, or at the
 Wall time to quality = that checkpoint file's mtime minus the launch time, so it includes
 start-up and the validation that shares the CPU (the same for every point).
 
-  python3 docs/results/scaling/time_to_quality.py --out runs/ttq [--seeds 1,2,3]
+  python3 tools/time_to_quality.py --out runs/ttq [--seeds 1,2,3]
 
 Writes <out>/ttq.csv (one row per run) and prints a table of means over seeds."""
 import argparse, csv, os, signal, statistics, subprocess, sys, time
