@@ -41,15 +41,17 @@ endif()
 
 include(cmake/CemrrlHelpers.cmake)
 
-# Dependencies run one way (docs/architecture.md §4): base <- sim, nn <- replay <- learner,
-# idl <- actor, learner <- deploy.
+# Dependencies run one way (docs/architecture.md; tests/layering_test.cc checks the
+# includes): base <- sim, nn <- replay, actor, learner; base <- idl; all of them <- run <-
+# deploy's commands. deploy/policy, the installable inference library, sits beside sim.
 add_subdirectory(base)
 add_subdirectory(sim)
-add_subdirectory(learner/nn)
+add_subdirectory(nn)
 add_subdirectory(replay)
 add_subdirectory(idl)
 add_subdirectory(actor)
 add_subdirectory(learner)
+add_subdirectory(run)
 add_subdirectory(deploy)
 if(CEMRRL_BUILD_TESTS)
   add_subdirectory(tests)

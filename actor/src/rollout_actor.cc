@@ -8,14 +8,6 @@
 
 namespace cemrrl::actor {
 
-uint64_t DeriveSeed(uint64_t seed, uint64_t stream) {
-  // splitmix64 finaliser over a mix of both words: independent streams from one run seed.
-  uint64_t z = seed ^ (0x9e3779b97f4a7c15ULL * (stream + 1));
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
 RolloutActor::RolloutActor(ActorOptions options) : options_(std::move(options)) {
   CEMRRL_CHECK(options_.num_envs >= 1);
   const int k = options_.num_envs;

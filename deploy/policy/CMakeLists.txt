@@ -6,7 +6,7 @@ add_library(cemrrl::policy ALIAS cemrrl_policy)
 target_include_directories(cemrrl_policy PUBLIC
                            $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(cemrrl_policy PRIVATE Eigen3::Eigen)
+target_link_libraries(cemrrl_policy PRIVATE Eigen3::Eigen $<BUILD_INTERFACE:cemrrl_base>)  # base/hash.h, header-only
 target_compile_features(cemrrl_policy PUBLIC cxx_std_20)
 set_target_properties(cemrrl_policy PROPERTIES EXPORT_NAME policy)
 

@@ -34,11 +34,18 @@
 #include "cemrrl/idl/validate.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
-#include "cli_util.h"
-#include "launcher.h"
-#include "launcher_process.h"
+#include "cemrrl/run/util.h"
+#include "cemrrl/run/launcher.h"
+#include "cemrrl/run/launcher_process.h"
 
 namespace cemrrl::deploy {
+
+using run::ChildProcess;
+using run::ExitInfo;
+using run::LaunchOptions;
+using run::ParseIntList;
+using run::ReportError;
+using run::RunDistributedTrain;
 namespace {
 
 namespace fs = std::filesystem;

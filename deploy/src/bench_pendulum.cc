@@ -12,9 +12,12 @@
 
 #include "bench_suites.h"
 #include "cemrrl/learner/pendulum_anchor.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 
 namespace cemrrl::deploy {
+
+using run::ParseIntList;
+using run::ReportError;
 namespace {
 
 struct PendulumBenchOptions {

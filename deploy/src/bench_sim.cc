@@ -12,9 +12,12 @@
 #include "cemrrl/base/rng.h"
 #include "cemrrl/sim/env.h"
 #include "cemrrl/sim/scenario.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 
 namespace cemrrl::deploy {
+
+using run::ParseIntList;
+using run::ReportError;
 namespace {
 
 using Clock = std::chrono::steady_clock;

@@ -1,20 +1,29 @@
 // `cemrrl actor --config FILE [--set k=v]... --actor-id N [--run-id R]`: one rollout actor
-// process of a distributed run (actor::ActorProcess). K = distributed.envs_per_actor envs,
+// process of a distributed run (run::ActorProcess). K = distributed.envs_per_actor envs,
 // env k seeded seed + actor_id * K + k; it steps until SIGINT/SIGTERM or its share of
 // train.episodes (or --episodes) is done.
 #include <cstdlib>
 #include <string>
 
-#include "cemrrl/actor/actor_process.h"
-#include "cemrrl/learner/inproc.h"
+#include "cemrrl/run/actor_process.h"
+#include "cemrrl/run/inproc.h"
 #include "cemrrl/learner/options.h"
 #include "cemrrl/sim/evaluation.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
-#include "proc_common.h"
-#include "run_config.h"
+#include "proc_flags.h"
+#include "cemrrl/run/run_config.h"
 
 namespace cemrrl::deploy {
+
+using run::DdsConfigOf;
+using run::InstallStopSignals;
+using run::LoadProcConfig;
+using run::ProcFlags;
+using run::ReportError;
+using run::RunIdOf;
+using run::SecurityOf;
+using run::kMonitorParticipantEnv;
 namespace {
 
 struct ActorFlags {
@@ -29,7 +38,7 @@ int64_t EpisodeShare(const proto::RunConfig& c, int actor_id) {
   return total / n + (actor_id < total % n ? 1 : 0);
 }
 
-Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
+Result<run::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
   CEMRRL_ASSIGN_OR_RETURN(proto::RunConfig c, LoadProcConfig(f.proc));
   const proto::DistributedConfig& d = c.distributed();
   if (f.actor_id < 0 || f.actor_id >= d.num_actors()) {
@@ -37,16 +46,16 @@ Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
                            std::to_string(d.num_actors() - 1) + " (distributed.num_actors)");
   }
   CEMRRL_ASSIGN_OR_RETURN(learner::TrainOptions train, learner::MakeTrainOptions(c));
-  actor::ActorProcessOptions o;
+  run::ActorProcessOptions o;
   // The in-process trainer's actor options, widened to K envs of actor `actor_id`; actor 0's
   // env 0 is exactly the in-process actor (same env and noise seeds).
-  o.actor = learner::MakeActorOptions(train);
+  o.actor = run::MakeActorOptions(train);
   const int k = d.envs_per_actor();
   o.actor.num_envs = k;
   o.actor.actor_id = f.actor_id;
   o.actor.env_seed = train.seed + static_cast<uint64_t>(f.actor_id) * static_cast<uint64_t>(k);
   if (f.actor_id > 0) {
-    o.actor.noise_seed = actor::DeriveSeed(o.actor.noise_seed, 1000000 + f.actor_id);
+    o.actor.noise_seed = DeriveSeed(o.actor.noise_seed, 1000000 + f.actor_id);
   }
   o.actor.swap_at_step = d.weight_swap() == proto::DistributedConfig::STEP;
   if (o.actor.env_seed + k > sim::kEvalSeedBase) {
@@ -71,9 +80,9 @@ Result<actor::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
 
 int Run(const ActorFlags& f) {
   const std::atomic<bool>& stop = InstallStopSignals();
-  Result<actor::ActorProcessOptions> options = BuildOptions(f);
+  Result<run::ActorProcessOptions> options = BuildOptions(f);
   if (!options.ok()) return ReportError("actor", options.status());
-  Result<std::unique_ptr<actor::ActorProcess>> process = actor::ActorProcess::Create(*options);
+  Result<std::unique_ptr<run::ActorProcess>> process = run::ActorProcess::Create(*options);
   if (!process.ok()) return ReportError("actor", process.status());
   const Status st = (*process)->Run(stop);
   return st.ok() ? 0 : ReportError("actor", st);

@@ -9,12 +9,19 @@
 #include <vector>
 
 #include "cemrrl/idl/config.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
-#include "run_config.h"
-#include "run_folder.h"
+#include "cemrrl/run/run_config.h"
+#include "cemrrl/run/run_folder.h"
 
 namespace cemrrl::deploy {
+
+using run::AlgoFlagOf;
+using run::AlgoHelp;
+using run::LoadRunConfig;
+using run::ReportError;
+using run::ResolvedConfigText;
+using run::kSetHelp;
 namespace {
 
 struct ConfigFlags {

@@ -12,12 +12,28 @@
 #include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/scenario.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
-#include "eval_methods.h"
-#include "eval_table.h"
+#include "cemrrl/run/eval_methods.h"
+#include "cemrrl/run/eval_table.h"
 
 namespace cemrrl::deploy {
+
+using run::BaselineMethod;
+using run::BuildEvalModels;
+using run::CheckpointMethod;
+using run::EnsureWritableDir;
+using run::EvalLegend;
+using run::EvalMethod;
+using run::EvalSpec;
+using run::MeanOverSeeds;
+using run::ParseIntList;
+using run::PerceivedBaselineMethod;
+using run::PlayMethods;
+using run::PolicyFileMethod;
+using run::ReportError;
+using run::RunFolderPolicy;
+using run::WriteTextFile;
 namespace {
 
 struct EvalOptions {

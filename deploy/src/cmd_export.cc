@@ -14,11 +14,14 @@
 #include "cemrrl/learner/options.h"
 #include "cemrrl/nn/policy.h"
 #include "cemrrl/policy/team_policy.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
-#include "eval_methods.h"
+#include "cemrrl/run/eval_methods.h"
 
 namespace cemrrl::deploy {
+
+using run::MethodName;
+using run::ReportError;
 namespace {
 
 struct ExportOptions {

@@ -5,11 +5,17 @@
 #include <memory>
 
 #include "command.h"
-#include "launcher.h"
+#include "cemrrl/run/launcher.h"
 #include "launcher_flags.h"
-#include "run_config.h"
+#include "cemrrl/run/run_config.h"
 
 namespace cemrrl::deploy {
+
+using run::AlgoHelp;
+using run::LaunchOptions;
+using run::LearnerLayout;
+using run::RunDistributedTrain;
+using run::kSetHelp;
 
 void AddLaunchFlags(CLI::App* sub, LaunchOptions* o, bool with_config_and_set) {
   if (with_config_and_set) {

@@ -1,6 +1,6 @@
 // `cemrrl learner --config FILE [--set k=v]... --role intrinsic|actor-critic|both
 // [--run-id R] [--resume FILE|DIR]`: the learner process(es) of a distributed run
-// (learner::RunLearnerProcess). Stops on SIGINT/SIGTERM or after --episodes (default
+// (run::RunLearnerProcess). Stops on SIGINT/SIGTERM or after --episodes (default
 // train.episodes) ingested episodes. Every role checkpoints its own part (learner/
 // learner_checkpoint.h) every train.checkpoint_every_episodes and when a signal stops it;
 // --resume restores that part (networks, Adam, counters: the policy version continues).
@@ -18,14 +18,25 @@
 #include "cemrrl/idl/checkpoint.h"
 #include "cemrrl/learner/checkpointing.h"
 #include "cemrrl/learner/learner_checkpoint.h"
-#include "cemrrl/learner/learner_process.h"
-#include "cemrrl/learner/learner_streams.h"
-#include "cli_util.h"
+#include "cemrrl/run/learner_process.h"
+#include "cemrrl/run/learner_streams.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
-#include "proc_common.h"
-#include "run_config.h"
+#include "proc_flags.h"
+#include "cemrrl/run/run_config.h"
 
 namespace cemrrl::deploy {
+
+using run::CheckKeepCheckpoints;
+using run::DdsConfigOf;
+using run::EnsureWritableDir;
+using run::InstallStopSignals;
+using run::LoadProcConfig;
+using run::ProcFlags;
+using run::ReportError;
+using run::RequestStop;
+using run::RunIdOf;
+using run::SecurityOf;
 namespace {
 
 struct LearnerFlags {
@@ -67,10 +78,10 @@ void ExitWithin(std::chrono::seconds limit, std::function<int()> exit_code) {
 }
 
 // --resume FILE|DIR: the checkpoint for this role, read and checked before DDS starts.
-Result<proto::Checkpoint> LoadResume(const std::string& resume, learner::LearnerRole role,
+Result<proto::Checkpoint> LoadResume(const std::string& resume, run::LearnerRole role,
                                      std::string* path) {
-  const bool in = role != learner::LearnerRole::kActorCritic;
-  const bool ac = role != learner::LearnerRole::kIntrinsic;
+  const bool in = role != run::LearnerRole::kActorCritic;
+  const bool ac = role != run::LearnerRole::kIntrinsic;
   Result<std::string> found = learner::FindLearnerCheckpoint(resume, in, ac);
   if (!found.ok()) return Status(found.status().code(), "--resume: " + found.status().message());
   *path = *found;
@@ -84,10 +95,10 @@ Result<proto::Checkpoint> LoadResume(const std::string& resume, learner::Learner
   return ck;
 }
 
-Result<learner::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
+Result<run::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
                                                     const proto::RunConfig& c) {
-  learner::LearnerProcessOptions o;
-  CEMRRL_ASSIGN_OR_RETURN(o.role, learner::ParseLearnerRole(f.role));
+  run::LearnerProcessOptions o;
+  CEMRRL_ASSIGN_OR_RETURN(o.role, run::ParseLearnerRole(f.role));
   CEMRRL_ASSIGN_OR_RETURN(o.train, learner::MakeTrainOptions(c));
   const proto::DistributedConfig& d = c.distributed();
   CEMRRL_ASSIGN_OR_RETURN(o.run_id, RunIdOf(f.proc, c));
@@ -110,7 +121,7 @@ int Run(const LearnerFlags& f) {
   Result<proto::RunConfig> config = LoadProcConfig(f.proc);
   if (!config.ok()) return ReportError("learner", config.status());
   if (Status st = CheckKeepCheckpoints(f.keep); !st.ok()) return ReportError("learner", st);
-  Result<learner::LearnerProcessOptions> options = BuildOptions(f, *config);
+  Result<run::LearnerProcessOptions> options = BuildOptions(f, *config);
   if (!options.ok()) return ReportError("learner", options.status());
   std::string resume_path;
   std::unique_ptr<proto::Checkpoint> resume;
@@ -129,8 +140,8 @@ int Run(const LearnerFlags& f) {
     resume.reset();  // a replay-sized message
     return OkStatus();
   };
-  const bool run_in = options->role != learner::LearnerRole::kActorCritic;
-  const bool run_ac = options->role != learner::LearnerRole::kIntrinsic;
+  const bool run_in = options->role != run::LearnerRole::kActorCritic;
+  const bool run_ac = options->role != run::LearnerRole::kIntrinsic;
   learner::PeriodicCheckpointer periodic(*config, config->train().checkpoint_dir(),
                                          config->train().checkpoint_every_episodes(), run_in,
                                          run_ac, f.keep);
@@ -168,10 +179,10 @@ int Run(const LearnerFlags& f) {
     ExitWithin(std::chrono::seconds(2), exit_code);
   };
   // The whole cluster's ids (a multi-host run sets distributed.num_actors for every host).
-  const learner::StreamRange streams{
+  const run::StreamRange streams{
       static_cast<uint32_t>(config->distributed().num_actors()),
       static_cast<uint32_t>(config->distributed().envs_per_actor())};
-  const Status st = learner::RunLearnerProcess(*options, streams, stop);
+  const Status st = run::RunLearnerProcess(*options, streams, stop);
   if (!st.ok()) return ReportError("learner", st);
   return exit_code();
 }

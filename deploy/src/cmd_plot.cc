@@ -14,12 +14,16 @@
 #include <string>
 #include <vector>
 
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
+#include "cemrrl/sim/evaluation.h"
 #include "command.h"
 #include "plot_chart.h"
 #include "plot_runs.h"
 
 namespace cemrrl::deploy {
+
+using run::ReportError;
+using run::WriteTextFile;
 namespace {
 
 using plot::RunData;
@@ -54,12 +58,6 @@ int DefaultWindow(size_t episodes) {
   return best;
 }
 
-// Two-sided 95% Student t quantiles for n - 1 degrees of freedom (n = 2..10), then normal.
-double T95(size_t n) {
-  static constexpr double kT[] = {0, 0, 12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262};
-  return n < 11 ? kT[n] : 1.96;
-}
-
 // Mean across seeds at each index, and the band (min-max or 95% CI of the mean).
 struct Aggregate {
   std::vector<double> mean, lo, hi;
@@ -81,7 +79,8 @@ Aggregate Across(const std::vector<std::vector<double>>& seeds, size_t n, const 
     if (band == "ci95" && v.size() > 1) {
       double ss = 0;
       for (double x : v) ss += (x - mean) * (x - mean);
-      const double half = T95(v.size()) * std::sqrt(ss / (v.size() - 1) / v.size());
+      const double half = sim::StudentT95(static_cast<int>(v.size()) - 1) *
+                          std::sqrt(ss / (v.size() - 1) / v.size());
       a.lo.push_back(mean - half), a.hi.push_back(mean + half);
     } else {
       a.lo.push_back(*std::min_element(v.begin(), v.end()));

@@ -8,11 +8,19 @@
 #include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/scenario.h"
 #include "cemrrl/sim/svg.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
-#include "eval_methods.h"
+#include "cemrrl/run/eval_methods.h"
 
 namespace cemrrl::deploy {
+
+using run::BaselineMethod;
+using run::CheckpointMethod;
+using run::EvalMethod;
+using run::EvalPolicy;
+using run::ReportError;
+using run::WithScenarioParam;
+using run::WriteTextFile;
 namespace {
 
 struct RenderOptions {

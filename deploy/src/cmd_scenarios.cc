@@ -9,10 +9,13 @@
 #include <vector>
 
 #include "cemrrl/sim/scenario.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
 
 namespace cemrrl::deploy {
+
+using run::ReportError;
+using run::WithScenarioParam;
 namespace {
 
 struct ScenariosFlags {

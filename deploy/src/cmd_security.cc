@@ -10,10 +10,12 @@
 #include <string>
 
 #include "cemrrl/idl/security.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
 
 namespace cemrrl::deploy {
+
+using run::ReportError;
 namespace {
 
 struct SecurityFlags {

@@ -1,4 +1,4 @@
-// `cemrrl train --inproc`: Algorithm 1 in one process (learner::InProcessTrainer) with a
+// `cemrrl train --inproc`: Algorithm 1 in one process (run::InProcessTrainer) with a
 // live progress line, atomic checkpoints every N episodes and on SIGINT/SIGTERM, --resume
 // from a checkpoint, and the same run folder as the distributed run (run_folder.h):
 // config.pbtxt, run.txt, metrics.csv, checkpoints/, summary.txt, eval.md. Without --inproc
@@ -21,20 +21,46 @@
 #include "cemrrl/base/logging.h"
 #include "cemrrl/idl/config.h"
 #include "cemrrl/learner/checkpointing.h"
-#include "cemrrl/learner/inproc.h"
+#include "cemrrl/run/inproc.h"
 #include "cemrrl/learner/metrics_csv.h"
-#include "cli_util.h"
+#include "cemrrl/run/util.h"
 #include "command.h"
-#include "launcher.h"
+#include "cemrrl/run/launcher.h"
 #include "launcher_flags.h"
-#include "launcher_plan.h"
-#include "run_config.h"
-#include "run_folder.h"
-#include "train_metrics.h"
-#include "train_seeds.h"
-#include "train_validation.h"
+#include "cemrrl/run/launcher_plan.h"
+#include "cemrrl/run/run_config.h"
+#include "cemrrl/run/run_folder.h"
+#include "cemrrl/run/train_metrics.h"
+#include "cemrrl/run/train_seeds.h"
+#include "cemrrl/run/train_validation.h"
 
 namespace cemrrl::deploy {
+
+using run::AlgoHelp;
+using run::CheckKeepCheckpoints;
+using run::CheckNewRunFolder;
+using run::CheckRunnable;
+using run::CheckpointValidator;
+using run::DefaultRunId;
+using run::EnsureWritableDir;
+using run::EvaluateIntoRunFolder;
+using run::LaunchOptions;
+using run::LoadRunConfig;
+using run::ParseSeedList;
+using run::ProgressLine;
+using run::ReportError;
+using run::RunDistributedTrain;
+using run::RunFolderOf;
+using run::RunOverrides;
+using run::RunSeeds;
+using run::SeedRun;
+using run::SeedRunFolder;
+using run::SeedsPlan;
+using run::TrainWindow;
+using run::WriteResolvedConfig;
+using run::WriteRunInfo;
+using run::WriteTextFile;
+using run::kSetHelp;
 namespace {
 
 struct TrainFlags {
@@ -65,11 +91,11 @@ Result<proto::RunConfig> BuildConfig(const TrainFlags& f, const proto::Checkpoin
   return config;
 }
 
-std::atomic<learner::InProcessTrainer*> g_trainer{nullptr};
+std::atomic<run::InProcessTrainer*> g_trainer{nullptr};
 
 void OnTrainStopSignal(int) {  // internal linkage: no clash with other commands
   // Only an atomic store: RequestStop is signal-safe; the loop checkpoints and exits.
-  if (learner::InProcessTrainer* t = g_trainer.load()) t->RequestStop();
+  if (run::InProcessTrainer* t = g_trainer.load()) t->RequestStop();
 }
 
 struct RunPaths {
@@ -97,7 +123,7 @@ struct RunTally {
 };
 
 Status WriteSummary(const RunPaths& paths, const proto::RunConfig& c,
-                    const learner::InProcessTrainer& t, const RunTally& tally, int exit_code,
+                    const run::InProcessTrainer& t, const RunTally& tally, int exit_code,
                     double elapsed_s) {
   std::string o = "run_id=" + c.run_id() + "\nmode=inproc\nstop_reason=" + tally.stop_reason +
                   "\nexit_code=" + std::to_string(exit_code) +
@@ -127,7 +153,7 @@ void PruneCheckpoints(const std::string& dir, int keep) {
 }
 
 // Returns the numbered file written.
-Result<std::string> SaveCheckpoint(learner::InProcessTrainer& t, const proto::RunConfig& c,
+Result<std::string> SaveCheckpoint(run::InProcessTrainer& t, const proto::RunConfig& c,
                                    const std::string& dir, int keep) {
   const proto::Checkpoint ck = learner::CaptureCheckpoint(learner::ViewsOf(t), c);
   const std::string numbered =
@@ -147,7 +173,7 @@ Result<std::string> SaveCheckpoint(learner::InProcessTrainer& t, const proto::Ru
 }
 
 // Runs until `total` episodes are done or a stop signal, checkpointing between chunks.
-Status TrainLoop(learner::InProcessTrainer& t, const proto::RunConfig& c, int64_t total,
+Status TrainLoop(run::InProcessTrainer& t, const proto::RunConfig& c, int64_t total,
                  int64_t every, int keep, const RunPaths& paths,
                  std::optional<CheckpointValidator>& validator, RunTally* tally) {
   CEMRRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::MetricsCsv> csv,
@@ -261,10 +287,10 @@ int Run(const TrainFlags& f) {
   // The saved config names where this run's files are, as the distributed run's does.
   config->mutable_train()->set_checkpoint_dir(paths.checkpoint_dir);
   config->mutable_train()->set_metrics_path(paths.metrics);
-  Result<std::unique_ptr<learner::InProcessTrainer>> trainer =
-      learner::InProcessTrainer::Create(*config);
+  Result<std::unique_ptr<run::InProcessTrainer>> trainer =
+      run::InProcessTrainer::Create(*config);
   if (!trainer.ok()) return ReportError("train", trainer.status());
-  learner::InProcessTrainer& t = **trainer;
+  run::InProcessTrainer& t = **trainer;
   // Before restoring (up to ~1 GB): a damaged validation.csv is refused in one line.
   std::optional<CheckpointValidator> validator;
   if (config->train().validation_episodes() > 0) {

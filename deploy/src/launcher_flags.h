@@ -4,7 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "launcher.h"
+#include "cemrrl/run/launcher.h"
 
 namespace cemrrl::deploy {
 
@@ -13,6 +13,6 @@ namespace cemrrl::deploy {
 // --eval-episodes to `app`, writing into *options (which must outlive the parse). Without
 // with_config_and_set, --config, --set, --algo, --episodes and --resume are the caller's
 // (`train` has them, with its --inproc meanings).
-void AddLaunchFlags(CLI::App* app, LaunchOptions* options, bool with_config_and_set = true);
+void AddLaunchFlags(CLI::App* app, run::LaunchOptions* options, bool with_config_and_set = true);
 
 }  // namespace cemrrl::deploy

@@ -5,10 +5,14 @@
 
 #include "command.h"
 #include "cemrrl/base/logging.h"
-#include "run_folder.h"
-#include "version.h"
+#include "cemrrl/run/run_folder.h"
+#include "cemrrl/run/version.h"
 
 namespace cemrrl::deploy {
+
+using run::SetCommandLine;
+using run::kGitDescribe;
+using run::kVersion;
 std::vector<CommandInfo>& Commands() {
   static std::vector<CommandInfo> commands;
   return commands;

@@ -13,7 +13,7 @@ ActorCriticLearner::ActorCriticLearner(const TrainOptions& options)
     : options_(options),
       layout_(options.dims),
       replay_(static_cast<size_t>(options.ac_replay_capacity), static_cast<size_t>(layout_.size)),
-      rng_(StreamSeed(options.seed, kSeedAcReplay)) {
+      rng_(DeriveSeed(options.seed, kSeedAcReplay)) {
   if (options_.value_based) {
     dqn_ = std::make_unique<MultiRobotDqn>(options_.dqn);
   } else {
@@ -23,14 +23,14 @@ ActorCriticLearner::ActorCriticLearner(const TrainOptions& options)
   views_.resize(options_.ac_batch);
   if (options_.demo_episodes > 0) {
     CEMRRL_CHECK_MSG(sac_, "behaviour cloning needs SAC actors");
-    demo_rng_.Seed(StreamSeed(options_.seed, kSeedDemoSample));
+    demo_rng_.Seed(DeriveSeed(options_.seed, kSeedDemoSample));
     Pretrain();
   }
 }
 
 void ActorCriticLearner::Pretrain() {
   auto demos = std::make_unique<nn::Demonstrations>();
-  const uint64_t env_seed = StreamSeed(options_.seed, kSeedDemoEnv);
+  const uint64_t env_seed = DeriveSeed(options_.seed, kSeedDemoEnv);
   CollectDemonstrations(options_.world, options_.attention, options_.demo_episodes, env_seed,
                         demos.get());
   CEMRRL_CHECK_MSG(demos->size > 0, "the teacher succeeded in none of %d episodes",
@@ -51,7 +51,7 @@ void ActorCriticLearner::Pretrain() {
         student[r] = policies[r].get();
       }
       CollectDemonstrations(options_.world, options_.attention, options_.dagger_episodes,
-                            StreamSeed(env_seed, static_cast<uint64_t>(round)), demos_.get(),
+                            DeriveSeed(env_seed, static_cast<uint64_t>(round)), demos_.get(),
                             &student);
     }
     for (int u = 0; u < options_.clone_pretrain_updates; ++u) {

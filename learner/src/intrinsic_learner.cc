@@ -17,7 +17,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 IntrinsicLearner::IntrinsicLearner(const TrainOptions& options)
     : options_(options),
       layout_(options.dims),
-      rng_(StreamSeed(options.seed, kSeedIntrinsicReplay)) {
+      rng_(DeriveSeed(options.seed, kSeedIntrinsicReplay)) {
   if (!options_.intrinsic_enabled) return;
   reward_ = std::make_unique<IntrinsicReward>(options_.intrinsic);
   replay_ = std::make_unique<replay::TransitionBuffer>(

@@ -44,29 +44,10 @@ std::vector<int> Hidden(const google::protobuf::RepeatedField<int32_t>& h) {
   return std::vector<int>(h.begin(), h.end());
 }
 
-Status CheckPositive(const std::string& field, int64_t v) {
-  if (v <= 0) return FieldError(field, "must be > 0", Str(v));
-  return OkStatus();
-}
-
-Status ValidateRanges(const RunConfig& c) {
-  CEMRRL_RETURN_IF_ERROR(CheckPositive("sac.batch_size", c.sac().batch_size()));
-  CEMRRL_RETURN_IF_ERROR(CheckPositive("sac.replay_capacity", c.sac().replay_capacity()));
-  CEMRRL_RETURN_IF_ERROR(
-      CheckPositive("sac.ac_updates_per_episode", c.sac().ac_updates_per_episode()));
-  CEMRRL_RETURN_IF_ERROR(CheckPositive("intrinsic.batch_size", c.intrinsic().batch_size()));
-  CEMRRL_RETURN_IF_ERROR(
-      CheckPositive("intrinsic.replay_capacity", c.intrinsic().replay_capacity()));
-  CEMRRL_RETURN_IF_ERROR(
-      CheckPositive("intrinsic.steps_per_update", c.intrinsic().steps_per_update()));
-  if (c.intrinsic().updates_per_step() < 0) {
-    return FieldError("intrinsic.updates_per_step", "must be >= 0",
-                      Str(c.intrinsic().updates_per_step()));
-  }
-  if (c.train().validation_episodes() < 0) {
-    return FieldError("train.validation_episodes", "must be >= 0",
-                      Str(c.train().validation_episodes()));
-  }
+// What idl::ValidateLearningConfig cannot know: the simulator's test seeds and what nn/
+// implements.
+Status ValidateForLearner(const RunConfig& c) {
+  CEMRRL_RETURN_IF_ERROR(idl::ValidateLearningConfig(c, "config"));
   if (c.train().validation_episodes() > 0 &&
       c.train().validation_seed() < sim::kEvalSeedBase + sim::kEvalSeedsPerScenario * 1000 &&
       c.train().validation_seed() + static_cast<uint64_t>(c.train().validation_episodes()) >
@@ -75,93 +56,10 @@ Status ValidateRanges(const RunConfig& c) {
                       "must keep validation seeds off the test seeds [1e9, 2e9)",
                       std::to_string(c.train().validation_seed()));
   }
-  if (c.train().warmup_episodes() < 0) {
-    return FieldError("train.warmup_episodes", "must be >= 0", Str(c.train().warmup_episodes()));
-  }
-  if (!(c.sac().gamma() > 0.0 && c.sac().gamma() < 1.0)) {
-    return FieldError("sac.gamma", "must be in (0, 1)", Str(c.sac().gamma()));
-  }
-  if (!(c.sac().initial_alpha() > 0.0)) {
-    return FieldError("sac.initial_alpha", "must be > 0", Str(c.sac().initial_alpha()));
-  }
-  if (!(c.intrinsic().beta_init() > 0.0)) {
-    return FieldError("intrinsic.beta_init", "must be > 0", Str(c.intrinsic().beta_init()));
-  }
   if (c.networks().log_std_min() != nn::kLogStdMin ||
       c.networks().log_std_max() != nn::kLogStdMax) {
     return FieldError("networks.log_std_min/max", "only [-20, 2] is implemented",
                       Str(c.networks().log_std_min()) + ", " + Str(c.networks().log_std_max()));
-  }
-  if (!(c.sac().residual_anchor() >= 0.0 && std::isfinite(c.sac().residual_anchor()))) {
-    return FieldError("sac.residual_anchor", "must be finite and >= 0",
-                      Str(c.sac().residual_anchor()));
-  }
-  if (c.sac().critic_warmup_episodes() < 0) {
-    return FieldError("sac.critic_warmup_episodes", "must be >= 0",
-                      Str(c.sac().critic_warmup_episodes()));
-  }
-  const proto::ImitationConfig& im = c.imitation();
-  if (im.demo_episodes() < 0) {
-    return FieldError("imitation.demo_episodes", "must be >= 0", Str(im.demo_episodes()));
-  }
-  if (im.pretrain_updates() < 0) {
-    return FieldError("imitation.pretrain_updates", "must be >= 0", Str(im.pretrain_updates()));
-  }
-  if (!(im.weight() >= 0.0 && std::isfinite(im.weight()))) {
-    return FieldError("imitation.weight", "must be finite and >= 0", Str(im.weight()));
-  }
-  if (im.anneal_episodes() < 0) {
-    return FieldError("imitation.anneal_episodes", "must be >= 0", Str(im.anneal_episodes()));
-  }
-  CEMRRL_RETURN_IF_ERROR(CheckPositive("imitation.batch_size", im.batch_size()));
-  if (im.critic_warmup_episodes() < 0) {
-    return FieldError("imitation.critic_warmup_episodes", "must be >= 0",
-                      Str(im.critic_warmup_episodes()));
-  }
-  if (im.dagger_rounds() < 0) {
-    return FieldError("imitation.dagger_rounds", "must be >= 0", Str(im.dagger_rounds()));
-  }
-  if (im.dagger_rounds() > 0 && im.dagger_episodes() <= 0) {
-    return FieldError("imitation.dagger_episodes", "must be > 0 when dagger_rounds > 0",
-                      Str(im.dagger_episodes()));
-  }
-  if (im.demo_episodes() == 0 && (im.pretrain_updates() > 0 || im.weight() > 0.0 ||
-                                  im.critic_warmup_episodes() > 0 ||
-                                  im.objective() != proto::ImitationConfig::LIKELIHOOD)) {
-    return FieldError("imitation.demo_episodes",
-                      "must be > 0 when imitation.pretrain_updates, weight, objective or "
-                      "critic_warmup_episodes is set",
-                      Str(im.demo_episodes()));
-  }
-  if (c.algorithm() == RunConfig::MR_ATT_RL) {
-    const proto::DqnConfig& q = c.dqn();
-    if (im.demo_episodes() > 0) {
-      return FieldError("imitation.demo_episodes",
-                        "does not apply to MR_ATT_RL (behaviour cloning trains SAC actors)",
-                        Str(im.demo_episodes()));
-    }
-    if (!(q.epsilon_start() >= 0.0 && q.epsilon_start() <= 1.0)) {
-      return FieldError("dqn.epsilon_start", "must be in [0, 1]", Str(q.epsilon_start()));
-    }
-    if (!(q.epsilon_end() >= 0.0 && q.epsilon_end() <= 1.0)) {
-      return FieldError("dqn.epsilon_end", "must be in [0, 1]", Str(q.epsilon_end()));
-    }
-    if (q.epsilon_decay_episodes() < 0) {
-      return FieldError("dqn.epsilon_decay_episodes", "must be >= 0",
-                        Str(q.epsilon_decay_episodes()));
-    }
-    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.target_update_interval", q.target_update_interval()));
-    if (!(q.huber_delta() > 0.0)) {
-      return FieldError("dqn.huber_delta", "must be > 0", Str(q.huber_delta()));
-    }
-    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.speeds", q.speeds()));
-    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.turn_rates", q.turn_rates()));
-    CEMRRL_RETURN_IF_ERROR(CheckPositive("dqn.headings", q.headings()));
-  }
-  if (c.ablation() != RunConfig::NONE && !idl::HasIntrinsic(c.algorithm())) {
-    return FieldError("ablation", "applies to CEMRRL / CEMRRL_ATT only",
-                      RunConfig::Ablation_Name(c.ablation()) + " with " +
-                          RunConfig::Algorithm_Name(c.algorithm()));
   }
   return OkStatus();
 }
@@ -224,7 +122,7 @@ IntrinsicOptions MakeIntrinsic(const RunConfig& c, int joint_dim) {
   o.terms.novelty = c.ablation() != RunConfig::EB_PE;
   o.terms.bonus = c.ablation() != RunConfig::NF_PE;
   o.terms.entropy = c.ablation() != RunConfig::NF_EB;
-  o.seed = StreamSeed(c.seed(), kSeedIntrinsic);
+  o.seed = DeriveSeed(c.seed(), kSeedIntrinsic);
   return o;
 }
 
@@ -255,7 +153,7 @@ SacOptions MakeSac(const RunConfig& c, const Dims& dims, double gamma_step) {
                               c.sac().residual_anchor() > 0.0
                           ? CloneObjective::kSquaredError
                           : CloneObjective::kLikelihood;
-  o.seed = StreamSeed(c.seed(), kSeedSac);
+  o.seed = DeriveSeed(c.seed(), kSeedSac);
   return o;
 }
 
@@ -280,7 +178,7 @@ DqnOptions MakeDqn(const RunConfig& c, const Dims& dims, const sim::WorldModel& 
   o.huber_delta = q.huber_delta();
   o.target_update_interval = q.target_update_interval();
   o.followers_bootstrap_at_goal = c.sac().followers_bootstrap_at_goal();
-  o.seed = StreamSeed(c.seed(), kSeedSac);
+  o.seed = DeriveSeed(c.seed(), kSeedSac);
   return o;
 }
 
@@ -295,13 +193,6 @@ nn::PolySchedule Schedule(double a, double b, double p, double base) {
 
 }  // namespace
 
-uint64_t StreamSeed(uint64_t seed, uint64_t stream) {
-  uint64_t z = seed ^ (0x9e3779b97f4a7c15ULL * (stream + 1));
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
 double StepDiscount(const RunConfig& c, const sim::WorldModel& world) {
   if (c.sac().discount_rule() == proto::SacConfig::PER_STEP) return c.sac().gamma();
   // The paper's gamma^(t * v_pref): one step covers dt seconds at v_pref.
@@ -309,16 +200,11 @@ double StepDiscount(const RunConfig& c, const sim::WorldModel& world) {
 }
 
 Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
-  CEMRRL_RETURN_IF_ERROR(ValidateRanges(c));
+  CEMRRL_RETURN_IF_ERROR(ValidateForLearner(c));
   CEMRRL_ASSIGN_OR_RETURN(sim::WorldModel world, MakeWorld(c));
   TrainOptions o;
   o.world = world;
   o.attention = idl::IsAttention(c.algorithm());
-  if (o.attention && c.networks().attention_heads() > 0 &&
-      c.networks().attention_dim() % c.networks().attention_heads() != 0) {
-    return FieldError("networks.attention_dim", "must be a multiple of attention_heads",
-                      Str(c.networks().attention_dim()));
-  }
   o.dims.joint_dim = sim::kJointDim;
   o.dims.self_dim = sim::kSelfDim;
   o.dims.row_dim = sim::kRowDim;

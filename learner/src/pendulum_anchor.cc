@@ -15,7 +15,7 @@ namespace {
 
 constexpr double kMaxSpeed = 8.0, kMaxTorque = 2.0, kDt = 0.05, kG = 10.0;
 
-uint64_t DeriveAnchorSeed(uint64_t seed, uint64_t stream) { return StreamSeed(seed, 100 + stream); }
+uint64_t DeriveAnchorSeed(uint64_t seed, uint64_t stream) { return DeriveSeed(seed, 100 + stream); }
 
 double AngleNormalize(double x) {
   constexpr double kTwoPi = 2.0 * std::numbers::pi;

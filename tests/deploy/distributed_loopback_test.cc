@@ -25,7 +25,7 @@ TEST(DistributedLoopback, ThreeActorsVersionsRiseAndEveryEpisodeIsAccountedFor) 
                         "--run-id", run, "--runs-dir", (dir / "runs").string(), "--domain",
                         std::to_string(TestDomain(1)), "--eval-episodes", "2", "--max-seconds", "50",
                         "--set", "eval.pretrained_policy=" +
-                                     SourcePath("deploy/policies/mr-sac-crowd.policy")},
+                                     SourcePath("tests/fixtures/policies/mr-sac-crowd.policy")},
                        dir / "launcher.log");
   ASSERT_EQ(launcher.Wait(seconds(80)), 0) << RunReport(dir / "launcher.log", dir / "runs" / run);
   const fs::path run_dir = dir / "runs" / run;

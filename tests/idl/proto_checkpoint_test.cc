@@ -1,4 +1,5 @@
 #include "cemrrl/idl/checkpoint.h"
+#include "cemrrl/base/hash.h"
 
 #include <gtest/gtest.h>
 

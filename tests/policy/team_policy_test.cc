@@ -391,7 +391,7 @@ TEST(ExportedAttentionPolicy, ActsAsItsCheckpointAtAnyCrowdSize) {
 TEST(DriveTeamExample, DrivesTheShippedResidualPolicyToTheGoal) {
   const fs::path dir = TempDir("drive-team");
   const std::string shipped =
-      std::string(CEMRRL_SOURCE_DIR) + "/deploy/policies/mr-sac-residual.policy";
+      std::string(CEMRRL_SOURCE_DIR) + "/tests/fixtures/policies/mr-sac-residual.policy";
   const RunResult r = testing::Run(CEMRRL_DRIVE_TEAM, shipped + " 'circle_crossing(humans=5)' 20", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   int reached = -1, episodes = 0;

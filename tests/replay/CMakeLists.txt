@@ -1,3 +1,2 @@
 cemrrl_add_test(transition_buffer_test transition_buffer_test.cc LIBS cemrrl_replay)
-cemrrl_add_test(rate_limiter_test rate_limiter_test.cc LIBS cemrrl_replay)
 cemrrl_add_test(transition_buffer_snapshot_test transition_buffer_snapshot_test.cc LIBS cemrrl_replay)

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include <Eigen/Core>
+#include "cemrrl/base/hash.h"
 
 namespace cemrrl::policy {
 
@@ -27,15 +28,13 @@ namespace {
 constexpr char kMagic[] = "CEMRRL-TEAM-POLICY\n";
 constexpr char kHeaderEnd[] = "end\n";
 
-// FNV-1a, 64 bit: a checksum over everything before it, so a damaged or truncated file
-// is refused instead of driving a robot with garbage.
-uint64_t Fnv1a(const char* data, size_t n, uint64_t h = 1469598103934665603ULL) {
-  for (size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+// The file's checksum, FNV-1a over everything before it, so a damaged or truncated file is
+// refused instead of driving a robot with garbage. It starts from 1469598103934665603, the
+// FNV offset basis with its last digit lost: every policy file ever written carries that
+// start, so it stays (a checksum, not a standard hash, is all the format needs).
+constexpr uint64_t kPolicyChecksumStart = 1469598103934665603ULL;
+
+uint64_t Fnv1a(const char* data, size_t n) { return Fnv1a64(data, n, kPolicyChecksumStart); }
 
 std::string LayerShapes(const std::vector<Layer>& layers) {
   std::string s;

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <numeric>
+#include "cemrrl/base/hash.h"
 
 namespace cemrrl::idl {
 
@@ -262,10 +263,7 @@ std::optional<Rejection> Check(const StatusMsg& msg, const ExpectedLayout& layou
 
 namespace {
 
-constexpr uint64_t kFnvOffset = 14695981039346656037ull;
-constexpr uint64_t kFnvPrime = 1099511628211ull;
-
-uint64_t Mix(uint64_t h, uint64_t word) { return (h ^ word) * kFnvPrime; }
+uint64_t Mix(uint64_t h, uint64_t word) { return Fnv1a64Word(h, word); }
 
 uint64_t MixFloats(uint64_t h, const std::vector<float>& v) {
   const size_t pairs = v.size() / 2;
@@ -285,7 +283,7 @@ uint64_t MixFloats(uint64_t h, const std::vector<float>& v) {
 }  // namespace
 
 uint64_t WeightsChecksum(const PolicyWeightsMsg& msg) {
-  uint64_t h = Mix(Mix(kFnvOffset, msg.version), msg.architecture);
+  uint64_t h = Mix(Mix(kFnv1aOffset, msg.version), msg.architecture);
   h = Mix(h, msg.robot_params.size());
   for (const std::vector<float>& p : msg.robot_params) h = MixFloats(Mix(h, p.size()), p);
   return h;

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string_view>
+#include "cemrrl/base/hash.h"
 
 namespace cemrrl::idl {
 
@@ -78,16 +79,6 @@ void SyncParentDir(const std::string& path) {
 }
 
 }  // namespace
-
-uint64_t Fnv1a64(const void* data, size_t size) {
-  const unsigned char* p = static_cast<const unsigned char*>(data);
-  uint64_t h = 0xcbf29ce484222325ULL;
-  for (size_t i = 0; i < size; ++i) {
-    h ^= p[i];
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
 
 Status WriteCheckpointAtomic(const std::string& path, const proto::Checkpoint& checkpoint) {
   // protobuf messages are limited to 2 GiB (int sizes); say so instead of failing opaquely.

@@ -226,6 +226,11 @@ Status ValidateConfig(const RunConfig& config, std::string_view source) {
   return internal::Validate(config, [&src](std::string_view) { return src; });
 }
 
+Status ValidateLearningConfig(const RunConfig& config, std::string_view source) {
+  const std::string src(source);
+  return internal::ValidateLearning(config, [&src](std::string_view) { return src; });
+}
+
 Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
                               std::span<const std::string> overrides) {
   RunConfig config;

@@ -28,5 +28,7 @@ std::string LocateField(const google::protobuf::TextFormat::ParseInfoTree* tree,
 // Maps a field path to the prefix used in validation messages ("file:12:3" or "file").
 using Locator = std::function<std::string(std::string_view path)>;
 Status Validate(const proto::RunConfig& config, const Locator& locate);
+// Only the rules of what the learners compute (no run id, evaluation, transport or memory).
+Status ValidateLearning(const proto::RunConfig& config, const Locator& locate);
 
 }  // namespace cemrrl::idl::internal

@@ -173,9 +173,12 @@ void CheckReplayMemory(const proto::RunConfig& c, Checker& k) {
             sac_larger ? c.sac().replay_capacity() : c.intrinsic().replay_capacity());
 }
 
-void CheckTop(const proto::RunConfig& c, Checker& k) {
+void CheckRunId(const proto::RunConfig& c, Checker& k) {
   k.Require(IsIdentifier(c.run_id()), "run_id", "must be non-empty [A-Za-z0-9_-]",
             "\"" + c.run_id() + "\"");
+}
+
+void CheckTop(const proto::RunConfig& c, Checker& k) {
   k.Require(!c.scenario().empty(), "scenario", "must be non-empty", "\"\"");
   // A profile named inside the scenario string must agree with the run's profile.
   const bool paper = c.profile() == proto::RunConfig::PAPER;
@@ -195,6 +198,50 @@ void CheckTop(const proto::RunConfig& c, Checker& k) {
   k.Require(t.warmup_episodes() < t.episodes(), "train.warmup_episodes",
             "must be < train.episodes", t.warmup_episodes());
   k.NonNegative(t.checkpoint_every_episodes(), "train.checkpoint_every_episodes");
+  k.NonNegative(t.validation_episodes(), "train.validation_episodes");
+}
+
+// MR_ATT_RL's own fields.
+void CheckDqn(const proto::RunConfig& c, Checker& k) {
+  if (c.algorithm() != proto::RunConfig::MR_ATT_RL) return;
+  k.Require(c.imitation().demo_episodes() == 0, "imitation.demo_episodes",
+            "does not apply to MR_ATT_RL (behaviour cloning trains SAC actors)",
+            c.imitation().demo_episodes());
+  const proto::DqnConfig& q = c.dqn();
+  k.Require(q.epsilon_start() >= 0 && q.epsilon_start() <= 1, "dqn.epsilon_start",
+            "must be in [0, 1]", q.epsilon_start());
+  k.Require(q.epsilon_end() >= 0 && q.epsilon_end() <= 1, "dqn.epsilon_end",
+            "must be in [0, 1]", q.epsilon_end());
+  k.NonNegative(q.epsilon_decay_episodes(), "dqn.epsilon_decay_episodes");
+  k.Positive(q.target_update_interval(), "dqn.target_update_interval");
+  k.Positive(q.huber_delta(), "dqn.huber_delta");
+  k.Positive(q.speeds(), "dqn.speeds");
+  k.Positive(q.turn_rates(), "dqn.turn_rates");
+  k.Positive(q.headings(), "dqn.headings");
+}
+
+// Behaviour cloning and the residual's anchor (ours, off in the paper profile).
+void CheckImitation(const proto::RunConfig& c, Checker& k) {
+  const proto::SacConfig& s = c.sac();
+  k.NonNegative(s.residual_anchor(), "sac.residual_anchor");
+  k.NonNegative(s.critic_warmup_episodes(), "sac.critic_warmup_episodes");
+  const proto::ImitationConfig& im = c.imitation();
+  k.NonNegative(im.demo_episodes(), "imitation.demo_episodes");
+  k.NonNegative(im.pretrain_updates(), "imitation.pretrain_updates");
+  k.NonNegative(im.weight(), "imitation.weight");
+  k.NonNegative(im.anneal_episodes(), "imitation.anneal_episodes");
+  k.Positive(im.batch_size(), "imitation.batch_size");
+  k.NonNegative(im.critic_warmup_episodes(), "imitation.critic_warmup_episodes");
+  k.NonNegative(im.dagger_rounds(), "imitation.dagger_rounds");
+  k.Require(im.dagger_rounds() == 0 || im.dagger_episodes() > 0, "imitation.dagger_episodes",
+            "must be > 0 when dagger_rounds > 0", im.dagger_episodes());
+  const bool cloning_set = im.pretrain_updates() > 0 || im.weight() > 0.0 ||
+                           im.critic_warmup_episodes() > 0 ||
+                           im.objective() != proto::ImitationConfig::LIKELIHOOD;
+  k.Require(im.demo_episodes() > 0 || !cloning_set, "imitation.demo_episodes",
+            "must be > 0 when imitation.pretrain_updates, weight, objective or "
+            "critic_warmup_episodes is set",
+            im.demo_episodes());
 }
 
 void CheckLearners(const proto::RunConfig& c, Checker& k) {
@@ -314,17 +361,6 @@ void CheckMethodFields(const proto::RunConfig& c, Checker& k) {
               std::string("does not apply to MR_ATT_RL (") + f.why + "); leave it at " + f.want,
               f.got);
   }
-  const proto::DqnConfig& q = c.dqn();
-  k.Require(q.epsilon_start() >= 0 && q.epsilon_start() <= 1, "dqn.epsilon_start",
-            "must be in [0, 1]", q.epsilon_start());
-  k.Require(q.epsilon_end() >= 0 && q.epsilon_end() <= 1, "dqn.epsilon_end",
-            "must be in [0, 1]", q.epsilon_end());
-  k.NonNegative(q.epsilon_decay_episodes(), "dqn.epsilon_decay_episodes");
-  k.Positive(q.target_update_interval(), "dqn.target_update_interval");
-  k.Positive(q.huber_delta(), "dqn.huber_delta");
-  k.Positive(q.speeds(), "dqn.speeds");
-  k.Positive(q.turn_rates(), "dqn.turn_rates");
-  k.Positive(q.headings(), "dqn.headings");
 }
 
 void CheckEvalAndDistributed(const proto::RunConfig& c, Checker& k) {
@@ -355,15 +391,32 @@ void CheckEvalAndDistributed(const proto::RunConfig& c, Checker& k) {
 
 }  // namespace
 
-Status Validate(const proto::RunConfig& config, const Locator& locate) {
-  Checker k(locate);
+namespace {
+
+void CheckLearning(const proto::RunConfig& config, Checker& k) {
   CheckFinite(config, "", k);  // first: a NaN would read as a misleading range error below
   CheckTop(config, k);
   CheckLearners(config, k);
+  CheckImitation(config, k);
   CheckNetworks(config.networks(), k);
+  CheckDqn(config, k);
+}
+
+}  // namespace
+
+Status Validate(const proto::RunConfig& config, const Locator& locate) {
+  Checker k(locate);
+  CheckLearning(config, k);
   CheckMethodFields(config, k);
+  CheckRunId(config, k);
   CheckEvalAndDistributed(config, k);
   CheckReplayMemory(config, k);  // last: only for a config that is otherwise sound
+  return k.status();
+}
+
+Status ValidateLearning(const proto::RunConfig& config, const Locator& locate) {
+  Checker k(locate);
+  CheckLearning(config, k);
   return k.status();
 }
 

@@ -3,13 +3,9 @@
 get_filename_component(CEMRRL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../../.. ABSOLUTE)
 foreach(name procs_equivalence_test procs_malformed_test procs_instance_test)
   cemrrl_add_test(${name} ${name}.cc TIMEOUT 60 LABELS dds
-    LIBS cemrrl_inproc cemrrl_idl cemrrl_idl_bridge cemrrl_proto)
+    LIBS cemrrl_run cemrrl_idl cemrrl_idl_bridge cemrrl_proto)
   target_compile_definitions(${name} PRIVATE CEMRRL_BIN="$<TARGET_FILE:cemrrl>"
                                              CEMRRL_SOURCE_DIR="${CEMRRL_ROOT}")
   add_dependencies(${name} cemrrl)
 endforeach()
 cemrrl_add_test(procs_bridge_test procs_bridge_test.cc TIMEOUT 60 LIBS cemrrl_idl_bridge)
-# The learner process's episode assembler on its own (a private header of its library).
-cemrrl_add_test(procs_assembler_test procs_assembler_test.cc TIMEOUT 60
-  LIBS cemrrl_learner_process cemrrl_idl cemrrl_idl_bridge)
-target_include_directories(procs_assembler_test PRIVATE ${CEMRRL_ROOT}/learner/process)

@@ -10,7 +10,7 @@
 
 #include "cemrrl/idl/bridge.h"
 #include "cemrrl/idl/endpoints.h"
-#include "cemrrl/learner/inproc.h"
+#include "cemrrl/run/inproc.h"
 #include "child_process.h"
 #include "procs_test_util.h"
 
@@ -32,8 +32,8 @@ idl::Outcome ToIdl(sim::Outcome o) {
 
 std::vector<idl::EpisodeStatsMsg> RunInProcess(const proto::RunConfig& config,
                                                const std::string& run_id) {
-  Result<std::unique_ptr<learner::InProcessTrainer>> trainer =
-      learner::InProcessTrainer::Create(config);
+  Result<std::unique_ptr<run::InProcessTrainer>> trainer =
+      run::InProcessTrainer::Create(config);
   EXPECT_TRUE(trainer.ok()) << trainer.status().ToString();
   std::vector<idl::EpisodeStatsMsg> out;
   if (!trainer.ok()) return out;

@@ -39,9 +39,6 @@ struct EpisodeStats {
   sim::EpisodeMetrics metrics; // outcome, steps, nav time, AFE, per-robot ext returns
 };
 
-// A 64-bit seed for stream `stream` of a run seeded `seed` (splitmix64 of both).
-uint64_t DeriveSeed(uint64_t seed, uint64_t stream);
-
 class RolloutActor {
  public:
   // Builds the envs (each starts its first episode) and 3 policies per env, initialised

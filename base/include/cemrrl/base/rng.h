@@ -9,6 +9,16 @@
 
 namespace cemrrl {
 
+// A 64-bit seed for stream `stream` of a run seeded `seed`: the splitmix64 finaliser over a
+// mix of both words, so every consumer (env, noise, replay, ...) draws an independent stream
+// from one run seed.
+inline uint64_t DeriveSeed(uint64_t seed, uint64_t stream) {
+  uint64_t z = seed ^ (0x9e3779b97f4a7c15ULL * (stream + 1));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
 class Rng {
  public:
   using State = std::array<uint64_t, 4>;

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "cemrrl/base/result.h"
+#include "cemrrl/base/rng.h"
 #include "cemrrl/learner/batch.h"
 #include "cemrrl/learner/dqn.h"
 #include "cemrrl/learner/intrinsic.h"
@@ -75,7 +76,5 @@ enum SeedStream : uint64_t {
   kSeedDemoEnv = 6,     // the teacher's episodes
   kSeedDemoSample = 7,  // cloning mini-batches
 };
-// splitmix64 of (seed, stream); the same function as actor::DeriveSeed.
-uint64_t StreamSeed(uint64_t seed, uint64_t stream);
 
 }  // namespace cemrrl::learner

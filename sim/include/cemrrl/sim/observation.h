@@ -39,7 +39,7 @@ void Perceive(const WorldModel& model, const WorldState& state, int robot, Rng* 
 // estimate ← prediction + gain·(measurement − prediction), where the prediction moves the
 // last estimate's position for dt by the velocity `prediction` names. Everything else (the
 // velocity included) is taken as measured: filtered velocities lag when pedestrians turn,
-// and that costs the controller more than their noise (docs/results/tuning.md §7).
+// and that costs the controller more than their noise (docs/results/journal.md §7).
 // With along_heading (a robot tracking itself, WorldModel::tracker_self_along_heading), the
 // measured velocity is first projected onto the measured heading (AlongHeading).
 void TrackAgent(const Agent& measured, double gain, double dt, TrackerPrediction prediction,

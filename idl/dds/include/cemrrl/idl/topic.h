@@ -54,7 +54,7 @@ struct EndpointOptions {
   std::chrono::milliseconds lease{3000};         // automatic liveliness lease
   // Writer only: pack consecutive writes into large datagrams (Cyclone write batching,
   // what ddsperf uses) until Writer::Flush() or a full datagram: ~1.6x the samples/s of
-  // unbatched ~1.5 KB transitions across processes (README); a sample may wait for Flush.
+  // unbatched ~1.5 KB transitions across processes (docs/benchmarks.md); a sample may wait for Flush.
   bool batch_writes = false;
   // Reader only: when Take had to wait, it sleeps this long after the first sample
   // arrives so a burst is taken in one call (fewer wake-ups; ~2x samples/s across

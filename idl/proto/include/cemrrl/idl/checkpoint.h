@@ -23,9 +23,6 @@ Status WriteCheckpointAtomic(const std::string& path, const proto::Checkpoint& c
 // payload -> DataLoss; a newer format_version -> FailedPrecondition. Messages name the file.
 Result<proto::Checkpoint> ReadCheckpoint(const std::string& path);
 
-// FNV-1a 64-bit hash (the header checksum).
-uint64_t Fnv1a64(const void* data, size_t size);
-
 // cemrrl::Rng::Snapshot <-> RngState. FromProto refuses a state without exactly 4 words.
 proto::RngState RngStateToProto(const std::string& name, const Rng::Snapshot& snap);
 Result<Rng::Snapshot> RngStateFromProto(const proto::RngState& state);

@@ -46,6 +46,10 @@ void ApplyProfileDefaults(RunConfig* config);
 // Semantic checks (batch > 0, 0 < gamma < 1, capacities >= batch, ...). Errors read
 // "<source>: field <path>: <rule>, got <value>".
 Status ValidateConfig(const RunConfig& config, std::string_view source);
+// The part of ValidateConfig that concerns what the learners compute (every rule but the run
+// id, evaluation, transport and memory ones): the one check behind learner::MakeTrainOptions,
+// so a config built in code meets the same rules as one read from a file.
+Status ValidateLearningConfig(const RunConfig& config, std::string_view source);
 
 // Whether an algorithm reads pedestrians through the attention encoder (CEMRRL_ATT, MR_SAC_ATT,
 // MR_ATT_RL), and whether it learns the intrinsic reward (CEMRRL, CEMRRL_ATT): the two
