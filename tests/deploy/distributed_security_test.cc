@@ -103,7 +103,7 @@ TEST(DistributedSecurity, MultihostTemplateRefusesToRunUnsecured) {
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
-// The hijack of the issue: a second `cemrrl learner` with the run id of a live one took the
+// A hijack once possible: a second `cemrrl learner` with the run id of a live one took the
 // actors over. Now it is refused before it publishes anything, and the first goes on.
 TEST(DistributedSecurity, SecondLearnerWithTheSameRunIdIsRefused) {
   const fs::path dir = FreshDir("twolearners");

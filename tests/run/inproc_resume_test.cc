@@ -1,4 +1,4 @@
-// Exact resume past warm-up (issue: "checkpoint save -> load -> identical continuation"):
+// Exact resume past warm-up (a checkpoint save, load and identical continuation):
 // train N episodes == train K, checkpoint (replays + warm-up progress included), restore into
 // a fresh trainer, train N-K, bit for bit in returns, r_int, losses and temperatures; and a
 // checkpoint written without replays still restores, re-warming.
