@@ -24,7 +24,7 @@ target_include_directories(cemrrl_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                              ${CMAKE_CURRENT_BINARY_DIR}/gen
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cemrrl_run
-  PUBLIC cemrrl_learner cemrrl_actor cemrrl_sim cemrrl_nn cemrrl_proto cemrrl_idl
+  PUBLIC cemrrl_learner cemrrl_actor cemrrl_planner cemrrl_sim cemrrl_nn cemrrl_proto cemrrl_idl
          cemrrl_policy_sim cemrrl_base
   PRIVATE cemrrl_idl_bridge cemrrl_logging Threads::Threads)
 

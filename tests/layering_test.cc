@@ -32,6 +32,7 @@ const std::vector<std::pair<std::string, std::string>>& Rooms() {
       {"base", "base"},
       {"sim", "sim"},
       {"nn", "nn"},
+      {"planner", "planner"},
       {"replay", "replay"},
       {"actor", "actor"},
       {"learner", "learner"},
@@ -48,6 +49,7 @@ const std::map<std::string, std::set<std::string>>& Allowed() {
       {"logging", {"base"}},
       {"sim", {"base"}},
       {"nn", {"base"}},
+      {"planner", {"base", "sim"}},
       {"replay", {"base", "nn"}},
       {"idl_proto", {"base"}},
       {"idl_dds", {"base"}},
@@ -57,10 +59,10 @@ const std::map<std::string, std::set<std::string>>& Allowed() {
       {"policy", {"base"}},
       {"policy_sim", {"base", "sim", "policy"}},
       {"policy_example", {"base", "sim", "policy", "policy_sim"}},
-      {"run", {"base", "logging", "sim", "nn", "replay", "idl_proto", "idl_dds", "idl_bridge",
-               "actor", "learner", "policy", "policy_sim"}},
-      {"cli", {"base", "logging", "sim", "nn", "replay", "idl_proto", "idl_dds", "idl_bridge",
-               "actor", "learner", "policy", "policy_sim", "run"}},
+      {"run", {"base", "logging", "sim", "nn", "planner", "replay", "idl_proto", "idl_dds",
+               "idl_bridge", "actor", "learner", "policy", "policy_sim"}},
+      {"cli", {"base", "logging", "sim", "nn", "planner", "replay", "idl_proto", "idl_dds",
+               "idl_bridge", "actor", "learner", "policy", "policy_sim", "run"}},
   };
   return kAllowed;
 }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cemrrl/planner/team_planner.h"
 #include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/scenario.h"
@@ -27,8 +28,10 @@ using run::EvalLegend;
 using run::EvalMethod;
 using run::EvalSpec;
 using run::MeanOverSeeds;
+using run::OracleMethod;
 using run::ParseIntList;
 using run::PerceivedBaselineMethod;
+using run::PlannerMethod;
 using run::PlayMethods;
 using run::PolicyFileMethod;
 using run::ReportError;
@@ -43,6 +46,9 @@ struct EvalOptions {
   std::string perceived_prediction = "last_velocity";
   bool perceived_self_along_heading = false;
   sim::BaselineParams controller;
+  bool oracle = false;
+  std::vector<std::string> planners;  // crowd models of perceived planners
+  planner::PlannerParams planner;
   std::vector<std::string> checkpoints;
   std::vector<std::string> runs;
   std::string policy;
@@ -64,6 +70,16 @@ std::string CommandLine(const EvalOptions& o) {
   if (o.controller.full_avoidance_of_humans) s += " --controller-full-avoidance";
   if (o.controller.human_margin != sim::BaselineParams{}.human_margin) {
     s += " --controller-human-margin " + std::to_string(o.controller.human_margin);
+  }
+  if (o.oracle) s += " --oracle";
+  for (const std::string& p : o.planners) s += " --planner " + p;
+  if (o.oracle || !o.planners.empty()) {
+    const planner::PlannerParams& p = o.planner;
+    s += " --planner-horizon " + std::to_string(p.horizon) + " --planner-samples " +
+         std::to_string(p.samples) + " --planner-iterations " + std::to_string(p.iterations) +
+         " --planner-elites " + std::to_string(p.elites) + " --planner-clearance " +
+         std::to_string(p.clearance) + " --planner-formation-cost " +
+         std::to_string(p.formation_cost);
   }
   for (const std::string& c : o.checkpoints) s += " --checkpoint " + c;
   for (const std::string& r : o.runs) s += " --runs " + r;
@@ -97,20 +113,40 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
     methods.push_back(BaselineMethod(o.controller));
     sources->push_back("scripted");
   }
+  const std::optional<sim::TrackerPrediction> prediction =
+      sim::TrackerPredictionFromName(o.perceived_prediction);
+  if (!prediction) {
+    return InvalidArgument("--perceived-prediction '" + o.perceived_prediction +
+                           "' is neither last_velocity nor measured_velocity");
+  }
+  if (o.perceived_self_along_heading && o.perceived_filter == 1.0) {
+    return InvalidArgument("--perceived-self-along-heading is a way of the controller's "
+                           "filter to track the robot: it needs --perceived-filter < 1");
+  }
+  const sim::TrackerSettings tracker{o.perceived_filter, *prediction,
+                                     o.perceived_self_along_heading};
   if (o.perceived_baseline) {
-    const std::optional<sim::TrackerPrediction> prediction =
-        sim::TrackerPredictionFromName(o.perceived_prediction);
-    if (!prediction) {
-      return InvalidArgument("--perceived-prediction '" + o.perceived_prediction +
-                             "' is neither last_velocity nor measured_velocity");
-    }
-    if (o.perceived_self_along_heading && o.perceived_filter == 1.0) {
-      return InvalidArgument("--perceived-self-along-heading is a way of the controller's "
-                             "filter to track the robot: it needs --perceived-filter < 1");
-    }
-    methods.push_back(PerceivedBaselineMethod(
-        {o.perceived_filter, *prediction, o.perceived_self_along_heading}, o.controller));
+    methods.push_back(PerceivedBaselineMethod(tracker, o.controller));
     sources->push_back("scripted, perceived");
+  }
+  if (o.oracle || !o.planners.empty()) {
+    CEMRRL_RETURN_IF_ERROR(planner::ValidatePlannerParams(o.planner));
+  }
+  if (o.oracle) {
+    methods.push_back(OracleMethod(o.planner));
+    sources->push_back("planner, privileged");
+  }
+  for (const std::string& name : o.planners) {
+    planner::CrowdModel crowd;
+    if (name == "cv" || name == "constant_velocity") {
+      crowd = planner::CrowdModel::kConstantVelocity;
+    } else if (name == "orca") {
+      crowd = planner::CrowdModel::kOrca;
+    } else {
+      return InvalidArgument("--planner '" + name + "': the crowd model is cv or orca");
+    }
+    methods.push_back(PlannerMethod(o.planner, crowd, tracker));
+    sources->push_back("planner, perceived");
   }
   if (sim::ChangesTheController(o.controller) && !o.baseline && !o.perceived_baseline) {
     // A trained residual policy brings its own controller (its scenario's controller_*).
@@ -120,7 +156,8 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
   }
   if (methods.empty()) {
     return InvalidArgument("nothing to evaluate: give --baseline, --perceived-baseline, "
-                           "--checkpoint FILE, --runs DIR and/or --policy FILE");
+                           "--oracle, --planner cv|orca, --checkpoint FILE, --runs DIR and/or "
+                           "--policy FILE");
   }
   return methods;
 }
@@ -200,6 +237,29 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "The clearance (m) that controller's solve adds to pedestrians (see "
                   "controller_human_margin)")
       ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_flag("--oracle", o->oracle,
+                "Evaluate the model-predictive team planner on the true state with the crowd's "
+                "exact future (privileged: the ceiling)");
+  sub->add_option("--planner", o->planners,
+                  "Evaluate the same planner run by each robot on its own perception (tracked "
+                  "with the --perceived-* flags), predicting the crowd with cv (constant "
+                  "velocity) or orca (the simulator's crowd model); repeat for both");
+  sub->add_option("--planner-horizon", o->planner.horizon, "Planned steps")->capture_default_str();
+  sub->add_option("--planner-samples", o->planner.samples, "Sequences per CEM iteration")
+      ->capture_default_str();
+  sub->add_option("--planner-iterations", o->planner.iterations, "CEM iterations per step")
+      ->capture_default_str();
+  sub->add_option("--planner-elites", o->planner.elites, "Elite sequences per iteration")
+      ->capture_default_str();
+  sub->add_option("--planner-clearance", o->planner.clearance,
+                  "Swept separation (m) below which the planner pays")
+      ->capture_default_str();
+  sub->add_option("--planner-formation-cost", o->planner.formation_cost,
+                  "What the planner pays per metre of formation error per second (time costs 1)")
+      ->capture_default_str();
+  sub->add_option("--planner-collision-discount", o->planner.collision_discount,
+                  "A contact k steps ahead costs the planner collision cost x this^k")
       ->capture_default_str();
   sub->add_option("--checkpoint", o->checkpoints,
                   "Evaluate the trained policies in this checkpoint (deterministic actions); "

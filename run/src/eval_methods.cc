@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "cemrrl/planner/planner_policy.h"
 #include "cemrrl/sim/baseline.h"
 
 namespace cemrrl::run {
@@ -63,6 +64,47 @@ EvalMethod PerceivedBaselineMethod(const sim::TrackerSettings& tracker,
     return EvalPolicy([perceiving](const sim::Env& env) {
       return perceiving->Executed(env, sim::JointAction{}, 0.0);
     });
+  };
+  return m;
+}
+
+namespace {
+
+std::string PlannerSettings(const planner::PlannerParams& p) {
+  return "H " + std::to_string(p.horizon) + ", N " + std::to_string(p.samples) + "x" +
+         std::to_string(p.iterations);
+}
+
+}  // namespace
+
+EvalMethod OracleMethod(const planner::PlannerParams& params) {
+  EvalMethod m;
+  m.name = "Oracle (privileged, " + PlannerSettings(params) + ")";
+  m.make = [params](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
+    CEMRRL_RETURN_IF_ERROR(planner::ValidatePlannerParams(params));
+    auto oracle = std::make_shared<planner::OraclePolicy>(model, params);
+    return EvalPolicy([oracle](const sim::Env& env) { return oracle->Act(env); });
+  };
+  return m;
+}
+
+EvalMethod PlannerMethod(const planner::PlannerParams& params, planner::CrowdModel crowd,
+                         const sim::TrackerSettings& tracker) {
+  EvalMethod m;
+  m.name = std::string("MPC planner (perceived, ") + planner::CrowdModelName(crowd) + ", " +
+           PlannerSettings(params);
+  if (tracker.gain != 1.0) {
+    char gain[32];
+    std::snprintf(gain, sizeof(gain), ", filter %g", tracker.gain);
+    m.name += gain;
+  }
+  m.name += ")";
+  m.make = [params, crowd, tracker](const sim::WorldModel& model) -> Result<EvalPolicy> {
+    CEMRRL_RETURN_IF_ERROR(PlainTestWorld(model));
+    CEMRRL_RETURN_IF_ERROR(planner::ValidatePlannerParams(params));
+    auto p = std::make_shared<planner::PerceivedPlannerPolicy>(model, params, crowd, tracker);
+    return EvalPolicy([p](const sim::Env& env) { return p->Act(env); });
   };
   return m;
 }

@@ -7,19 +7,15 @@
 #include "cemrrl/sim/baseline.h"
 
 namespace cemrrl::sim {
-namespace {
-
-// The solver integrates over the simulation step, whatever the scenario set it to.
-OrcaParams OrcaParamsFor(const WorldModel& model) {
+OrcaParams PedestrianOrcaParams(const WorldModel& model) {
+  // The solver integrates over the simulation step, whatever the scenario set it to.
   OrcaParams p = model.orca;
   p.time_step = model.time_step;
   return p;
 }
 
-}  // namespace
-
 Env::Env(WorldModel model, uint64_t seed)
-    : model_(std::move(model)), rng_(seed), orca_(OrcaParamsFor(model_)),
+    : model_(std::move(model)), rng_(seed), orca_(PedestrianOrcaParams(model_)),
       tracker_(PerceptionTrackerOf(model_)) {
   if (model_.residual_scale > 0.0) {
     // Its filter runs on the env's perceptions, already tracked when perception_filter < 1

@@ -130,6 +130,15 @@ Separation Separations(const WorldModel& m, const WorldState& s,
   return out;
 }
 
+void MoveHumans(double dt, std::span<const Vec2> hv, WorldState* s) {
+  for (size_t j = 0; j < s->humans.size(); ++j) {
+    Agent& h = s->humans[j];
+    h.position += hv[j] * dt;
+    h.velocity = hv[j];
+    if (AbsSq(hv[j]) > 1e-18) h.heading = std::atan2(hv[j].y, hv[j].x);
+  }
+}
+
 // (4) Simultaneous Euler move of every agent; t += Δt.
 void Move(const WorldModel& m, const std::array<Vec2, kNumRobots>& rv,
           const std::array<double, kNumRobots>& heading, std::span<const Vec2> hv,
@@ -140,12 +149,7 @@ void Move(const WorldModel& m, const std::array<Vec2, kNumRobots>& rv,
     s->robots[i].velocity = rv[i];
     s->robots[i].heading = heading[i];
   }
-  for (size_t j = 0; j < s->humans.size(); ++j) {
-    Agent& h = s->humans[j];
-    h.position += hv[j] * dt;
-    h.velocity = hv[j];
-    if (AbsSq(hv[j]) > 1e-18) h.heading = std::atan2(hv[j].y, hv[j].x);
-  }
+  MoveHumans(dt, hv, s);
   s->step += 1;
   s->time += dt;
 }
@@ -201,6 +205,17 @@ double FormationError(const WorldState& state, int follower) {
   const Vec2 err =
       state.robots[follower].position - state.robots[0].position - state.formation_world[follower - 1];
   return Norm(err);
+}
+
+void StepPedestrians(const WorldModel& model, OrcaSolver* orca, WorldState* state) {
+  CEMRRL_CHECK(state != nullptr && orca != nullptr);
+  ApplyBehaviours(model, state);
+  scratch.velocities.resize(state->humans.size());
+  std::span<Vec2> hv(scratch.velocities);
+  PedestrianVelocities(*state, orca, hv);
+  MoveHumans(model.time_step, hv, state);
+  state->step += 1;
+  state->time += model.time_step;
 }
 
 StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rng,

@@ -6,6 +6,8 @@
 #include <string>
 
 #include "cemrrl/base/result.h"
+#include "cemrrl/planner/crowd_forecast.h"
+#include "cemrrl/planner/team_planner.h"
 #include "cemrrl/proto/config.pb.h"
 #include "cemrrl/sim/baseline.h"
 #include "cemrrl/sim/env.h"
@@ -38,6 +40,16 @@ Status PlainTestWorld(const sim::WorldModel& model);
 // tracker: the controller's position filter (gain 1: none).
 EvalMethod PerceivedBaselineMethod(const sim::TrackerSettings& tracker = {},
                                    const sim::BaselineParams& controller = {});
+
+// The model-predictive team planner on the true state with the crowd's exact future
+// ("Oracle (privileged)"): the ceiling row. Its horizon and samples name the row.
+EvalMethod OracleMethod(const planner::PlannerParams& params);
+
+// The same planner run by each robot on its own tracked perception, predicting the crowd
+// with `crowd` (orca: the simulator's own crowd model, a model-privileged reference;
+// constant_velocity: the fair competitor), "MPC planner (perceived, ...)".
+EvalMethod PlannerMethod(const planner::PlannerParams& params, planner::CrowdModel crowd,
+                         const sim::TrackerSettings& tracker = {});
 
 // The trained policies of a checkpoint, acting deterministically (tanh of the mean; the
 // greedy action for MR-Att-RL).

@@ -15,6 +15,9 @@ namespace cemrrl::sim {
 
 class ResidualController;
 
+// The settings of the pedestrians' ORCA solver in `model` (what Env steps them with).
+OrcaParams PedestrianOrcaParams(const WorldModel& model);
+
 // Per-episode metrics (docs/behaviour.md §6 uses them over successful episodes).
 struct EpisodeMetrics {
   Outcome outcome = Outcome::kRunning;

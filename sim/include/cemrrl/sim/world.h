@@ -216,6 +216,12 @@ void ResetWorld(const WorldModel& model, Rng& rng, WorldState* state);
 StepResult StepWorld(const WorldModel& model, const JointAction& action, Rng& rng,
                      OrcaSolver* orca, WorldState* state);
 
+// The pedestrians' half of StepWorld alone: the scripted behaviours, ORCA among
+// pedestrians, their move, and the clock; the robots are left where they are. Pedestrians
+// never see the robots, so stepped from the true state this is their exact future whatever
+// the robots do (what a privileged planner may know). Bit for bit what StepWorld does to them.
+void StepPedestrians(const WorldModel& model, OrcaSolver* orca, WorldState* state);
+
 // Maps a policy-space action to the executed command before noise: unicycle
 // (v, w) = (a0·v_max, a1·w_max); holonomic (vx, vy) = ClipNorm(gain·v_max·(a0, a1), v_max),
 // i.e. the reference's 1.3·tanh(u) norm-clipped to 1, since a = tanh(u) already.
