@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "cemrrl/planner/crowd_forecast.h"
 #include "cemrrl/sim/evaluation.h"
 #include "cemrrl/sim/scenario.h"
 #include "cemrrl/sim/svg.h"
@@ -18,6 +19,8 @@ using run::BaselineMethod;
 using run::CheckpointMethod;
 using run::EvalMethod;
 using run::EvalPolicy;
+using run::OracleMethod;
+using run::PlannerMethod;
 using run::ReportError;
 using run::WithScenarioParam;
 using run::WriteTextFile;
@@ -25,6 +28,8 @@ namespace {
 
 struct RenderOptions {
   bool baseline = false;
+  bool oracle = false;
+  std::string planner;  // crowd model of a perceived planner: cv or orca
   std::string checkpoint;
   std::string scenario = "circle_crossing(humans=5)";
   uint64_t seed = 1;
@@ -62,11 +67,21 @@ int Run(const RenderOptions& o) {
     return ReportError("render", InvalidArgument("--scenario '" + spec + "': " +
                                                  model.status().message()));
   }
-  if (o.baseline == !o.checkpoint.empty()) {
-    return ReportError("render", InvalidArgument("give exactly one of --baseline, --checkpoint FILE"));
+  const int given = o.baseline + o.oracle + !o.planner.empty() + !o.checkpoint.empty();
+  if (given != 1) {
+    return ReportError("render", InvalidArgument("give exactly one of --baseline, --oracle, "
+                                                 "--planner cv|orca, --checkpoint FILE"));
   }
-  Result<EvalMethod> method = o.baseline ? Result<EvalMethod>(BaselineMethod())
-                                         : CheckpointMethod(o.checkpoint);
+  if (!o.planner.empty() && o.planner != "cv" && o.planner != "orca") {
+    return ReportError("render", InvalidArgument("--planner '" + o.planner +
+                                                 "': the crowd model is cv or orca"));
+  }
+  const planner::CrowdModel crowd =
+      o.planner == "orca" ? planner::CrowdModel::kOrca : planner::CrowdModel::kConstantVelocity;
+  Result<EvalMethod> method = o.baseline          ? Result<EvalMethod>(BaselineMethod())
+                              : o.oracle          ? Result<EvalMethod>(OracleMethod({}))
+                              : !o.planner.empty() ? Result<EvalMethod>(PlannerMethod({}, crowd))
+                                                   : CheckpointMethod(o.checkpoint);
   if (!method.ok()) return ReportError("render", method.status());
   Result<EvalPolicy> policy = method->make(*model);
   if (!policy.ok()) return ReportError("render", policy.status());
@@ -98,6 +113,11 @@ int Run(const RenderOptions& o) {
 std::function<int()> SetUp(CLI::App* sub) {
   auto o = std::make_shared<RenderOptions>();
   sub->add_flag("--baseline", o->baseline, "Drive the robots with the ORCA formation baseline");
+  sub->add_flag("--oracle", o->oracle,
+                "Drive them with the team planner on the true state (privileged; eval --oracle)");
+  sub->add_option("--planner", o->planner,
+                  "Drive them with each robot's planner on its own perception, the crowd "
+                  "predicted by cv or orca (eval --planner)");
   sub->add_option("--checkpoint", o->checkpoint, "Drive them with a checkpoint's policies");
   sub->add_option("--scenario", o->scenario, "Scenario spec, e.g. circle_crossing(humans=5)")
       ->capture_default_str();

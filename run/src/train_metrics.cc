@@ -26,7 +26,7 @@ std::string TrainWindow::Line(int64_t total, double episodes_per_s) const {
   const int64_t done = b.episode + 1;
   char buf[320];
   std::snprintf(buf, sizeof(buf),
-                "ep %lld/%lld | %s ep/s | ETA %s | succ(%d) %.0f%% | ext %.2f | r_int %.4f | "
+                "ep %lld/%lld | %s ep/s | ETA %s | success(%d) %.0f%% | ext %.2f | r_int %.4f | "
                 "q %.3g pi %.3g | rnd %.3g inv %.3g beta %.3g | upd %lld",
                 static_cast<long long>(done), static_cast<long long>(total),
                 FormatRate(episodes_per_s).c_str(),

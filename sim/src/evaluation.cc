@@ -75,6 +75,16 @@ std::string PlusMinus(double v, double ci, double scale, const char* f) {
   return s;
 }
 
+// Navigation time and AFE are means over the successful episodes: over fewer than 10 a
+// confidence interval says nothing (two successes gave 16.88 ± 49.24), so the cell gives n.
+constexpr int kMinSuccessesForCi = 10;
+std::string OverSuccesses(const EvalRow& r, double v, double ci, const char* f) {
+  if (r.seeds >= 2 || r.successes >= kMinSuccessesForCi || std::isnan(v)) {
+    return PlusMinus(v, ci, 1, f);
+  }
+  return Fmt(f, v) + " (n " + std::to_string(r.successes) + ")";
+}
+
 std::string CsvQuote(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string q = "\"";
@@ -172,8 +182,8 @@ std::string MarkdownTable(const std::vector<EvalRow>& rows) {
          std::to_string(r.episodes) + " | " + PlusMinus(r.success, r.success_ci, 100, "%.1f") +
          " | " + PlusMinus(r.collision, r.collision_ci, 100, "%.1f") + " | " +
          PlusMinus(r.timeout, r.timeout_ci, 100, "%.1f") + " | " +
-         PlusMinus(r.nav_time, r.nav_time_ci, 1, "%.2f") + " | " +
-         PlusMinus(r.afe, r.afe_ci, 1, "%.3f") + " |\n";
+         OverSuccesses(r, r.nav_time, r.nav_time_ci, "%.2f") + " | " +
+         OverSuccesses(r, r.afe, r.afe_ci, "%.3f") + " |\n";
   }
   return s;
 }

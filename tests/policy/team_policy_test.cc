@@ -405,4 +405,24 @@ TEST(DriveTeamExample, DrivesTheShippedResidualPolicyToTheGoal) {
 }
 
 }  // namespace
+TEST(DriveTeam, HelpShowsAnExampleAndBadNumbersAreOneLineErrors) {
+  const fs::path dir = TempDir("drive-team-args");
+  const RunResult help = testing::Run(CEMRRL_DRIVE_TEAM, "--help", dir);
+  EXPECT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_NE(help.out.find("example: cemrrl-drive-team "), std::string::npos) << help.out;
+  const std::string shipped =
+      std::string(CEMRRL_SOURCE_DIR) + "/tests/fixtures/policies/mr-sac-residual.policy";
+  for (const char* bad : {"abc", "0", "-3", "2x"}) {
+    const RunResult r = testing::Run(
+        CEMRRL_DRIVE_TEAM, shipped + " 'circle_crossing(humans=5)' " + bad, dir);
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_EQ(r.err, std::string("error: episodes '") + bad +
+                         "': must be a whole number in [1, 1000000]\n") << bad;
+  }
+  const RunResult seed = testing::Run(CEMRRL_DRIVE_TEAM, shipped + " 'circle_crossing(humans=5)' 1 x", dir);
+  EXPECT_EQ(seed.exit_code, 2);
+  EXPECT_EQ(seed.err, "error: seed 'x': must be a whole number >= 0\n");
+  fs::remove_all(dir);
+}
+
 }  // namespace cemrrl

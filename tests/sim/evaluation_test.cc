@@ -92,6 +92,14 @@ TEST(Evaluation, StudentT) {
   for (int d = 1; d < 200; ++d) EXPECT_GT(StudentT95(d), StudentT95(d + 1)) << d;
 }
 
+TEST(Evaluation, MeansOverTenSuccessesOrMoreKeepTheirCi) {
+  std::vector<EpisodeMetrics> eps;
+  for (int k = 0; k < 12; ++k) eps.push_back(MakeEpisode(Outcome::kSuccess, 40 + k, 0.3));
+  const std::string md = Lines(MarkdownTable({Summarize("A", 5, eps)}))[2];
+  EXPECT_EQ(md.find("(n "), std::string::npos) << md;
+  EXPECT_NE(md.find("| 11.38 ± 0.57 | 0.300 ± 0.000 |"), std::string::npos) << md;
+}
+
 TEST(Evaluation, MarkdownAndCsvContainTheRows) {
   const std::vector<EvalRow> rows = {Summarize("CEMRRL", 5, MakeFour()),
                                      Summarize("MR, SAC", 7, {MakeEpisode(Outcome::kCollision, 5, 0)})};
@@ -99,9 +107,10 @@ TEST(Evaluation, MarkdownAndCsvContainTheRows) {
   ASSERT_EQ(md.size(), 4u);
   EXPECT_NE(md[0].find("success %"), std::string::npos);
   EXPECT_NE(md[0].find("AFE m"), std::string::npos);
-  EXPECT_EQ(md[2].rfind("| CEMRRL | 5 | 4 | 50.0 ± 35.0 | 25.0 ± 32.7 | 25.0 ± 32.7 | 7.50 ± 31.7", 0), 0u)
+  // Two successes: the means over them give their n, not a meaningless CI.
+  EXPECT_EQ(md[2], "| CEMRRL | 5 | 4 | 50.0 ± 35.0 | 25.0 ± 32.7 | 25.0 ± 32.7 | 7.50 (n 2) | "
+                   "0.667 (n 2) |")
       << md[2];
-  EXPECT_NE(md[2].find("| 0.667 ± 2.824 |"), std::string::npos) << md[2];
   EXPECT_NE(md[3].find("| 100.0 ± "), std::string::npos) << md[3];
   EXPECT_NE(md[3].find("| – | – |"), std::string::npos) << md[3];  // no successes
   const std::vector<std::string> csv = Lines(CsvTable(rows));

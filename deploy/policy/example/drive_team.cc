@@ -3,6 +3,7 @@
 // its own perception, in the layout of docs/observation.md), call Act, map the action to a
 // command (docs/observation.md, "Actions"). Usage:
 //   cemrrl-drive-team team.policy [scenario] [episodes] [seed]
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
@@ -14,9 +15,41 @@
 #include "cemrrl/sim/env.h"
 #include "cemrrl/sim/scenario.h"
 
+namespace {
+
+constexpr char kUsage[] =
+    "usage: cemrrl-drive-team team.policy [scenario] [episodes] [seed]\n"
+    "Drives a simulated team with an exported policy through the deployable library, the way\n"
+    "a robot's software would, and prints each episode's outcome.\n"
+    "  scenario  default circle_crossing(humans=5)\n"
+    "  episodes  a whole number >= 1, default 10\n"
+    "  seed      the first episode's seed, default 1 (episode k: seed + k)\n"
+    "example: cemrrl-drive-team deploy/policies/cemrrl-att-along-heading.policy "
+    "'circle_crossing(humans=7)' 20\n";
+
+// A whole number in [min, max], or nullopt: "abc", "3x", "" and out-of-range values alike.
+std::optional<unsigned long long> Whole(const char* text, unsigned long long min,
+                                        unsigned long long max) {
+  if (text[0] == '\0' || text[0] == '-' || text[0] == '+') return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long v = std::strtoull(text, &end, 10);
+  if (errno != 0 || *end != '\0' || v < min || v > max) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: %s team.policy [scenario] [episodes] [seed]\n", argv[0]);
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+  }
+  if (argc < 2 || argc > 5) {
+    std::fputs(kUsage, stderr);
     return 2;
   }
   std::string error;
@@ -26,8 +59,21 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string spec = argc > 2 ? argv[2] : "circle_crossing(humans=5)";
-  const int episodes = argc > 3 ? std::atoi(argv[3]) : 10;
-  const uint64_t seed = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 1;
+  const std::optional<unsigned long long> episodes_arg =
+      argc > 3 ? Whole(argv[3], 1, 1000000) : std::optional<unsigned long long>(10);
+  if (!episodes_arg) {
+    std::fprintf(stderr, "error: episodes '%s': must be a whole number in [1, 1000000]\n",
+                 argv[3]);
+    return 2;
+  }
+  const int episodes = static_cast<int>(*episodes_arg);
+  const std::optional<unsigned long long> seed_arg =
+      argc > 4 ? Whole(argv[4], 0, ~0ULL) : std::optional<unsigned long long>(1);
+  if (!seed_arg) {
+    std::fprintf(stderr, "error: seed '%s': must be a whole number >= 0\n", argv[4]);
+    return 2;
+  }
+  const uint64_t seed = *seed_arg;
   cemrrl::Result<cemrrl::sim::WorldModel> model = cemrrl::sim::MakeScenario(spec);
   if (!model.ok()) {
     std::fprintf(stderr, "error: %s\n", model.status().ToString().c_str());

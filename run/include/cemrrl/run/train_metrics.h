@@ -14,7 +14,7 @@ class TrainWindow {
  public:
   explicit TrainWindow(int window = 100) : window_(window) {}
   void Add(const learner::EpisodeReport& r);
-  // "ep 120/4000 | 8.1 ep/s | ETA 7m | succ(100) 34% | ext 12.3 | r_int 0.012 | q 0.4 pi -2 ..."
+  // "ep 120/4000 | 8.1 ep/s | ETA 7m | success(100) 34% | ext 12.3 | r_int 0.012 | q 0.4 pi -2 ..."
   std::string Line(int64_t total, double episodes_per_s) const;
 
  private:
