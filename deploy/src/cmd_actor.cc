@@ -98,7 +98,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 }
 
 const CommandRegistrar kReg{"actor", "Run one rollout actor process (distributed training)",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl actor --config deploy/configs/smoke.pbtxt --actor-id 0 --run-id lab1"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

@@ -48,7 +48,8 @@ std::function<int()> SetUp(CLI::App* sub) {
   };
 }
 
-const CommandRegistrar kReg{"bench", "Benchmark suites: bench <suite> (sim, ...)", &SetUp};
+const CommandRegistrar kReg{"bench", "Benchmark suites: bench <suite> (sim, ...)", &SetUp,
+                            "cemrrl bench sim"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

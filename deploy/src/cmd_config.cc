@@ -61,7 +61,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 const CommandRegistrar kReg{"config",
                             "Print the configuration a run with these --config/--algo/--set "
                             "flags would use",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl config --config deploy/configs/tuned.pbtxt --algo cemrrl-att --resolved"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

@@ -287,7 +287,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 }
 
 const CommandRegistrar kReg{"eval", "Evaluate the baseline and/or a trained policy (paper table)",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl eval --policy deploy/policies/cemrrl-att-along-heading.policy --humans 5,7,9 --episodes 1000"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

@@ -180,7 +180,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 }
 
 const CommandRegistrar kReg{"export", "Write a checkpoint's policies as a deployable team policy file",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl export --checkpoint runs/r/checkpoints/best.ckpt --out team.policy"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

@@ -76,7 +76,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 const CommandRegistrar kReg{"launch",
                             "Distributed training: learner + actor processes over DDS "
                             "(= train without --inproc)",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl launch --config deploy/configs/default.pbtxt --actors 4"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

@@ -206,7 +206,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 }
 
 const CommandRegistrar kReg{"learner", "Run learner process(es) of a distributed training run",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl learner --config deploy/configs/smoke.pbtxt --role both --run-id lab1"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

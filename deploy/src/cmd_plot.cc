@@ -302,7 +302,8 @@ std::function<int()> SetUp(CLI::App* sub) {
   };
 }
 
-const CommandRegistrar kReg{"plot", "Draw learning curves of run folders as an SVG", &SetUp};
+const CommandRegistrar kReg{"plot", "Draw learning curves of run folders as an SVG", &SetUp,
+                            "cemrrl plot runs/ah-s1 runs/ah-s2 --baseline 85.2 --out curves.svg"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

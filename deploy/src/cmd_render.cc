@@ -131,7 +131,8 @@ std::function<int()> SetUp(CLI::App* sub) {
   return [o] { return Run(*o); };
 }
 
-const CommandRegistrar kReg{"render", "Render one episode as an SVG trajectory figure", &SetUp};
+const CommandRegistrar kReg{"render", "Render one episode as an SVG trajectory figure", &SetUp,
+                            "cemrrl render --oracle --scenario 'circle_crossing(humans=9)' --seed 3 --out ep.svg"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

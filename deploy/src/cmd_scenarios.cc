@@ -125,7 +125,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 
 const CommandRegistrar kReg{"scenarios",
                             "List every scenario and scenario parameter with its defaults",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl scenarios --markdown"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

@@ -70,7 +70,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 }
 
 const CommandRegistrar kReg{"security", "DDS Security: make (init) or check a run's "
-                                        "certificates and permissions", &SetUp};
+                                        "certificates and permissions", &SetUp,
+                            "cemrrl security init --dir sec"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

@@ -485,7 +485,8 @@ std::function<int()> SetUp(CLI::App* sub) {
 const CommandRegistrar kReg{"train",
                             "Train: distributed over DDS on this host (default) or in one "
                             "process (--inproc)",
-                            &SetUp};
+                            &SetUp,
+                            "cemrrl train --inproc --config deploy/configs/tuned.pbtxt --algo cemrrl-att --out runs/ah-cemrrl-s1"};
 
 }  // namespace
 }  // namespace cemrrl::deploy

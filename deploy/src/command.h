@@ -1,7 +1,7 @@
 // The `cemrrl` front-end's subcommands. Each command lives in its own cmd_*.cc and
 // registers itself at static-initialisation time (the files are compiled into the
 // executable, so none is dropped by the linker):
-//   static const CommandRegistrar kReg{"eval", "Evaluate a policy", &SetUp};
+//   static const CommandRegistrar kReg{"eval", "Evaluate a policy", &SetUp, "cemrrl eval ..."};
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -21,13 +21,16 @@ struct CommandInfo {
   std::string name;
   std::string description;
   CommandSetUp set_up;
+  std::string example;  // one command line, the last line of its --help
 };
 
 std::vector<CommandInfo>& Commands();
 
 struct CommandRegistrar {
-  CommandRegistrar(std::string name, std::string description, CommandSetUp set_up) {
-    Commands().push_back({std::move(name), std::move(description), std::move(set_up)});
+  CommandRegistrar(std::string name, std::string description, CommandSetUp set_up,
+                   std::string example) {
+    Commands().push_back(
+        {std::move(name), std::move(description), std::move(set_up), std::move(example)});
   }
 };
 

@@ -136,6 +136,30 @@ TEST(CliTest, EvalIsDeterministicForASeed) {
   fs::remove_all(dir);
 }
 
+TEST(CliTest, AMistypedFlagGetsTheNearestNameAndExitsTwo) {
+  const fs::path dir = TempDir("cli_typo");
+  const RunResult r = Cemrrl("train --config deploy/configs/smoke.pbtxt --episode 3", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "cemrrl train: unknown flag '--episode'; did you mean '--episodes'?\n");
+  const RunResult far = Cemrrl("eval --zzzzzzzz", dir);
+  EXPECT_EQ(far.exit_code, 2);
+  EXPECT_EQ(far.err, "cemrrl eval: unknown flag '--zzzzzzzz'\n");
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, EveryHelpEndsWithAnExample) {
+  const fs::path dir = TempDir("cli_help");
+  for (const char* command : {"actor", "bench", "config", "eval", "export", "launch", "learner",
+                              "plot", "render", "scenarios", "security", "train"}) {
+    const RunResult r = Cemrrl(std::string(command) + " --help", dir);
+    EXPECT_EQ(r.exit_code, 0) << command;
+    const size_t at = r.out.rfind("Example:\n  cemrrl " + std::string(command) + " ");
+    ASSERT_NE(at, std::string::npos) << command << ": " << r.out;
+    EXPECT_EQ(r.out.find('\n', r.out.find('\n', at) + 1), r.out.size() - 1) << command;
+  }
+  fs::remove_all(dir);
+}
+
 TEST(CliTest, BadScenarioExitsTwoNamingIt) {
   const fs::path dir = TempDir("bad_scenario");
   const RunResult r = Cemrrl("render --baseline --scenario 'no_such_place(humans=5)' --out " +
