@@ -36,15 +36,16 @@ struct PlotFlags {
   int window = 0;  // 0: chosen from the run length
   bool separate = false;
   std::string band = "minmax";
-  std::string baseline;
-  std::string baseline_label;
+  std::vector<std::string> baselines;       // one dashed line each
+  std::vector<std::string> baseline_labels;  // their legend texts, in the same order
   std::string title = "Learning curves";
   int max_points = 400;
 };
 
 constexpr const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e",
                                    "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
-constexpr const char* kBaselineColor = "#444444";
+// The reference lines' colours, in the order --baseline gives them.
+constexpr const char* kBaselineColors[] = {"#444444", "#8c564b", "#7f7f7f", "#bcbd22"};
 
 // About 1/50 of the run, on the 1-2-5 scale, at least 10 episodes.
 int DefaultWindow(size_t episodes) {
@@ -205,10 +206,16 @@ Status Plot(const PlotFlags& f) {
   }
   // Everything that can refuse the input comes before the first log line, so a refusal is
   // the one line ReportError prints.
-  std::optional<plot::Baseline> baseline;
-  if (!f.baseline.empty()) {
-    CEMRRL_ASSIGN_OR_RETURN(baseline, plot::LoadBaseline(f.baseline, humans));
-    if (!f.baseline_label.empty()) baseline->label = f.baseline_label;
+  if (f.baseline_labels.size() > f.baselines.size()) {
+    return InvalidArgument("--baseline-label: " + std::to_string(f.baseline_labels.size()) +
+                           " labels for " + std::to_string(f.baselines.size()) +
+                           " --baseline lines");
+  }
+  std::vector<plot::Baseline> baselines;
+  for (size_t i = 0; i < f.baselines.size(); ++i) {
+    CEMRRL_ASSIGN_OR_RETURN(plot::Baseline b, plot::LoadBaseline(f.baselines[i], humans));
+    if (i < f.baseline_labels.size()) b.label = f.baseline_labels[i];
+    baselines.push_back(std::move(b));
   }
   for (const RunGroup& g : groups) {
     std::string names;
@@ -222,8 +229,19 @@ Status Plot(const PlotFlags& f) {
     curves.push_back(MakeCurve(groups[i], kColors[i % std::size(kColors)], window, f));
     any_validation = any_validation || !curves.back().vx.empty();
   }
-  auto ref = [&](double y) {
-    return plot::RefLine{baseline->label, kBaselineColor, y};
+  // Every reference line of one metric ("success", "collision", "afe") onto `panel`.
+  auto add_refs = [&](const std::string& metric, plot::Panel* panel) {
+    for (size_t i = 0; i < baselines.size(); ++i) {
+      const plot::Baseline& b = baselines[i];
+      const double y = metric == "success"     ? b.success
+                       : metric == "collision" ? b.collision
+                       : metric == "afe"       ? b.afe
+                                               : std::nan("");
+      if (std::isfinite(y)) {
+        panel->refs.push_back(
+            plot::RefLine{b.label, kBaselineColors[i % std::size(kBaselineColors)], y});
+      }
+    }
   };
   plot::Figure fig;
   fig.title = f.title;
@@ -245,13 +263,7 @@ Status Plot(const PlotFlags& f) {
       if (f.band == "none") l.band_lo.clear(), l.band_hi.clear();
       p.lines.push_back(std::move(l));
     }
-    if (baseline) {
-      const double y = s.metric == std::string("success")     ? baseline->success
-                       : s.metric == std::string("collision") ? baseline->collision
-                       : s.metric == std::string("afe")       ? baseline->afe
-                                                              : std::nan("");
-      if (std::isfinite(y)) p.refs.push_back(ref(y));
-    }
+    add_refs(s.metric, &p);
     fig.panels.push_back(std::move(p));
   }
   if (any_validation) {
@@ -263,7 +275,7 @@ Status Plot(const PlotFlags& f) {
       if (f.band == "none") l.band_lo.clear(), l.band_hi.clear();
       p.lines.push_back(std::move(l));
     }
-    if (baseline && std::isfinite(baseline->success)) p.refs.push_back(ref(baseline->success));
+    add_refs("success", &p);
     fig.panels.push_back(std::move(p));
   }
   CEMRRL_RETURN_IF_ERROR(WriteTextFile(f.out, plot::RenderSvg(fig)));
@@ -291,10 +303,12 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--band", f->band,
                   "Spread across seeds: minmax, ci95 (Student t; wide below 3 seeds) or none")
       ->capture_default_str();
-  sub->add_option("--baseline", f->baseline,
-                  "Baseline success rate in %, or an eval CSV (cemrrl eval --baseline --out "
-                  "DIR writes DIR/eval.csv): dashed lines");
-  sub->add_option("--baseline-label", f->baseline_label, "Legend text of the baseline");
+  sub->add_option("--baseline", f->baselines,
+                  "A reference: a success rate in %, or an eval CSV (cemrrl eval --baseline "
+                  "--out DIR writes DIR/eval.csv; --oracle, --planner the same): a dashed line "
+                  "per panel; repeat for several (the oracle, the planner, the baseline)");
+  sub->add_option("--baseline-label", f->baseline_labels,
+                  "Legend text of each --baseline, in the same order");
   sub->add_option("--title", f->title, "Figure title")->capture_default_str();
   return [f] {
     const Status s = Plot(*f);

@@ -149,6 +149,26 @@ TEST_F(PlotCli, ABaselineCsvGivesSuccessCollisionAndAfeLines) {
   EXPECT_EQ(Count(s, "class=\"baseline\" data-label=\"ORCA-formation, 5 pedestrians\""), 4u);
 }
 
+TEST_F(PlotCli, SeveralReferencesEachGetTheirLinesAndLabels) {
+  const fs::path oracle = dir_ / "oracle.csv";
+  std::ofstream(oracle) << "method,humans,episodes,success_pct,collision_pct,afe_m\n"
+                           "Oracle,5,1000,99.9,0.1,0.46\n";
+  const std::string svg = (dir_ / "refs.svg").string();
+  const RunResult r = Plot(Run("tuned-s1") + " --baseline 85.2 --baseline " + oracle.string() +
+                           " --baseline-label 'the baseline' --baseline-label 'the oracle' --out " +
+                           svg);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string s = ReadFile(svg);
+  // Success on the training and the validation panels; the oracle also collision and AFE.
+  EXPECT_EQ(Count(s, "class=\"baseline\" data-label=\"the baseline\""), 2u);
+  EXPECT_EQ(Count(s, "class=\"baseline\" data-label=\"the oracle\""), 4u);
+  const RunResult extra = Plot(Run("tuned-s1") + " --baseline 85.2 --baseline-label a "
+                               "--baseline-label b --out " + svg);
+  EXPECT_EQ(extra.exit_code, 2);
+  EXPECT_NE(extra.err.find("--baseline-label: 2 labels for 1 --baseline lines"), std::string::npos)
+      << extra.err;
+}
+
 // A run still training: its last row is half written (no newline yet) and is left out.
 TEST_F(PlotCli, ARowBeingWrittenIsNotAnError) {
   std::ofstream(dir_ / "tuned-s1" / "metrics.csv", std::ios::app) << "40,10,succ";
