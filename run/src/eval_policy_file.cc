@@ -12,16 +12,16 @@
 
 namespace cemrrl::run {
 
-Result<EvalMethod> PolicyFileMethod(const std::string& path) {
+Result<EvalMethod> PolicyFileMethod(const std::string& path, const std::string& source) {
   std::string error;
   std::optional<policy::TeamPolicy> loaded = policy::TeamPolicy::Load(path, &error);
-  if (!loaded) return InvalidArgument("--policy: " + error);
+  if (!loaded) return InvalidArgument(source + ": " + error);
   auto team = std::make_shared<policy::TeamPolicy>(std::move(*loaded));
   const int od = team->obs_dim();
   if (team->attention() ? team->self_dim() != sim::kSelfDim || team->row_dim() != sim::kRowDim
                         : (od - sim::kSelfDim) % sim::kRowDim != 0 ||
                               (od - sim::kSelfDim) / sim::kRowDim < 2) {
-    return InvalidArgument("--policy '" + path + "': obs_dim " + std::to_string(od) +
+    return InvalidArgument(source + " '" + path + "': obs_dim " + std::to_string(od) +
                            " is not an observation of spec " +
                            std::to_string(policy::kObservationSpecVersion) +
                            " (MLP: 9 + 10 (2 + K); attention: self 9, rows of 10)");
@@ -29,10 +29,10 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
   EvalMethod m;
   const auto it = team->header().find("algorithm");
   m.name = (it != team->header().end() ? it->second : std::string("policy")) + " (exported)";
-  m.make = [team, od, path](const sim::WorldModel& model) -> Result<EvalPolicy> {
+  m.make = [team, od, path, source](const sim::WorldModel& model) -> Result<EvalPolicy> {
     const bool attention = team->attention();
     if (!attention && sim::MlpObsDim(model.k_nearest) != od) {
-      return InvalidArgument("--policy '" + path + "': reads " + std::to_string(od) +
+      return InvalidArgument(source + " '" + path + "': reads " + std::to_string(od) +
                              " observation values, the scenario's MLP view has " +
                              std::to_string(sim::MlpObsDim(model.k_nearest)));
     }
@@ -43,7 +43,7 @@ Result<EvalMethod> PolicyFileMethod(const std::string& path) {
     // exactly as a residual checkpoint's do, so the two give the same table.
     Result<policy::TeamInSimulator> in_simulator = policy::TeamInSimulator::For(*team, model);
     if (!in_simulator.ok()) {
-      return InvalidArgument("--policy '" + path + "': " + in_simulator.status().message());
+      return InvalidArgument(source + " '" + path + "': " + in_simulator.status().message());
     }
     auto robots = std::make_shared<policy::TeamInSimulator>(std::move(*in_simulator));
     return EvalPolicy([team, obs, robots](const sim::Env& env) {

@@ -124,12 +124,15 @@ Result<std::vector<sim::WorldModel>> FinalEvalModels(const proto::RunConfig& con
 std::vector<EvalMethod> ReferenceMethods(const proto::RunConfig& config) {
   std::vector<EvalMethod> methods{BaselineMethod()};
   if (const std::string& shipped = config.eval().pretrained_policy(); !shipped.empty()) {
-    Result<EvalMethod> m = PolicyFileMethod(shipped);
+    Result<EvalMethod> m = PolicyFileMethod(shipped, "eval.pretrained_policy");
     if (m.ok()) {
       m->name = "pretrained " + m->name.substr(0, m->name.find(" (exported)"));
       methods.push_back(std::move(*m));
     } else {
-      spdlog::warn("eval.pretrained_policy not evaluated: {}", m.status().message());
+      // Said in full, never dropped unannounced: the table just printed lacks its rows.
+      spdlog::warn("{}; the table has no pretrained rows (a relative path is looked for from "
+                   "the working folder, the config's folder and the folders above it)",
+                   m.status().message());
     }
   }
   return methods;

@@ -60,6 +60,27 @@ TEST_F(ConfigCli, ResolvedPrintsEveryFieldAndTheScenarioAndLoadsAgain) {
   EXPECT_FALSE(Has(plain.out, "tau:"));
 }
 
+TEST_F(ConfigCli, ThePretrainedPolicyIsFoundFromAnyWorkingFolder) {
+  // Run from a temporary folder: the config names the policy as a repository path.
+  const std::string config = std::string(CEMRRL_SOURCE_DIR) + "/deploy/configs/default.pbtxt";
+  const std::string elsewhere = "cd " + dir_.string() + " && " + CEMRRL_BIN;
+  const RunResult r = cemrrl::testing::Run(elsewhere, "config --resolved --config " + config, dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string want = "pretrained_policy: \"" +
+                           (fs::path(CEMRRL_SOURCE_DIR) /
+                            "deploy/policies/cemrrl-att-along-heading.policy")
+                               .lexically_normal()
+                               .string() +
+                           "\"";
+  EXPECT_TRUE(Has(r.out, want)) << want << "\n" << r.out;
+  // A path found nowhere stays as written (the run's table then says why it has no rows).
+  const RunResult missing =
+      cemrrl::testing::Run(elsewhere, "config --resolved --config " + config +
+                                  " --set eval.pretrained_policy=nowhere/x.policy", dir_);
+  ASSERT_EQ(missing.exit_code, 0) << missing.err;
+  EXPECT_TRUE(Has(missing.out, "pretrained_policy: \"nowhere/x.policy\"")) << missing.out;
+}
+
 TEST_F(ConfigCli, AlgoAndSetAreAppliedAsTrainAppliesThem) {
   RunResult r = Run("config --config " + kSmoke + " --algo mr-sac");
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -281,6 +281,21 @@ Result<RunConfig> ParseConfig(std::string_view text, std::string_view source,
   return config;
 }
 
+std::string ResolveNextToConfig(const std::string& file, const std::string& config_path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path f(file);
+  if (f.is_absolute() || fs::exists(f, ec)) return file;
+  // The config's folder, then each folder above it: a repository path such as
+  // deploy/policies/x.policy in deploy/configs/y.pbtxt is found from any working folder.
+  for (fs::path dir = fs::absolute(fs::path(config_path), ec).parent_path(); !dir.empty();
+       dir = dir.parent_path()) {
+    if (fs::exists(dir / f, ec)) return (dir / f).lexically_normal().string();
+    if (dir == dir.parent_path()) break;
+  }
+  return file;
+}
+
 Result<RunConfig> LoadConfig(const std::string& path, std::span<const std::string> overrides) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
@@ -290,7 +305,11 @@ Result<RunConfig> LoadConfig(const std::string& path, std::span<const std::strin
   if (!in) return NotFound("config file " + path + ": cannot open for reading");
   std::ostringstream text;
   text << in.rdbuf();
-  return ParseConfig(text.str(), path, overrides);
+  CEMRRL_ASSIGN_OR_RETURN(RunConfig config, ParseConfig(text.str(), path, overrides));
+  if (const std::string& shipped = config.eval().pretrained_policy(); !shipped.empty()) {
+    config.mutable_eval()->set_pretrained_policy(ResolveNextToConfig(shipped, path));
+  }
+  return config;
 }
 
 namespace {

@@ -63,6 +63,8 @@ Result<std::string> RunFolderPolicy(const std::string& run_dir);
 
 // An exported team policy (`cemrrl export`), run through the deployable library exactly as a
 // robot would run it. Errors (exit 2): missing, truncated or damaged file; a view mismatch.
-Result<EvalMethod> PolicyFileMethod(const std::string& path);
+// `source` names where the path came from in errors (a flag or a config field).
+Result<EvalMethod> PolicyFileMethod(const std::string& path,
+                                    const std::string& source = "--policy");
 
 }  // namespace cemrrl::run

@@ -20,6 +20,12 @@ using proto::RunConfig;
 // then ApplyProfileDefaults, then validates.
 // Missing/unreadable file -> NotFound naming the path; parse, override or range errors ->
 // InvalidArgument.
+// A file a config names (eval.pretrained_policy) as a path that works from any working
+// folder: unchanged when absolute or found from here; else found in the config file's folder
+// or the nearest folder above it that holds it (deploy/policies/x.policy named in
+// deploy/configs/y.pbtxt resolves against the repository); unchanged when found nowhere.
+std::string ResolveNextToConfig(const std::string& file, const std::string& config_path);
+
 Result<RunConfig> LoadConfig(const std::string& path,
                              std::span<const std::string> overrides = {});
 
