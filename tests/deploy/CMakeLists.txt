@@ -22,6 +22,12 @@ set_tests_properties(deploy_distributed_netns_test PROPERTIES TIMEOUT 150)
 # gate): past a minute on a loaded 2-core host.
 set_tests_properties(deploy_distributed_restart_test PROPERTIES TIMEOUT 150)
 set_tests_properties(deploy_distributed_loopback_test PROPERTIES TIMEOUT 120)
+# At least each test's own worst-case waits, so a stuck run fails on its assertion (which
+# says what it waited for) rather than on ctest's timeout: the resume test's waits add up to
+# 465 s, the isolation test waits up to 80 s, the train CLI test runs 17 trainings.
+set_tests_properties(deploy_distributed_resume_test PROPERTIES TIMEOUT 480)
+set_tests_properties(deploy_distributed_isolation_test PROPERTIES TIMEOUT 120)
+set_tests_properties(deploy_train_cli_test PROPERTIES TIMEOUT 180)
 
 # A slow disk for the launcher and its children (LD_PRELOAD, distributed_slow_disk_test).
 add_library(cemrrl_slow_fsync MODULE slow_fsync.cc)

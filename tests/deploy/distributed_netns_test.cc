@@ -212,7 +212,7 @@ TEST(DistributedNetns, TwoActorHostsAndALateJoinerLoseNothing) {
   // The late actors started from the newest weights, not from their own initial ones.
   EXPECT_GE(first_version, joined_at);
   for (const char* ns : {"cemrrl-test-sw", "cemrrl-test-l", "cemrrl-test-a1", "cemrrl-test-a2"}) {
-    EXPECT_NE(Shell(std::string("ip netns pids ") + ns), 0) << ns;
+    EXPECT_NE(Shell("ip netns pids " + UniqueNetns(ns)), 0) << ns;
   }
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }

@@ -196,12 +196,19 @@ inline int Shell(const std::string& cmd) {
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-// Two namespaces `a` and `b` joined by a veth pair with 10.231.<subnet>.1/30 in a and .2/30
+// A namespace name of this test process alone (`name`-<pid>): namespaces are host-wide, so
+// two test runs on one host must not share one.
+inline std::string UniqueNetns(const std::string& name) {
+  return name + "-" + std::to_string(::getpid());
+}
+
+// Two namespaces `a` and `b` (made unique with UniqueNetns) joined by a veth pair with 10.231.<subnet>.1/30 in a and .2/30
 // in b (created directly inside the namespaces: nothing is added to the host's stack), lo up
 // in both. Every process in them is killed and both are deleted on destruction.
 class NetnsPair {
  public:
-  NetnsPair(std::string a, std::string b, int subnet) : a_(std::move(a)), b_(std::move(b)) {
+  NetnsPair(const std::string& a, const std::string& b, int subnet)
+      : a_(UniqueNetns(a)), b_(UniqueNetns(b)) {
     Remove();  // leftovers of an earlier crashed run with the same names
     const std::string net = "10.231." + std::to_string(subnet) + ".";
     addr_a_ = net + "1";
@@ -240,14 +247,16 @@ class NetnsPair {
   bool ok_ = false;
 };
 
-// Hosts on one switch: namespace `switch_ns` holds a bridge, and each host namespace joins it
+// Hosts on one switch (namespace names made unique with UniqueNetns): namespace `switch_ns`
+// holds a bridge, and each host namespace joins it
 // with a veth pair, address 10.231.<subnet>.<k + 1>/24 for host k (created inside the
 // namespaces: nothing is added to the host's stack), lo up. Every process in them is killed
 // and all are deleted on destruction.
 class NetnsLan {
  public:
-  NetnsLan(std::string switch_ns, std::vector<std::string> hosts, int subnet)
-      : switch_(std::move(switch_ns)), hosts_(std::move(hosts)) {
+  NetnsLan(const std::string& switch_ns, const std::vector<std::string>& hosts, int subnet)
+      : switch_(UniqueNetns(switch_ns)) {
+    for (const std::string& h : hosts) hosts_.push_back(UniqueNetns(h));
     Remove();
     ok_ = Shell("ip netns add " + switch_) == 0 &&
           NetnsPair::In(switch_, "ip link add br0 type bridge") == 0 &&

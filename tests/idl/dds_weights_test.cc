@@ -97,7 +97,10 @@ TEST(DdsWeights, SlowLiveReaderSeesOnlyTheNewest) {
       side.participant, side.topic, run);
   ASSERT_TRUE(r.ok());
   Writer<PolicyWeightsMsg> writer = PublishVersions(side, run, 5);
-  std::this_thread::sleep_for(milliseconds(200));  // let all five land before taking
+  // All five have landed once the reader acknowledged them (reliable), so the take below
+  // finds what a reader that was slow to look holds.
+  ASSERT_TRUE(writer.WaitForReaders(1, milliseconds(5000)).ok());
+  ASSERT_TRUE(writer.WaitForAcks(milliseconds(5000)).ok());
   std::vector<PolicyWeightsMsg> got = testing::TakeAtLeast(*r, 1, milliseconds(2000));
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].version, 5u);

@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <future>
 #include <string>
 #include <thread>
@@ -215,6 +216,21 @@ TEST(RoleCheckpoint, PeriodicWritesEveryNEpisodesAndFindsTheNewest) {
   fs::remove_all(dir);
 }
 
+// Polls this process's threads until one sleeps in the kernel opening a FIFO that has no
+// other end yet (its wchan), or `timeout` passes.
+void WaitForAThreadBlockedOnAFifo(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    for (const auto& task : fs::directory_iterator("/proc/self/task")) {
+      std::ifstream in(task.path() / "wchan");
+      std::string where;
+      std::getline(in, where);
+      if (where.find("fifo") != std::string::npos || where == "wait_for_partner") return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
 // With both roles in one process the intrinsic thread writes the merged file while the
 // actor-critic thread reads what was written for its status. A slow disk must not stall
 // that status: the actors take a silent learner for a dead one, and the launcher's drain
@@ -233,20 +249,33 @@ TEST(RoleCheckpoint, WhatWasWrittenStaysReadableWhileAWriteIsInProgress) {
   const fs::path tmp = dir / "learner-2.ckpt.tmp";
   ASSERT_EQ(::mkfifo(tmp.c_str(), 0600), 0);
   auto write = std::async(std::launch::async, [&] { periodic.OnIntrinsic(&t->intrinsic()); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // into the blocking open()
+  WaitForAThreadBlockedOnAFifo(std::chrono::seconds(5));  // the write is in its open()
   auto marks = std::async(std::launch::async, [&] { return periodic.written_marks(); });
   const bool marks_answered = marks.wait_for(std::chrono::seconds(3)) == std::future_status::ready;
   const bool write_was_running = write.wait_for(std::chrono::seconds(0)) == std::future_status::timeout;
   // Let the write go on (it fails at fsync: a FIFO cannot be synced) before asserting, so
   // a failure here does not leave the test hanging on the futures.
   // Non-blocking open, then blocking reads: a writer that never came does not hang us.
-  const int fd = ::open(tmp.c_str(), O_RDONLY | O_NONBLOCK);
-  ASSERT_GE(fd, 0);
-  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
-  char buf[1 << 16];
-  while (::read(fd, buf, sizeof(buf)) > 0) {
+  // Until the write is done: while we hold the FIFO open, its open() returns; reopen in case
+  // it came after we found no writer (one non-blocking pass could leave it, and us, waiting).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (write.wait_for(std::chrono::milliseconds(0)) != std::future_status::ready &&
+         std::chrono::steady_clock::now() < deadline) {
+    const int fd = ::open(tmp.c_str(), O_RDONLY | O_NONBLOCK);
+    ASSERT_GE(fd, 0);
+    char buf[1 << 16];
+    for (int idle = 0; idle < 20; ++idle) {
+      const ssize_t n = ::read(fd, buf, sizeof(buf));
+      if (n > 0) {
+        idle = 0;
+        continue;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ::close(fd);
   }
-  ::close(fd);
+  ASSERT_EQ(write.wait_for(std::chrono::milliseconds(0)), std::future_status::ready)
+      << "the checkpoint write never finished";
   write.get();
   EXPECT_TRUE(write_was_running) << "the write should still have been in its open()";
   EXPECT_TRUE(marks_answered) << "written_marks() waited for the write in progress";
