@@ -17,7 +17,8 @@ std::vector<CommandInfo>& BenchSuites();
 
 struct BenchSuiteRegistrar {
   BenchSuiteRegistrar(std::string name, std::string description, CommandSetUp set_up) {
-    BenchSuites().push_back({std::move(name), std::move(description), std::move(set_up)});
+    BenchSuites().push_back(
+        {std::move(name), std::move(description), std::move(set_up), /*example=*/""});
   }
 };
 
