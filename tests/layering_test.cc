@@ -55,7 +55,7 @@ const std::map<std::string, std::set<std::string>>& Allowed() {
       {"idl_dds", {"base"}},
       {"idl_bridge", {"base", "nn", "idl_dds"}},
       {"actor", {"base", "sim", "nn"}},
-      {"learner", {"base", "logging", "sim", "nn", "replay", "idl_proto"}},
+      {"learner", {"base", "logging", "sim", "nn", "planner", "replay", "idl_proto"}},
       {"policy", {"base"}},
       {"policy_sim", {"base", "sim", "policy"}},
       {"policy_example", {"base", "sim", "policy", "policy_sim"}},

@@ -17,15 +17,31 @@ namespace cemrrl::deploy::plot {
 namespace fs = std::filesystem;
 namespace {
 
+// RFC 4180 fields: eval.csv quotes a method name with a comma in it ("Oracle (privileged, H
+// 20, ...)"), with "" for a quote inside.
 std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    out.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) return out;
-    start = comma + 1;
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c != '"') {
+        out.back() += c;
+      } else if (i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else {
+        quoted = false;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
   }
+  return out;
 }
 
 // A CSV read whole, with the header's columns by name. Every row has the header's count.

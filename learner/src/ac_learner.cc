@@ -28,11 +28,22 @@ ActorCriticLearner::ActorCriticLearner(const TrainOptions& options)
   }
 }
 
+namespace {
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+}  // namespace
+
 void ActorCriticLearner::Pretrain() {
+  const auto start = std::chrono::steady_clock::now();
   auto demos = std::make_unique<nn::Demonstrations>();
   const uint64_t env_seed = DeriveSeed(options_.seed, kSeedDemoEnv);
-  CollectDemonstrations(options_.world, options_.attention, options_.demo_episodes, env_seed,
-                        demos.get());
+  Teacher teacher;
+  if (options_.oracle_teacher) teacher.kind = Teacher::Kind::kOracle;
+  teacher.oracle_clearance = options_.oracle_clearance;
+  teacher.oracle_elite_mean = options_.oracle_elite_mean;
+  CollectDemonstrations(options_.world, options_.attention, teacher, options_.demo_episodes,
+                        env_seed, demos.get());
   CEMRRL_CHECK_MSG(demos->size > 0, "the teacher succeeded in none of %d episodes",
                    options_.demo_episodes);
   teacher_episodes_ = demos->episodes;
@@ -50,9 +61,16 @@ void ActorCriticLearner::Pretrain() {
         CEMRRL_CHECK_MSG(st.ok(), "%s", st.ToString().c_str());
         student[r] = policies[r].get();
       }
-      CollectDemonstrations(options_.world, options_.attention, options_.dagger_episodes,
-                            DeriveSeed(env_seed, static_cast<uint64_t>(round)), demos_.get(),
-                            &student);
+      const int succeeded = CollectDemonstrations(
+          options_.world, options_.attention, teacher, options_.dagger_episodes,
+          DeriveSeed(env_seed, static_cast<uint64_t>(round)), demos_.get(), &student);
+      // The clones act deterministically on training seeds: their success is the round's
+      // progress measure, free of extra episodes.
+      spdlog::info("imitation: DAgger round {}/{}: the clones succeeded in {} of {} episodes "
+                   "({:.1f}%); {} pairs; L_bc {:.3f}; {:.0f} s",
+                   round, options_.dagger_rounds, succeeded, options_.dagger_episodes,
+                   100.0 * succeeded / options_.dagger_episodes, demos_->size,
+                   pretrain_loss_last_, Seconds(start));
     }
     for (int u = 0; u < options_.clone_pretrain_updates; ++u) {
       SampleDemoBatch();

@@ -241,6 +241,9 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.intrinsic_replay_capacity = c.intrinsic().replay_capacity();
   o.seed = c.seed();
   o.demo_episodes = c.imitation().demo_episodes();
+  o.oracle_teacher = c.imitation().teacher() == proto::ImitationConfig::ORACLE;
+  o.oracle_clearance = c.imitation().oracle_clearance();
+  o.oracle_elite_mean = c.imitation().oracle_label() == proto::ImitationConfig::ELITE_MEAN;
   o.clone_pretrain_updates = c.imitation().pretrain_updates();
   o.clone_weight = c.imitation().weight();
   o.clone_anneal_episodes = c.imitation().anneal_episodes();

@@ -220,4 +220,10 @@ sim::JointAction TeamPlanner::Plan(const sim::WorldState& state, const CrowdFore
   return action;
 }
 
+sim::JointAction TeamPlanner::elite_mean_action() const {
+  sim::JointAction action{};
+  std::copy(mean_.begin(), mean_.begin() + kDim, action.begin());
+  return action;
+}
+
 }  // namespace cemrrl::planner

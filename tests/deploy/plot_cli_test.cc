@@ -151,8 +151,9 @@ TEST_F(PlotCli, ABaselineCsvGivesSuccessCollisionAndAfeLines) {
 
 TEST_F(PlotCli, SeveralReferencesEachGetTheirLinesAndLabels) {
   const fs::path oracle = dir_ / "oracle.csv";
+  // As eval.csv writes it: the method's name has commas in it, so it is quoted.
   std::ofstream(oracle) << "method,humans,episodes,success_pct,collision_pct,afe_m\n"
-                           "Oracle,5,1000,99.9,0.1,0.46\n";
+                           "\"Oracle (privileged, H 20, \"\"N\"\" 256x3)\",5,1000,99.9,0.1,0.46\n";
   const std::string svg = (dir_ / "refs.svg").string();
   const RunResult r = Plot(Run("tuned-s1") + " --baseline 85.2 --baseline " + oracle.string() +
                            " --baseline-label 'the baseline' --baseline-label 'the oracle' --out " +

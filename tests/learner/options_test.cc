@@ -200,6 +200,26 @@ TEST(Options, ErrorsNameTheField) {
   c.mutable_imitation()->set_objective(proto::ImitationConfig::SQUARED_ERROR);
   ExpectError(c, "imitation.demo_episodes");
   c = base;
+  c.mutable_imitation()->set_teacher(proto::ImitationConfig::ORACLE);  // a teacher of nothing
+  ExpectError(c, "imitation.demo_episodes");
+  c = base;
+  c.mutable_imitation()->set_demo_episodes(10);
+  c.mutable_imitation()->set_oracle_clearance(0.3);  // the controller has no clearance
+  ExpectError(c, "imitation.teacher");
+  c.mutable_imitation()->set_teacher(proto::ImitationConfig::ORACLE);
+  {
+    const TrainOptions o = Map(c);
+    EXPECT_TRUE(o.oracle_teacher);
+    EXPECT_DOUBLE_EQ(o.oracle_clearance, 0.3);
+    EXPECT_FALSE(o.oracle_elite_mean);
+  }
+  c.mutable_imitation()->set_oracle_clearance(-0.1);
+  ExpectError(c, "imitation.oracle_clearance");
+  c = base;
+  c.mutable_imitation()->set_demo_episodes(10);
+  c.mutable_imitation()->set_oracle_label(proto::ImitationConfig::ELITE_MEAN);
+  ExpectError(c, "imitation.teacher");
+  c = base;
   c.mutable_imitation()->set_demo_episodes(10);
   c.mutable_imitation()->set_critic_warmup_episodes(-1);
   ExpectError(c, "imitation.critic_warmup_episodes");

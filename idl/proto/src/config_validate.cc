@@ -237,9 +237,16 @@ void CheckImitation(const proto::RunConfig& c, Checker& k) {
             "must be > 0 when dagger_rounds > 0", im.dagger_episodes());
   const bool cloning_set = im.pretrain_updates() > 0 || im.weight() > 0.0 ||
                            im.critic_warmup_episodes() > 0 ||
-                           im.objective() != proto::ImitationConfig::LIKELIHOOD;
+                           im.objective() != proto::ImitationConfig::LIKELIHOOD ||
+                           im.teacher() != proto::ImitationConfig::FORMATION_CONTROLLER;
+  const bool oracle = im.teacher() == proto::ImitationConfig::ORACLE;
+  k.Require(oracle || (im.oracle_clearance() == 0.1 &&
+                       im.oracle_label() == proto::ImitationConfig::BEST_SEQUENCE),
+            "imitation.teacher", "must be ORACLE when oracle_clearance or oracle_label is set",
+            proto::ImitationConfig::Teacher_Name(im.teacher()));
+  k.NonNegative(im.oracle_clearance(), "imitation.oracle_clearance");
   k.Require(im.demo_episodes() > 0 || !cloning_set, "imitation.demo_episodes",
-            "must be > 0 when imitation.pretrain_updates, weight, objective or "
+            "must be > 0 when imitation.pretrain_updates, weight, objective, teacher or "
             "critic_warmup_episodes is set",
             im.demo_episodes());
 }

@@ -1,5 +1,6 @@
-// Demonstrations from the scripted formation controller (sim::FormationBaseline) for
-// behaviour cloning. The teacher acts on the true world state; what is recorded is what each
+// Demonstrations for behaviour cloning, from the scripted formation controller
+// (sim::FormationBaseline) or the oracle planner (planner::OraclePolicy, which also knows the
+// crowd's future). The teacher acts on the true world state; what is recorded is what each
 // robot's policy will see (its own noisy observation, MLP or attention view) next to the
 // teacher's action for it, so a cloned policy learns to act from its perceptions alone.
 //
@@ -23,8 +24,16 @@ namespace cemrrl::learner {
 // *out. Without a student the teacher acts and only its successful episodes are kept (a
 // collision or timeout is a mistake, not something to imitate). With a student (three
 // policies, deterministic actions) the student acts and every step is kept.
-void CollectDemonstrations(const sim::WorldModel& model, bool attention_view, int episodes,
-                           uint64_t env_seed, nn::Demonstrations* out,
+struct Teacher {
+  enum class Kind { kFormationController, kOracle };
+  Kind kind = Kind::kFormationController;
+  double oracle_clearance = 0.1;   // kOracle: its planner's clearance (m)
+  bool oracle_elite_mean = false;  // kOracle: label with its elite mean, not its executed action
+};
+
+// Returns how many of the episodes succeeded (the teacher's, or the student's with one).
+int CollectDemonstrations(const sim::WorldModel& model, bool attention_view, const Teacher& teacher,
+                           int episodes, uint64_t env_seed, nn::Demonstrations* out,
                            std::array<nn::Policy*, nn::kRobots>* student = nullptr);
 
 }  // namespace cemrrl::learner

@@ -43,8 +43,12 @@ struct TrainOptions {
   int intrinsic_batch = 256;
   int64_t intrinsic_replay_capacity = 200000;
   uint64_t seed = 1;              // run seed (training env seeds start here)
-  // Behaviour cloning from the scripted formation controller (ImitationConfig; off at 0).
+  // Behaviour cloning (ImitationConfig; off at 0) from the scripted formation controller or,
+  // with oracle_teacher, from the oracle planner (planner::OraclePolicy, default parameters).
   int demo_episodes = 0;
+  bool oracle_teacher = false;
+  double oracle_clearance = 0.1;   // its planner's clearance (m)
+  bool oracle_elite_mean = false;  // label with its elite mean instead of its executed action
   int clone_pretrain_updates = 0;
   double clone_weight = 0.0;
   int64_t clone_anneal_episodes = 0;

@@ -23,6 +23,8 @@ class OraclePolicy {
   OraclePolicy(const sim::WorldModel& model, const PlannerParams& params);
   // Precondition: !env.done().
   sim::JointAction Act(const sim::Env& env);
+  // After Act: the planner's elite mean for that step (TeamPlanner::elite_mean_action).
+  sim::JointAction last_elite_mean() const { return planner_.elite_mean_action(); }
 
  private:
   sim::WorldModel model_;

@@ -60,6 +60,10 @@ class TeamPlanner {
   // believes them; `state.humans` is not read: `forecast` is the crowd).
   sim::JointAction Plan(const sim::WorldState& state, const CrowdForecast& forecast);
 
+  // The first joint action of the last iteration's elite mean: what the planner's search
+  // settled on, without the best sample's own noise (a smoother label for a student).
+  sim::JointAction elite_mean_action() const;
+
   // The objective of that best sequence (seconds; ≥ collision_cost: it foresees a contact).
   double last_cost() const { return best_cost_; }
   const PlannerParams& params() const { return params_; }

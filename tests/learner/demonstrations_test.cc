@@ -1,0 +1,72 @@
+// Demonstrations from either teacher: the pairs are each robot's own observation beside the
+// teacher's action for it, and the oracle labels states a student reaches.
+#include "cemrrl/learner/demonstrations.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cemrrl/nn/policy.h"
+#include "cemrrl/sim/observation.h"
+#include "cemrrl/sim/scenario.h"
+
+namespace cemrrl::learner {
+namespace {
+
+sim::WorldModel World() {
+  Result<sim::WorldModel> m = sim::MakeScenario("circle_crossing(humans=3,profile=paper)");
+  EXPECT_TRUE(m.ok()) << m.status().ToString();
+  return *m;
+}
+
+TEST(Demonstrations, TheOracleSucceedsAndLabelsEveryStepOfItsEpisodes) {
+  const sim::WorldModel model = World();
+  nn::Demonstrations demos;
+  Teacher oracle;
+  oracle.kind = Teacher::Kind::kOracle;
+  const int succeeded = CollectDemonstrations(model, false, oracle, 3, 77, &demos);
+  EXPECT_EQ(succeeded, 3);  // the oracle knows the crowd's future: 3 pedestrians never stop it
+  EXPECT_EQ(demos.episodes, 3);
+  ASSERT_GT(demos.size, 0);
+  for (int r = 0; r < nn::kRobots; ++r) {
+    EXPECT_EQ(demos.obs[r].size(), static_cast<size_t>(demos.size * demos.obs_dim));
+    ASSERT_EQ(demos.action[r].size(), static_cast<size_t>(demos.size * nn::kActionDim));
+    for (float a : demos.action[r]) {
+      ASSERT_TRUE(std::isfinite(a));
+      EXPECT_LE(std::abs(a), 1.0f);
+    }
+  }
+}
+
+TEST(Demonstrations, EliteMeanLabelsDifferFromTheExecutedActionsButNotTheStates) {
+  const sim::WorldModel model = World();
+  // A student that stands still: both label rules see the same states.
+  nn::ActorConfig config;
+  config.encoder.obs_dim = sim::MlpObsDim(model.k_nearest);
+  config.hidden = {8};
+  std::array<std::unique_ptr<nn::Policy>, nn::kRobots> policies;
+  std::array<nn::Policy*, nn::kRobots> student{};
+  for (int r = 0; r < nn::kRobots; ++r) {
+    policies[r] = std::make_unique<nn::Policy>(config, 5 + r);
+    student[r] = policies[r].get();
+  }
+  Teacher best, mean;
+  best.kind = mean.kind = Teacher::Kind::kOracle;
+  mean.oracle_elite_mean = true;
+  nn::Demonstrations a, b;
+  CollectDemonstrations(model, false, best, 1, 78, &a, &student);
+  CollectDemonstrations(model, false, mean, 1, 78, &b, &student);
+  ASSERT_EQ(a.size, b.size);
+  EXPECT_EQ(a.obs[0], b.obs[0]);
+  EXPECT_NE(a.action[0], b.action[0]);
+}
+
+TEST(Demonstrations, TheControllersEpisodesAreKeptOnlyWhenItSucceeds) {
+  const sim::WorldModel model = World();
+  nn::Demonstrations demos;
+  const int succeeded = CollectDemonstrations(model, false, Teacher{}, 4, 79, &demos);
+  EXPECT_EQ(demos.episodes, succeeded);
+}
+
+}  // namespace
+}  // namespace cemrrl::learner
