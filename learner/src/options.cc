@@ -90,6 +90,13 @@ Result<sim::WorldModel> MakeWorld(const RunConfig& c) {
     return FieldError("sac.residual_anchor_q_filter", "filters the anchor: needs sac.residual_anchor > 0",
                       "true");
   }
+  if (world->humans_max > 0 && idl::IsAttention(c.algorithm())) {
+    // Its observation has one row per pedestrian, so its width would change between episodes.
+    return FieldError("scenario",
+                      "humans_max needs an MLP method (an attention policy's observation has one "
+                      "row per pedestrian)",
+                      c.scenario());
+  }
   if (world->residual_scale > 0.0 && c.imitation().demo_episodes() > 0) {
     // The teacher's actions are absolute; a residual policy's are corrections to it.
     return FieldError("imitation.demo_episodes",

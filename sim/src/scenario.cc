@@ -213,6 +213,10 @@ const std::vector<ParamRow>& ParamTable() {
                  },
                  Stage::kPreset});
     t.push_back(IntRow("humans", "number of ORCA pedestrians", CEMRRL_FIELD(m.num_humans)));
+    t.push_back(IntRow("humans_max",
+                       "ours, 0 = off: each episode draws its number of pedestrians uniformly "
+                       "from [humans, humans_max] (a mix of densities)",
+                       CEMRRL_FIELD(m.humans_max)));
     t.push_back(DoubleRow("time_step", "simulation step Δt (s)", CEMRRL_FIELD(m.time_step)));
     t.push_back(IntRow("max_steps", "steps before the episode is truncated (timeout)",
                        CEMRRL_FIELD(m.max_steps)));
@@ -382,6 +386,10 @@ Status Validate(const WorldModel& m) {
   if (m.num_humans < 0 || m.num_humans > kMaxObservedHumans) {
     return bad("humans=" + std::to_string(m.num_humans) + " out of [0, " +
                std::to_string(kMaxObservedHumans) + "]");
+  }
+  if (m.humans_max != 0 && (m.humans_max <= m.num_humans || m.humans_max > kMaxObservedHumans)) {
+    return bad("humans_max=" + std::to_string(m.humans_max) + " must be 0 (off) or in (humans=" +
+               std::to_string(m.num_humans) + ", " + std::to_string(kMaxObservedHumans) + "]");
   }
   if (m.time_step <= 0.0) return bad("time_step must be > 0");
   if (m.max_steps <= 0) return bad("max_steps (time_limit) must give at least 1 step");

@@ -85,9 +85,15 @@ void ResetWorld(const WorldModel& model, Rng& rng, WorldState* state) {
   state->layout_angle =
       model.randomize_layout ? rng.Uniform(0.0, 2.0 * std::numbers::pi) : 0.0;
   PlaceRobots(model, state->layout_angle, state);
-  state->humans.resize(model.num_humans);
-  state->human_stopped.assign(model.num_humans, false);
-  for (int j = 0; j < model.num_humans; ++j) {
+  // Drawn only with a mix, so a fixed count's episodes keep their seeds' worlds.
+  const int humans =
+      model.humans_max > model.num_humans
+          ? model.num_humans +
+                static_cast<int>(rng.UniformInt(model.humans_max - model.num_humans + 1))
+          : model.num_humans;
+  state->humans.resize(humans);
+  state->human_stopped.assign(humans, false);
+  for (int j = 0; j < humans; ++j) {
     state->humans[j] = SampleHuman(model, rng, *state, j);
   }
 }

@@ -200,6 +200,14 @@ TEST(Options, ErrorsNameTheField) {
   c.mutable_imitation()->set_objective(proto::ImitationConfig::SQUARED_ERROR);
   ExpectError(c, "imitation.demo_episodes");
   c = base;
+  c.set_scenario("circle_crossing(humans=5,humans_max=9,profile=paper)");
+  {
+    const TrainOptions o = Map(c);  // MLP: one width for every density
+    EXPECT_EQ(o.world.humans_max, 9);
+  }
+  c.set_algorithm(proto::RunConfig::CEMRRL_ATT);
+  ExpectError(c, "humans_max needs an MLP method");
+  c = base;
   c.mutable_imitation()->set_teacher(proto::ImitationConfig::ORACLE);  // a teacher of nothing
   ExpectError(c, "imitation.demo_episodes");
   c = base;

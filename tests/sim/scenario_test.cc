@@ -105,6 +105,28 @@ TEST(ScenarioTest, ErrorsSayWhatIsWrong) {
   EXPECT_CONTAINS(ErrorOf("(humans=5)"), "missing scenario name");
   EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=3,stop_ped=3)"), "stop_ped=3");
   EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=-1)"), "humans=-1");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=5,humans_max=5)"), "humans_max=5");
+  EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=5,humans_max=99)"), "humans_max=99");
+}
+
+TEST(ScenarioTest, AMixOfDensitiesDrawsEveryCountInItsRangeAndOnlyThose) {
+  const WorldModel mix = MustMake("circle_crossing(humans=5,humans_max=9,profile=paper)");
+  Env env(mix, 11);
+  std::vector<int> seen(10, 0);
+  for (int e = 0; e < 200; ++e) {
+    if (e > 0) env.Reset();
+    const size_t n = env.state().humans.size();
+    ASSERT_GE(n, 5u);
+    ASSERT_LE(n, 9u);
+    ++seen[n];
+    // Every pedestrian steps, whatever the count.
+    env.Step(JointAction{});
+    EXPECT_EQ(env.state().humans.size(), n);
+  }
+  for (int n = 5; n <= 9; ++n) EXPECT_GT(seen[n], 20) << n << " pedestrians";
+  // Without a mix, the same seed's first world is the one it always was.
+  Env fixed(MustMake("circle_crossing(humans=5,profile=paper)"), 11);
+  EXPECT_EQ(fixed.state().humans.size(), 5u);
 }
 
 // Every parameter's value in `m`, as ScenarioParamValue writes it ("-" where none).

@@ -75,6 +75,9 @@ struct RewardParams {
 struct WorldModel {
   Profile profile = Profile::kPaper;
   int num_humans = 5;
+  // Ours (0: off): above num_humans, each episode draws its number of pedestrians uniformly
+  // from [num_humans, humans_max], so one policy trains on every density it will meet.
+  int humans_max = 0;
   double time_step = 0.25;  // s
   int max_steps = 84;       // episode truncated after this many steps (21 s paper)
 
