@@ -150,13 +150,41 @@ TEST(CliTest, AMistypedFlagGetsTheNearestNameAndExitsTwo) {
 TEST(CliTest, EveryHelpEndsWithAnExample) {
   const fs::path dir = TempDir("cli_help");
   for (const char* command : {"actor", "bench", "config", "eval", "export", "launch", "learner",
-                              "plot", "render", "scenarios", "security", "train"}) {
+                              "plot", "policy", "render", "scenarios", "security", "train"}) {
     const RunResult r = Cemrrl(std::string(command) + " --help", dir);
     EXPECT_EQ(r.exit_code, 0) << command;
     const size_t at = r.out.rfind("Example:\n  cemrrl " + std::string(command) + " ");
     ASSERT_NE(at, std::string::npos) << command << ": " << r.out;
     EXPECT_EQ(r.out.find('\n', r.out.find('\n', at) + 1), r.out.size() - 1) << command;
   }
+  fs::remove_all(dir);
+}
+
+TEST(CliTest, PolicyInfoSaysWhatTheRobotMustFeedAndRefusesADamagedFile) {
+  const fs::path dir = TempDir("policy_info");
+  const std::string src = CEMRRL_SOURCE_DIR;
+  const RunResult att = Cemrrl("policy info " + src + "/deploy/policies/cemrrl-att-along-heading.policy", dir);
+  ASSERT_EQ(att.exit_code, 0) << att.err;
+  EXPECT_NE(att.out.find("9 + R * 10 values"), std::string::npos) << att.out;
+  EXPECT_NE(att.out.find("tracked estimates: gain 0.2, prediction measured_velocity"),
+            std::string::npos) << att.out;
+  EXPECT_NE(att.out.find("clip(controller + 0.5 * output"), std::string::npos) << att.out;
+  EXPECT_NE(att.out.find("ActOnController"), std::string::npos) << att.out;
+  const RunResult mlp =
+      Cemrrl("policy info " + src + "/tests/fixtures/policies/mr-sac-crowd.policy --header", dir);
+  ASSERT_EQ(mlp.exit_code, 0) << mlp.err;
+  EXPECT_NE(mlp.out.find("exactly 79 values"), std::string::npos) << mlp.out;
+  EXPECT_NE(mlp.out.find("none: the output is the action"), std::string::npos) << mlp.out;
+  EXPECT_NE(mlp.out.find("\n  format_version=1\n"), std::string::npos) << mlp.out;
+  // The first 2,000 bytes of a real file: its header and part of its weights.
+  const std::string whole = ReadFile(src + "/deploy/policies/cemrrl-att-along-heading.policy");
+  const fs::path cut = dir / "cut.policy";
+  std::ofstream(cut, std::ios::binary) << whole.substr(0, 2000);
+  const RunResult bad = Cemrrl("policy info " + cut.string(), dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_NE(bad.err.find(cut.string()), std::string::npos) << bad.err;
+  EXPECT_TRUE(bad.out.empty()) << bad.out;
   fs::remove_all(dir);
 }
 
