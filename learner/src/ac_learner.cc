@@ -38,10 +38,7 @@ void ActorCriticLearner::Pretrain() {
   const auto start = std::chrono::steady_clock::now();
   auto demos = std::make_unique<nn::Demonstrations>();
   const uint64_t env_seed = DeriveSeed(options_.seed, kSeedDemoEnv);
-  Teacher teacher;
-  if (options_.oracle_teacher) teacher.kind = Teacher::Kind::kOracle;
-  teacher.oracle_clearance = options_.oracle_clearance;
-  teacher.oracle_elite_mean = options_.oracle_elite_mean;
+  const Teacher& teacher = options_.teacher;
   CollectDemonstrations(options_.world, options_.attention, teacher, options_.demo_episodes,
                         env_seed, demos.get());
   CEMRRL_CHECK_MSG(demos->size > 0, "the teacher succeeded in none of %d episodes",

@@ -17,14 +17,24 @@ namespace {
 // The teacher's joint action for the env's current (true) state.
 std::function<sim::JointAction(const sim::Env&)> MakeTeacher(const sim::WorldModel& model,
                                                              const Teacher& teacher) {
+  planner::PlannerParams params;
+  params.clearance = teacher.planner_clearance;
+  const bool elite_mean = teacher.planner_elite_mean;
   if (teacher.kind == Teacher::Kind::kOracle) {
-    planner::PlannerParams params;
-    params.clearance = teacher.oracle_clearance;
     auto oracle = std::make_shared<planner::OraclePolicy>(model, params);
-    const bool elite_mean = teacher.oracle_elite_mean;
     return [oracle, elite_mean](const sim::Env& env) {
       const sim::JointAction executed = oracle->Act(env);
       return elite_mean ? oracle->last_elite_mean() : executed;
+    };
+  }
+  if (teacher.kind == Teacher::Kind::kPerceivedPlanner) {
+    // A pass-through tracker: env.perception() is already what the student's view is built
+    // from (tracked when the world has perception_filter < 1).
+    auto planner = std::make_shared<planner::PerceivedPlannerPolicy>(
+        model, params, planner::CrowdModel::kConstantVelocity, sim::TrackerSettings{});
+    return [planner, elite_mean](const sim::Env& env) {
+      const sim::JointAction executed = planner->Act(env);
+      return elite_mean ? planner->last_elite_mean() : executed;
     };
   }
   auto controller = std::make_shared<sim::FormationBaseline>(model);

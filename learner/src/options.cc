@@ -248,9 +248,16 @@ Result<TrainOptions> MakeTrainOptions(const RunConfig& c) {
   o.intrinsic_replay_capacity = c.intrinsic().replay_capacity();
   o.seed = c.seed();
   o.demo_episodes = c.imitation().demo_episodes();
-  o.oracle_teacher = c.imitation().teacher() == proto::ImitationConfig::ORACLE;
-  o.oracle_clearance = c.imitation().oracle_clearance();
-  o.oracle_elite_mean = c.imitation().oracle_label() == proto::ImitationConfig::ELITE_MEAN;
+  switch (c.imitation().teacher()) {
+    case proto::ImitationConfig::ORACLE: o.teacher.kind = Teacher::Kind::kOracle; break;
+    case proto::ImitationConfig::PERCEIVED_PLANNER:
+      o.teacher.kind = Teacher::Kind::kPerceivedPlanner;
+      break;
+    default: o.teacher.kind = Teacher::Kind::kFormationController; break;
+  }
+  o.teacher.planner_clearance = c.imitation().planner_clearance();
+  o.teacher.planner_elite_mean =
+      c.imitation().planner_label() == proto::ImitationConfig::ELITE_MEAN;
   o.clone_pretrain_updates = c.imitation().pretrain_updates();
   o.clone_weight = c.imitation().weight();
   o.clone_anneal_episodes = c.imitation().anneal_episodes();

@@ -55,4 +55,14 @@ sim::JointAction PerceivedPlannerPolicy::Act(const sim::Env& env) {
   return action;
 }
 
+sim::JointAction PerceivedPlannerPolicy::last_elite_mean() const {
+  sim::JointAction action{};
+  for (int i = 0; i < sim::kNumRobots; ++i) {
+    const sim::JointAction team = planners_[i]->elite_mean_action();
+    action[i * sim::kActionDim] = team[i * sim::kActionDim];
+    action[i * sim::kActionDim + 1] = team[i * sim::kActionDim + 1];
+  }
+  return action;
+}
+
 }  // namespace cemrrl::planner

@@ -52,13 +52,42 @@ TEST(Demonstrations, EliteMeanLabelsDifferFromTheExecutedActionsButNotTheStates)
   }
   Teacher best, mean;
   best.kind = mean.kind = Teacher::Kind::kOracle;
-  mean.oracle_elite_mean = true;
+  mean.planner_elite_mean = true;
   nn::Demonstrations a, b;
   CollectDemonstrations(model, false, best, 1, 78, &a, &student);
   CollectDemonstrations(model, false, mean, 1, 78, &b, &student);
   ASSERT_EQ(a.size, b.size);
   EXPECT_EQ(a.obs[0], b.obs[0]);
   EXPECT_NE(a.action[0], b.action[0]);
+}
+
+TEST(Demonstrations, ThePerceivedPlannerLabelsFromWhatTheRobotsPerceive) {
+  // Noisy, tracked perception: the perceived planner and the oracle disagree on the same
+  // states (the oracle reads the truth), and the perceived planner still crosses 3 pedestrians.
+  Result<sim::WorldModel> m = sim::MakeScenario(
+      "circle_crossing(humans=3,profile=paper,perception_filter=0.2,"
+      "tracker_prediction=measured_velocity)");
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  Teacher perceived, oracle;
+  perceived.kind = Teacher::Kind::kPerceivedPlanner;
+  oracle.kind = Teacher::Kind::kOracle;
+  nn::Demonstrations own;
+  EXPECT_GE(CollectDemonstrations(*m, false, perceived, 3, 80, &own), 2);
+  nn::ActorConfig config;
+  config.encoder.obs_dim = sim::MlpObsDim(m->k_nearest);
+  config.hidden = {8};
+  std::array<std::unique_ptr<nn::Policy>, nn::kRobots> policies;
+  std::array<nn::Policy*, nn::kRobots> student{};
+  for (int r = 0; r < nn::kRobots; ++r) {
+    policies[r] = std::make_unique<nn::Policy>(config, 9 + r);
+    student[r] = policies[r].get();
+  }
+  nn::Demonstrations a, b;
+  CollectDemonstrations(*m, false, perceived, 1, 81, &a, &student);
+  CollectDemonstrations(*m, false, oracle, 1, 81, &b, &student);
+  ASSERT_EQ(a.size, b.size);
+  EXPECT_EQ(a.obs[1], b.obs[1]);
+  EXPECT_NE(a.action[1], b.action[1]);
 }
 
 TEST(Demonstrations, TheControllersEpisodesAreKeptOnlyWhenItSucceeds) {

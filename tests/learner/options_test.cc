@@ -212,20 +212,28 @@ TEST(Options, ErrorsNameTheField) {
   ExpectError(c, "imitation.demo_episodes");
   c = base;
   c.mutable_imitation()->set_demo_episodes(10);
-  c.mutable_imitation()->set_oracle_clearance(0.3);  // the controller has no clearance
+  c.mutable_imitation()->set_planner_clearance(0.3);  // the controller has no clearance
   ExpectError(c, "imitation.teacher");
   c.mutable_imitation()->set_teacher(proto::ImitationConfig::ORACLE);
   {
     const TrainOptions o = Map(c);
-    EXPECT_TRUE(o.oracle_teacher);
-    EXPECT_DOUBLE_EQ(o.oracle_clearance, 0.3);
-    EXPECT_FALSE(o.oracle_elite_mean);
+    EXPECT_EQ(o.teacher.kind, Teacher::Kind::kOracle);
+    EXPECT_DOUBLE_EQ(o.teacher.planner_clearance, 0.3);
+    EXPECT_FALSE(o.teacher.planner_elite_mean);
   }
-  c.mutable_imitation()->set_oracle_clearance(-0.1);
-  ExpectError(c, "imitation.oracle_clearance");
+  c.mutable_imitation()->set_planner_clearance(-0.1);
+  ExpectError(c, "imitation.planner_clearance");
+  c.mutable_imitation()->set_planner_clearance(0.1);
+  c.mutable_imitation()->set_teacher(proto::ImitationConfig::PERCEIVED_PLANNER);
+  c.mutable_imitation()->set_planner_label(proto::ImitationConfig::ELITE_MEAN);
+  {
+    const TrainOptions o = Map(c);
+    EXPECT_EQ(o.teacher.kind, Teacher::Kind::kPerceivedPlanner);
+    EXPECT_TRUE(o.teacher.planner_elite_mean);
+  }
   c = base;
   c.mutable_imitation()->set_demo_episodes(10);
-  c.mutable_imitation()->set_oracle_label(proto::ImitationConfig::ELITE_MEAN);
+  c.mutable_imitation()->set_planner_label(proto::ImitationConfig::ELITE_MEAN);
   ExpectError(c, "imitation.teacher");
   c = base;
   c.mutable_imitation()->set_demo_episodes(10);

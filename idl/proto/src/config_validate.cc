@@ -239,12 +239,13 @@ void CheckImitation(const proto::RunConfig& c, Checker& k) {
                            im.critic_warmup_episodes() > 0 ||
                            im.objective() != proto::ImitationConfig::LIKELIHOOD ||
                            im.teacher() != proto::ImitationConfig::FORMATION_CONTROLLER;
-  const bool oracle = im.teacher() == proto::ImitationConfig::ORACLE;
-  k.Require(oracle || (im.oracle_clearance() == 0.1 &&
-                       im.oracle_label() == proto::ImitationConfig::BEST_SEQUENCE),
-            "imitation.teacher", "must be ORACLE when oracle_clearance or oracle_label is set",
+  const bool planner = im.teacher() != proto::ImitationConfig::FORMATION_CONTROLLER;
+  k.Require(planner || (im.planner_clearance() == 0.1 &&
+                        im.planner_label() == proto::ImitationConfig::BEST_SEQUENCE),
+            "imitation.teacher",
+            "must be ORACLE or PERCEIVED_PLANNER when planner_clearance or planner_label is set",
             proto::ImitationConfig::Teacher_Name(im.teacher()));
-  k.NonNegative(im.oracle_clearance(), "imitation.oracle_clearance");
+  k.NonNegative(im.planner_clearance(), "imitation.planner_clearance");
   k.Require(im.demo_episodes() > 0 || !cloning_set, "imitation.demo_episodes",
             "must be > 0 when imitation.pretrain_updates, weight, objective, teacher or "
             "critic_warmup_episodes is set",

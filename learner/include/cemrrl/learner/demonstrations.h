@@ -1,6 +1,8 @@
 // Demonstrations for behaviour cloning, from the scripted formation controller
-// (sim::FormationBaseline) or the oracle planner (planner::OraclePolicy, which also knows the
-// crowd's future). The teacher acts on the true world state; what is recorded is what each
+// (sim::FormationBaseline), the oracle planner (planner::OraclePolicy, which also knows the
+// crowd's future) or the perceived planner (planner::PerceivedPlannerPolicy, constant-velocity
+// crowd, on the env's own perceptions: what the student sees). The first two act on the true
+// world state; what is recorded is what each
 // robot's policy will see (its own noisy observation, MLP or attention view) next to the
 // teacher's action for it, so a cloned policy learns to act from its perceptions alone.
 //
@@ -25,10 +27,12 @@ namespace cemrrl::learner {
 // collision or timeout is a mistake, not something to imitate). With a student (three
 // policies, deterministic actions) the student acts and every step is kept.
 struct Teacher {
-  enum class Kind { kFormationController, kOracle };
+  enum class Kind { kFormationController, kOracle, kPerceivedPlanner };
   Kind kind = Kind::kFormationController;
-  double oracle_clearance = 0.1;   // kOracle: its planner's clearance (m)
-  bool oracle_elite_mean = false;  // kOracle: label with its elite mean, not its executed action
+  // The planners: their clearance (m), and whether to label with their search's elite mean
+  // instead of the action they execute.
+  double planner_clearance = 0.1;
+  bool planner_elite_mean = false;
 };
 
 // Returns how many of the episodes succeeded (the teacher's, or the student's with one).

@@ -8,6 +8,7 @@
 #include "cemrrl/base/result.h"
 #include "cemrrl/base/rng.h"
 #include "cemrrl/learner/batch.h"
+#include "cemrrl/learner/demonstrations.h"
 #include "cemrrl/learner/dqn.h"
 #include "cemrrl/learner/intrinsic.h"
 #include "cemrrl/learner/sac_options.h"
@@ -43,12 +44,9 @@ struct TrainOptions {
   int intrinsic_batch = 256;
   int64_t intrinsic_replay_capacity = 200000;
   uint64_t seed = 1;              // run seed (training env seeds start here)
-  // Behaviour cloning (ImitationConfig; off at 0) from the scripted formation controller or,
-  // with oracle_teacher, from the oracle planner (planner::OraclePolicy, default parameters).
+  // Behaviour cloning (ImitationConfig; off at 0) from `teacher`.
   int demo_episodes = 0;
-  bool oracle_teacher = false;
-  double oracle_clearance = 0.1;   // its planner's clearance (m)
-  bool oracle_elite_mean = false;  // label with its elite mean instead of its executed action
+  Teacher teacher;
   int clone_pretrain_updates = 0;
   double clone_weight = 0.0;
   int64_t clone_anneal_episodes = 0;

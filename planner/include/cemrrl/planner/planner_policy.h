@@ -40,6 +40,8 @@ class PerceivedPlannerPolicy {
   PerceivedPlannerPolicy(const sim::WorldModel& model, const PlannerParams& params,
                          CrowdModel crowd, const sim::TrackerSettings& tracker);
   sim::JointAction Act(const sim::Env& env);
+  // After Act: robot i's own component of its planner's elite mean, for every i.
+  sim::JointAction last_elite_mean() const;
 
  private:
   sim::WorldModel model_;
