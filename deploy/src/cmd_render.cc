@@ -21,6 +21,7 @@ using run::EvalMethod;
 using run::EvalPolicy;
 using run::OracleMethod;
 using run::PlannerMethod;
+using run::PolicyFileMethod;
 using run::ReportError;
 using run::WithScenarioParam;
 using run::WriteTextFile;
@@ -31,6 +32,7 @@ struct RenderOptions {
   bool oracle = false;
   std::string planner;  // crowd model of a perceived planner: cv or orca
   std::string checkpoint;
+  std::string policy;  // an exported team policy file
   std::string scenario = "circle_crossing(humans=5)";
   uint64_t seed = 1;
   std::string out = "episode.svg";
@@ -67,10 +69,12 @@ int Run(const RenderOptions& o) {
     return ReportError("render", InvalidArgument("--scenario '" + spec + "': " +
                                                  model.status().message()));
   }
-  const int given = o.baseline + o.oracle + !o.planner.empty() + !o.checkpoint.empty();
+  const int given = o.baseline + o.oracle + !o.planner.empty() + !o.checkpoint.empty() +
+                    !o.policy.empty();
   if (given != 1) {
     return ReportError("render", InvalidArgument("give exactly one of --baseline, --oracle, "
-                                                 "--planner cv|orca, --checkpoint FILE"));
+                                                 "--planner cv|orca, --checkpoint FILE, "
+                                                 "--policy FILE"));
   }
   if (!o.planner.empty() && o.planner != "cv" && o.planner != "orca") {
     return ReportError("render", InvalidArgument("--planner '" + o.planner +
@@ -81,6 +85,7 @@ int Run(const RenderOptions& o) {
   Result<EvalMethod> method = o.baseline          ? Result<EvalMethod>(BaselineMethod())
                               : o.oracle          ? Result<EvalMethod>(OracleMethod({}))
                               : !o.planner.empty() ? Result<EvalMethod>(PlannerMethod({}, crowd))
+                              : !o.policy.empty()  ? PolicyFileMethod(o.policy, "--policy")
                                                    : CheckpointMethod(o.checkpoint);
   if (!method.ok()) return ReportError("render", method.status());
   Result<EvalPolicy> policy = method->make(*model);
@@ -119,6 +124,9 @@ std::function<int()> SetUp(CLI::App* sub) {
                   "Drive them with each robot's planner on its own perception, the crowd "
                   "predicted by cv or orca (eval --planner)");
   sub->add_option("--checkpoint", o->checkpoint, "Drive them with a checkpoint's policies");
+  sub->add_option("--policy", o->policy,
+                  "Drive them with an exported team policy file, through the inference library "
+                  "as a robot runs it (eval --policy)");
   sub->add_option("--scenario", o->scenario, "Scenario spec, e.g. circle_crossing(humans=5)")
       ->capture_default_str();
   sub->add_option("--seed", o->seed, "Episode seed")->capture_default_str();

@@ -250,6 +250,27 @@ TEST(CliTest, RenderWritesAnSvgWithTheOutcomeInTheTitle) {
   fs::remove_all(dir);
 }
 
+TEST(CliTest, RenderDrawsAPolicyFileAndRefusesAMissingOne) {
+  const fs::path dir = TempDir("render_policy");
+  const fs::path svg = dir / "ep.svg";
+  const std::string file =
+      std::string(CEMRRL_SOURCE_DIR) + "/deploy/policies/mr-sac-att-along-heading.policy";
+  const RunResult r = Cemrrl("render --policy " + file + " --seed 3 --out " + svg.string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(", AFE "), std::string::npos) << r.out;
+  EXPECT_NE(ReadFile(svg).find("MR-SAC-Att"), std::string::npos);
+  // The same episode twice: a file plays deterministically.
+  const RunResult again = Cemrrl("render --policy " + file + " --seed 3 --out " + svg.string(), dir);
+  EXPECT_EQ(again.out, r.out);
+  const RunResult missing = Cemrrl("render --policy " + (dir / "none.policy").string(), dir);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("none.policy"), std::string::npos) << missing.err;
+  const RunResult two = Cemrrl("render --baseline --policy " + file, dir);
+  EXPECT_EQ(two.exit_code, 2);
+  EXPECT_NE(two.err.find("exactly one of"), std::string::npos) << two.err;
+  fs::remove_all(dir);
+}
+
 TEST(CliTest, BenchSimPrintsARowPerPedestrianCount) {
   const fs::path dir = TempDir("bench");
   const RunResult r = Cemrrl("bench sim --humans 0,5 --seconds 0.05", dir);
