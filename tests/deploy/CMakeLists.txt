@@ -22,6 +22,8 @@ set_tests_properties(deploy_distributed_netns_test PROPERTIES TIMEOUT 150)
 # gate): past a minute on a loaded 2-core host.
 set_tests_properties(deploy_distributed_restart_test PROPERTIES TIMEOUT 150)
 set_tests_properties(deploy_distributed_loopback_test PROPERTIES TIMEOUT 120)
+# Two learner stalls (4 s and 13 s) with their recoveries, and a clean stop: ~45 s alone.
+set_tests_properties(deploy_distributed_stall_test PROPERTIES TIMEOUT 150)
 # At least each test's own worst-case waits, so a stuck run fails on its assertion (which
 # says what it waited for) rather than on ctest's timeout: the resume test's waits add up to
 # 465 s, the isolation test waits up to 80 s, the train CLI test runs 17 trainings.
