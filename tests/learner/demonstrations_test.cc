@@ -19,6 +19,22 @@ sim::WorldModel World() {
   return *m;
 }
 
+// Three small untrained policies acting deterministically: a student whose states two teachers
+// (or two label rules) can both label.
+struct Student {
+  std::array<std::unique_ptr<nn::Policy>, nn::kRobots> policies;
+  std::array<nn::Policy*, nn::kRobots> robots{};
+  Student(const sim::WorldModel& model, uint64_t seed) {
+    nn::ActorConfig config;
+    config.encoder.obs_dim = sim::MlpObsDim(model.k_nearest);
+    config.hidden = {8};
+    for (int r = 0; r < nn::kRobots; ++r) {
+      policies[r] = std::make_unique<nn::Policy>(config, seed + r);
+      robots[r] = policies[r].get();
+    }
+  }
+};
+
 TEST(Demonstrations, TheOracleSucceedsAndLabelsEveryStepOfItsEpisodes) {
   const sim::WorldModel model = World();
   nn::Demonstrations demos;
@@ -40,22 +56,14 @@ TEST(Demonstrations, TheOracleSucceedsAndLabelsEveryStepOfItsEpisodes) {
 
 TEST(Demonstrations, EliteMeanLabelsDifferFromTheExecutedActionsButNotTheStates) {
   const sim::WorldModel model = World();
-  // A student that stands still: both label rules see the same states.
-  nn::ActorConfig config;
-  config.encoder.obs_dim = sim::MlpObsDim(model.k_nearest);
-  config.hidden = {8};
-  std::array<std::unique_ptr<nn::Policy>, nn::kRobots> policies;
-  std::array<nn::Policy*, nn::kRobots> student{};
-  for (int r = 0; r < nn::kRobots; ++r) {
-    policies[r] = std::make_unique<nn::Policy>(config, 5 + r);
-    student[r] = policies[r].get();
-  }
+  // The same student acts for both label rules, so both see the same states.
+  Student student(model, 5);
   Teacher best, mean;
   best.kind = mean.kind = Teacher::Kind::kOracle;
   mean.planner_elite_mean = true;
   nn::Demonstrations a, b;
-  CollectDemonstrations(model, false, best, 1, 78, &a, &student);
-  CollectDemonstrations(model, false, mean, 1, 78, &b, &student);
+  CollectDemonstrations(model, false, best, 1, 78, &a, &student.robots);
+  CollectDemonstrations(model, false, mean, 1, 78, &b, &student.robots);
   ASSERT_EQ(a.size, b.size);
   EXPECT_EQ(a.obs[0], b.obs[0]);
   EXPECT_NE(a.action[0], b.action[0]);
@@ -73,18 +81,10 @@ TEST(Demonstrations, ThePerceivedPlannerLabelsFromWhatTheRobotsPerceive) {
   oracle.kind = Teacher::Kind::kOracle;
   nn::Demonstrations own;
   EXPECT_GE(CollectDemonstrations(*m, false, perceived, 3, 80, &own), 2);
-  nn::ActorConfig config;
-  config.encoder.obs_dim = sim::MlpObsDim(m->k_nearest);
-  config.hidden = {8};
-  std::array<std::unique_ptr<nn::Policy>, nn::kRobots> policies;
-  std::array<nn::Policy*, nn::kRobots> student{};
-  for (int r = 0; r < nn::kRobots; ++r) {
-    policies[r] = std::make_unique<nn::Policy>(config, 9 + r);
-    student[r] = policies[r].get();
-  }
+  Student student(*m, 9);
   nn::Demonstrations a, b;
-  CollectDemonstrations(*m, false, perceived, 1, 81, &a, &student);
-  CollectDemonstrations(*m, false, oracle, 1, 81, &b, &student);
+  CollectDemonstrations(*m, false, perceived, 1, 81, &a, &student.robots);
+  CollectDemonstrations(*m, false, oracle, 1, 81, &b, &student.robots);
   ASSERT_EQ(a.size, b.size);
   EXPECT_EQ(a.obs[1], b.obs[1]);
   EXPECT_NE(a.action[1], b.action[1]);
