@@ -50,10 +50,18 @@ void AcRole::Ingest(const idl::TrajectoryMsg& msg) {
   // back; what we already hold from that actor process is refused here, once.
   auto& marks = learner_.mutable_stream_marks();
   const auto mark = marks.find({msg.actor_id, msg.env_id});
-  if (mark != marks.end() && mark->second.actor_instance == msg.actor_instance &&
-      msg.episode_id <= mark->second.episode) {
-    ++duplicates_;
-    return;
+  if (mark != marks.end() && mark->second.actor_instance == msg.actor_instance) {
+    if (msg.episode_id <= mark->second.episode) {
+      ++duplicates_;
+      return;
+    }
+    if (options_.resend_window > 0 && msg.episode_id > mark->second.episode + 1) {
+      // A gap: an earlier episode of this stream never reached us. Our acknowledgement is the
+      // newest episode we hold, so taking this one would acknowledge the missing ones too and
+      // the actor would let them go; refused (counted), the actor writes them again.
+      ++gaps_refused_;
+      return;
+    }
   }
   const Status st = idl::FromTrajectoryMsg(msg, &episode_.first, &episode_.steps);
   if (!st.ok()) {
@@ -164,11 +172,11 @@ void AcRole::Report(bool force, bool status_now) {
     const double ratio = received_ > 0 ? static_cast<double>(learner_.updates()) / received_ : 0;
     return fmt::format(
         "actor-critic: {} episodes received ({:.2f}/s), {} ingested, {} dropped, {} duplicates "
-        "refused, {} updates "
+        "refused, {} refused after a gap, {} updates "
         "({:.3f} per received episode), published v{} ({} superseded), policy lag mean {:.1f} "
         "max {}, {} rejected, update {:.2f}s, waited {:.2f}s in Take",
         received_, received_ / std::max(elapsed, 1e-9), ingested_, dropped_, duplicates_,
-        learner_.updates(),
+        gaps_refused_, learner_.updates(),
         ratio, publisher_.published_version(), publisher_.superseded(),
         ingested_ > 0 ? static_cast<double>(lag_sum_) / ingested_ : 0.0, lag_max_,
         validator_.counters().total(), c.update_seconds, take_s_);

@@ -55,6 +55,7 @@ void ActorTransport::SetResendWindow(int window, int envs) {
   resend_window_episodes = std::max(0, window);
   retained.assign(static_cast<size_t>(std::max(0, envs)), {});
   held_acked.assign(retained.size(), std::nullopt);
+  ack_progress.assign(retained.size(), std::chrono::steady_clock::now());
   std::random_device entropy;
   while (actor_instance == 0) actor_instance = (uint64_t{entropy()} << 32) | entropy();
 }
@@ -95,6 +96,7 @@ void ActorTransport::Retain(const idl::TransitionMsg& msg) {
 
 void ActorTransport::Acknowledge(uint32_t env, uint64_t held, uint64_t checkpointed_plus_one) {
   if (env >= retained.size()) return;
+  if (!held_acked[env] || held != *held_acked[env]) ack_progress[env] = std::chrono::steady_clock::now();
   held_acked[env] = held;  // a restarted learner holds less than its predecessor did
   std::deque<RetainedEpisode>& q = retained[env];
   while (checkpointed_plus_one > 0 && !q.empty() && q.front().finished &&
@@ -125,6 +127,21 @@ Status ActorTransport::ResendIfDue(const std::atomic<bool>& stop, int64_t* stall
     resend_due |= readers_matched != 0;
     readers_matched = *matched;
   }
+  if (!resend_due && LearnerStatusAge() < kLearnerDeadAfterS) {
+    const auto now = std::chrono::steady_clock::now();
+    for (size_t env = 0; env < retained.size(); ++env) {
+      const double quiet = std::chrono::duration<double>(now - ack_progress[env]).count();
+      if (quiet > kGapResendAfterS && Unacknowledged(static_cast<int>(env)) > 0) {
+        if (gap_resends++ == 0 || !resend_due) {
+          spdlog::info("env {}: the learner is alive but has taken none of its {} unacknowledged "
+                       "episode(s) for {:.0f} s (lost in transit): writing them again",
+                       env, Unacknowledged(static_cast<int>(env)), quiet);
+        }
+        resend_due = true;
+        ack_progress[env] = now;  // at most one resend per period
+      }
+    }
+  }
   if (!resend_due) return OkStatus();
   int64_t episodes = 0, steps = 0;
   for (const std::deque<RetainedEpisode>& q : retained) {
@@ -142,7 +159,7 @@ Status ActorTransport::ResendIfDue(const std::atomic<bool>& stop, int64_t* stall
   resent_episodes += episodes;
   resent_steps += steps;
   spdlog::info("resent {} unacknowledged episode(s) and the open one's steps ({} steps) to "
-               "the learner that came back",
+               "the learner",
                episodes, steps);
   return OkStatus();
 }

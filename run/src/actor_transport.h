@@ -124,6 +124,14 @@ struct ActorTransport {
     bool finished = false;
     std::vector<idl::TransitionMsg> steps;
   };
+  // Per env: when the learner last acknowledged a newer episode of it. A live learner that
+  // takes none of an env's unacknowledged episodes for kGapResendAfterS has a gap in that
+  // stream (episodes lost in transit while its reader never went away from our side: a
+  // learner stalled past its lease drops what sat in its queue), and it refuses what follows
+  // a gap, so ResendIfDue writes the retained episodes again.
+  static constexpr double kGapResendAfterS = 10.0;
+  std::vector<std::chrono::steady_clock::time_point> ack_progress{};
+  int64_t gap_resends = 0;
   void Retain(const idl::TransitionMsg& msg);
   void Acknowledge(uint32_t env, uint64_t held, uint64_t checkpointed_plus_one);
   Status WriteWithBackpressure(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,

@@ -160,6 +160,7 @@ class AcRole {
   ScoredEpisode episode_;
   int64_t received_ = 0, dropped_ = 0, ingested_ = 0;
   int64_t duplicates_ = 0;  // resent episodes we already held (refused)
+  int64_t gaps_refused_ = 0;  // episodes after a missing one of their stream (refused)
   int64_t acked_published_ = 0;  // ingested_ when a status last went out at once
   // What a crash would restart us from until our first periodic checkpoint is written.
   ActorCriticLearner::StreamMarks started_marks_;

@@ -1,13 +1,13 @@
 // A learner that stalls (SIGSTOP, as a swapped-out or debugged process does) inside and past
 // its DDS lease (10 s), through the real processes of `cemrrl launch`: the launcher keeps the
-// stalled learner, training goes on after each stall, and every episode the run loses is
-// counted exactly: the test recomputes the loss by joining the actors' rows (metrics.csv)
-// with the learner's (learner_metrics.csv) and requires the summary's count and exit 3.
+// stalled learner, training goes on after each stall, and nothing is lost. The test
+// recomputes the loss itself by joining the actors' rows (metrics.csv) with the learner's
+// (learner_metrics.csv), and checks the summary's count and exit code against it.
 //
-// Known gap (issue 37, "a full disk / stall loses nothing"): past the lease, episodes that sat
-// in the stalled learner's reader queue are dropped when it wakes, and an actor that never saw
-// its reader go (no re-match, so no resend) does not write them again: 2-16 of ~170
-// episodes here. This test does not claim zero loss until that is fixed.
+// Past the lease, episodes that sat in transit are gone while the actor never saw the
+// learner's reader go, so no re-match triggers a resend: 2-16 of ~170 episodes were lost
+// here before the learner refused episodes after a gap in their stream and the actor wrote
+// its unacknowledged episodes again when a live learner took none of them for 10 s.
 #include <gtest/gtest.h>
 
 #include <csignal>
@@ -42,7 +42,7 @@ std::set<std::string> Episodes(const fs::path& csv) {
   return keys;
 }
 
-TEST(DistributedStall, AStalledLearnerIsKeptTrainingGoesOnAndEveryLossIsCountedExactly) {
+TEST(DistributedStall, ALearnerStalledInsideAndPastItsLeaseLosesNothing) {
   const fs::path dir = FreshDir("stall");
   const std::string run = UniqueRunId("stall");
   const fs::path run_dir = dir / "runs" / run;
@@ -61,7 +61,8 @@ TEST(DistributedStall, AStalledLearnerIsKeptTrainingGoesOnAndEveryLossIsCountedE
     std::this_thread::sleep_for(seconds(stall_s));  // the fault itself: a stall this long
     ASSERT_EQ(::kill(learner, SIGCONT), 0);
     const size_t before = rows();
-    ASSERT_TRUE(WaitUntil([&] { return rows() >= before + 30; }, seconds(40)))
+    // A gap is mended once the learner has taken nothing of a stream for 10 s: allow for it.
+    ASSERT_TRUE(WaitUntil([&] { return rows() >= before + 30; }, seconds(60)))
         << "no progress after a " << stall_s << " s stall\n" << ReadText(dir / "launcher.log");
   }
   launcher.Signal(SIGTERM);
@@ -79,6 +80,7 @@ TEST(DistributedStall, AStalledLearnerIsKeptTrainingGoesOnAndEveryLossIsCountedE
   EXPECT_EQ(Int(summary, "episodes_lost"), missing) << log;
   EXPECT_EQ(rc, missing > 0 ? 3 : 0) << log;
   EXPECT_EQ(Int(summary, "episodes_produced") - Int(summary, "episodes_ingested"), missing);
+  EXPECT_EQ(missing, 0) << log;
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);  // kept for post-mortems
 }
 
