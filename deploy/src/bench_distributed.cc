@@ -115,7 +115,7 @@ std::vector<ChildProcess> SpawnActors(const DistBenchOptions& o, const std::stri
         [&] {
           std::vector<std::string> argv = {
               "/proc/self/exe", "actor", "--config", fs::absolute(o.config).string(),
-              "--actor-id", std::to_string(a), "--run-id", run, "--episodes", "0", "--set",
+              "--actor-id", std::to_string(a), "--run-id", run, "--until-stopped", "--set",
               "distributed.num_actors=" + std::to_string(o.actors), "--set",
               "distributed.domain_id=" + std::to_string(o.domain), "--set",
               "distributed.weight_swap=STEP", "--set", "distributed.max_policy_lag=1000000",

@@ -66,7 +66,7 @@ Result<run::ActorProcessOptions> BuildOptions(const ActorFlags& f) {
   o.domain_id = static_cast<uint32_t>(d.domain_id());
   o.dds_config = DdsConfigOf(c);
   o.security = SecurityOf(c, "actor");
-  o.episodes = f.proc.episodes.value_or(EpisodeShare(c, f.actor_id));
+  o.episodes = run::EpisodeBudget(f.proc, EpisodeShare(c, f.actor_id));
   o.max_policy_lag = d.max_policy_lag();
   o.throughput = d.mode() == proto::DistributedConfig::THROUGHPUT;
   o.lockstep = d.lockstep();
@@ -91,8 +91,7 @@ int Run(const ActorFlags& f) {
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<ActorFlags>();
   AddProcFlags(sub, &f->proc,
-               "Episodes to play (default: this actor's share of train.episodes; 0 = until "
-               "stopped)");
+               "Episodes to play, >= 1 (default: this actor's share of train.episodes)");
   sub->add_option("--actor-id", f->actor_id, "This actor's index, 0..num_actors-1")->required();
   return [f] { return Run(*f); };
 }

@@ -111,7 +111,7 @@ Result<run::LearnerProcessOptions> BuildOptions(const LearnerFlags& f,
   o.transition_depth = d.transition_queue_depth();
   o.trajectory_depth = d.trajectory_queue_depth();
   o.resend_window = d.resend_window_episodes();
-  o.episodes = f.proc.episodes.value_or(c.train().episodes());
+  o.episodes = run::EpisodeBudget(f.proc, c.train().episodes());
   o.metrics_path = f.metrics;
   return o;
 }
@@ -190,8 +190,7 @@ int Run(const LearnerFlags& f) {
 std::function<int()> SetUp(CLI::App* sub) {
   auto f = std::make_shared<LearnerFlags>();
   AddProcFlags(sub, &f->proc,
-               "Stop after ingesting this many episodes (default: train.episodes; 0 = until "
-               "stopped)");
+               "Stop after ingesting this many episodes, >= 1 (default: train.episodes)");
   sub->add_option("--role", f->role, "intrinsic, actor-critic or both")->required();
   sub->add_option("--resume", f->resume,
                   "Restore this role's part from a checkpoint file, or the newest fitting one "

@@ -248,10 +248,11 @@ int RunDistributed(const TrainFlags& f) {
 
 int Run(const TrainFlags& f) {
   if (!f.inproc) return RunDistributed(f);
-  // A negative count is a typo, never "use the config's value".
-  if (f.episodes && *f.episodes < 0) {
+  // A count of episodes to play, as in every command: 0 or less is a typo, never "use the
+  // config's value" nor "train nothing".
+  if (f.episodes && *f.episodes < 1) {
     return ReportError("train", InvalidArgument("--episodes " + std::to_string(*f.episodes) +
-                                                ": must be >= 0"));
+                                                ": must be >= 1"));
   }
   if (f.checkpoint_every && *f.checkpoint_every < 0) {
     return ReportError("train", InvalidArgument("--checkpoint-every " +

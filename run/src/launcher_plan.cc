@@ -117,7 +117,7 @@ std::vector<std::string> CommonArgs(const LaunchOptions& o, const LaunchPlan& p)
   sets.push_back("distributed.domain_id=" + std::to_string(p.domain_id));
   sets.push_back("distributed.cyclone_config=" + p.dds_config);
   sets.push_back("distributed.num_actors=" + std::to_string(p.config.distributed().num_actors()));
-  // Actors play their share of this and exit 0; the learners get --episodes 0 instead, so
+  // Actors play their share of this and exit 0; the learners get --until-stopped instead, so
   // the launcher stops them (SIGTERM) after draining and they write the final checkpoint.
   sets.push_back("train.episodes=" + std::to_string(p.episodes));
   sets.push_back("train.checkpoint_dir=" + p.checkpoint_dir);
@@ -219,7 +219,7 @@ void AddChildren(const LaunchOptions& o, int actors, LaunchPlan* p) {
     // the learners accept every host's actors.
     std::vector<std::string> extra = {
         "--set", "distributed.num_actors=" + std::to_string(p->cluster_actors),
-        "--role", role, "--episodes", "0", "--keep-checkpoints",
+        "--role", role, "--until-stopped", "--keep-checkpoints",
         std::to_string(o.keep_checkpoints)};
     if (!resume.empty()) extra.insert(extra.end(), {"--resume", resume});
     // The actor-critic side writes the learner half of metrics.csv (RunMonitor joins it).

@@ -26,10 +26,17 @@ const std::atomic<bool>& InstallStopSignals() {
 
 void RequestStop() { g_stop.store(true); }
 
+int64_t EpisodeBudget(const ProcFlags& f, int64_t fallback) {
+  return f.until_stopped ? 0 : f.episodes.value_or(fallback);
+}
+
 Result<proto::RunConfig> LoadProcConfig(const ProcFlags& f) {
-  if (f.episodes && *f.episodes < 0) {
+  if (f.episodes && *f.episodes < 1) {
     return InvalidArgument("--episodes " + std::to_string(*f.episodes) +
-                           ": must be >= 0 (0 = until stopped)");
+                           ": must be >= 1 (--until-stopped runs until a signal stops it)");
+  }
+  if (f.episodes && f.until_stopped) {
+    return InvalidArgument("--episodes and --until-stopped: give one of them");
   }
   std::vector<std::string> sets = f.sets;
   if (f.lockstep) sets.push_back("distributed.lockstep=true");

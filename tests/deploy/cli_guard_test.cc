@@ -75,13 +75,23 @@ TEST(CliGuard, DistributedTrainRefusesNegativeLauncherCounts) {
   ExpectRefused("train_neg_eval", train + " --eval-episodes -1", "--eval-episodes -1");
 }
 
-TEST(CliGuard, LearnerAndActorRefuseNegativeEpisodes) {
+// --episodes is a count of episodes to play in every command, so 0 is refused everywhere;
+// a process without a budget says --until-stopped.
+TEST(CliGuard, EveryCommandRefusesZeroOrNegativeEpisodes) {
   ExpectProcRefused("learner_neg", "learner --config " + Smoke() + " --role both --episodes -5",
-                    "cemrrl learner: --episodes -5: must be >= 0 (0 = until stopped)");
-  ExpectProcRefused("learner_neg1", "learner --config " + Smoke() + " --role intrinsic --episodes -1",
-                    "--episodes -1: must be >= 0");
-  ExpectProcRefused("actor_neg", "actor --config " + Smoke() + " --actor-id 0 --episodes -2",
-                    "cemrrl actor: --episodes -2: must be >= 0 (0 = until stopped)");
+                    "cemrrl learner: --episodes -5: must be >= 1 (--until-stopped runs until a "
+                    "signal stops it)");
+  ExpectProcRefused("learner_zero", "learner --config " + Smoke() + " --role intrinsic --episodes 0",
+                    "--episodes 0: must be >= 1");
+  ExpectProcRefused("actor_zero", "actor --config " + Smoke() + " --actor-id 0 --episodes 0",
+                    "cemrrl actor: --episodes 0: must be >= 1");
+  ExpectProcRefused("actor_both", "actor --config " + Smoke() + " --actor-id 0 --episodes 3 "
+                    "--until-stopped", "--episodes and --until-stopped: give one of them");
+  ExpectProcRefused("train_zero", "train --inproc --config " + Smoke() + " --episodes 0",
+                    "--episodes 0: must be >= 1");
+  ExpectProcRefused("launch_zero", "launch --config " + Smoke() + " --episodes 0",
+                    "--episodes 0: must be >= 1");
+  ExpectProcRefused("eval_zero", "eval --baseline --episodes 0", "--episodes must be >= 1");
 }
 
 // A DDS configuration file that is not there is named before anything starts. An absolute

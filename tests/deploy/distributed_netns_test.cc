@@ -62,7 +62,7 @@ TEST(DistributedNetns, LearnerAndActorsInDifferentNamespacesTrain) {
     const std::vector<std::string> dds_env_b = HostEnv(ns.addr_b(), {ns.addr_a()}, xml, sec);
     const std::string config = SourcePath("deploy/configs/smoke.pbtxt");
     TestProcess learner({"/usr/sbin/ip", "netns", "exec", ns.a(), CEMRRL_BIN, "learner",
-                         "--config", config, "--role", "both", "--episodes", "0", "--run-id", run,
+                         "--config", config, "--role", "both", "--until-stopped", "--run-id", run,
                          "--set", "distributed.domain_id=" + domain, "--set",
                          "distributed.cyclone_config=" + xml.string(), "--set",
                          "distributed.num_actors=2", "--set",
@@ -136,7 +136,7 @@ TEST(DistributedNetns, TwoActorHostsAndALateJoinerLoseNothing) {
       a.insert(a.end(), common.begin(), common.end());
       return a;
     };
-    TestProcess learner(argv(0, {"learner", "--role", "both", "--episodes", "0", "--metrics",
+    TestProcess learner(argv(0, {"learner", "--role", "both", "--until-stopped", "--metrics",
                                  learner_rows.string(), "--set", "distributed.domain_id=" + domain,
                                  "--set", "distributed.cyclone_config=" + xml.string(), "--set",
                                  "train.checkpoint_dir=" + (dir / "ckpt").string()}),

@@ -132,7 +132,7 @@ TEST(DistributedResume, SplitLearnersResumeTheirOwnParts) {
   ASSERT_GT(version1, 0);
 
   auto refused = [&](const std::string& role, const fs::path& resume, const std::string& why) {
-    TestProcess p({CEMRRL_BIN, "learner", "--config", Smoke(), "--episodes", "0", "--set",
+    TestProcess p({CEMRRL_BIN, "learner", "--config", Smoke(), "--until-stopped", "--set",
                    "distributed.domain_id=" + std::to_string(TestDomain(17)), "--role", role,
                    "--resume", resume.string()},
                   dir / "refused.log");
@@ -172,7 +172,7 @@ TEST(DistributedResume, DamagedCheckpointIsRefusedWithOneLine) {
   const fs::path cut = dir / "cut" / "learner-latest.ckpt";
   std::ofstream(cut, std::ios::binary) << full.substr(0, full.size() / 2);
   auto learner = [&](const std::string& role, const fs::path& resume) {
-    return std::vector<std::string>{CEMRRL_BIN, "learner", "--config", Smoke(), "--episodes", "0",
+    return std::vector<std::string>{CEMRRL_BIN, "learner", "--config", Smoke(), "--until-stopped",
                                     "--set", "distributed.domain_id=" + std::to_string(TestDomain(13)),
                                     "--role", role, "--resume", resume.string()};
   };
@@ -211,7 +211,7 @@ TEST(DistributedResume, LearnerRestartedWithoutResumeIsFollowed) {
   const std::vector<std::string> env = {"CYCLONEDDS_URI=file://" + xml.string(),
                                         "CEMRRL_DDS_CONFIG=" + xml.string()};
   const std::vector<std::string> learner = {
-      CEMRRL_BIN, "learner", "--config", Smoke(), "--role", "both", "--episodes", "0",
+      CEMRRL_BIN, "learner", "--config", Smoke(), "--role", "both", "--until-stopped",
       "--run-id", run, "--set", "distributed.domain_id=" + domain, "--set",
       "distributed.cyclone_config=" + xml.string(), "--set",
       "train.checkpoint_dir=" + (dir / "ckpt").string()};

@@ -109,7 +109,7 @@ TEST(DistributedSecurity, SecondLearnerWithTheSameRunIdIsRefused) {
   const fs::path dir = FreshDir("twolearners");
   const std::string run = UniqueRunId("twolearners");
   const std::vector<std::string> learner = {
-      CEMRRL_BIN, "learner", "--config", Smoke(), "--role", "both", "--episodes", "0",
+      CEMRRL_BIN, "learner", "--config", Smoke(), "--role", "both", "--until-stopped",
       "--run-id", run, "--set", "distributed.domain_id=" + std::to_string(TestDomain(33)),
       "--set", "train.checkpoint_dir=" + (dir / "ckpt").string()};
   TestProcess first(learner, dir / "learner1.log");

@@ -84,7 +84,7 @@ TEST(ProcsInstance, ActorIgnoresASecondLiveLearnerAndFollowsItOnceTheFirstIsGone
   });
   ASSERT_TRUE(weights_a->Write(Weights(*train, run, 10, kA)).ok());
   const std::filesystem::path logs = LogDir("instance");
-  ChildProcess actor(CemrrlArgs("actor", sets, {"--actor-id", "0", "--run-id", run, "--episodes", "0"}),
+  ChildProcess actor(CemrrlArgs("actor", sets, {"--actor-id", "0", "--run-id", run, "--until-stopped"}),
                      (logs / "actor.log").string());
   // Highest version the actor acted with among the transitions of one period.
   std::vector<idl::TransitionMsg> batch;

@@ -95,7 +95,7 @@ struct LearnerRig {
     status.emplace(std::move(sr).value());
     logs = LogDir(name);
     learner = std::make_unique<ChildProcess>(
-        CemrrlArgs("learner", sets, {"--role", "intrinsic", "--run-id", run_id, "--episodes", "0"}),
+        CemrrlArgs("learner", sets, {"--role", "intrinsic", "--run-id", run_id, "--until-stopped"}),
         (logs / "learner.log").string());
     ASSERT_TRUE(writer->WaitForReaders(1, milliseconds(20000)).ok()) << "logs in " << logs;
   }

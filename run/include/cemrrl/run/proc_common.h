@@ -33,11 +33,17 @@ struct ProcFlags {
   std::vector<std::string> sets;
   std::string run_id;  // empty = config.run_id
   bool lockstep = false;  // same as --set distributed.lockstep=true
-  std::optional<int64_t> episodes;  // unset = from the config; a negative one is refused
+  std::optional<int64_t> episodes;  // unset = from the config; below 1 is refused
+  bool until_stopped = false;       // --until-stopped: no episode budget, a signal stops it
   std::string security;  // --security DIR: same as --set distributed.security.dir=DIR
 };
 
-// LoadConfig(config, sets [+ lockstep]); InvalidArgument also for a negative --episodes,
+// The process's episode budget: 0 (none) with --until-stopped, else --episodes or `fallback`.
+int64_t EpisodeBudget(const ProcFlags& flags, int64_t fallback);
+
+// LoadConfig(config, sets [+ lockstep]); InvalidArgument also for --episodes below 1 (in every
+// command a count of episodes to play; --until-stopped is how a process runs without one) or
+// given with --until-stopped,
 // for lockstep with more than one actor or env, or in throughput mode (lock-step is the
 // faithful reference).
 Result<proto::RunConfig> LoadProcConfig(const ProcFlags& flags);
