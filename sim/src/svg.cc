@@ -1,6 +1,7 @@
 // Episode → SVG (see svg.h). Outline: bounds → header (title, legend rows) → canvas
 // transform → grid → trajectories → agent discs at a few times (fading in) → time numbers
-// and pedestrian numbers → goal star → scripted-pedestrian and collision markers → header.
+// and pedestrian numbers → goal star and follower goals → scripted-pedestrian and collision
+// markers → header.
 #include "cemrrl/sim/svg.h"
 #include "cemrrl/base/svg_text.h"
 
@@ -121,6 +122,11 @@ Canvas MakeCanvas(const AgentView& av, const SvgOptions& opt) {
       lo_y = std::min(lo_y, p.y); hi_y = std::max(hi_y, p.y);
     }
   }
+  for (const Vec2& g : av.rec.follower_goals) {
+    if (!IsFinite(g)) continue;
+    lo_x = std::min(lo_x, g.x); hi_x = std::max(hi_x, g.x);
+    lo_y = std::min(lo_y, g.y); hi_y = std::max(hi_y, g.y);
+  }
   const double pad = r + opt.margin;
   // Round outwards to whole metres so the grid lines fall on the frame.
   c.min_x = std::floor(lo_x - pad); c.max_x = std::ceil(hi_x + pad);
@@ -150,6 +156,11 @@ void DrawGrid(const Canvas& c, std::string* out) {
     if (std::fmod(std::abs(y), 2.0) > 1e-9) continue;
     Appendf(out, "<text x=\"%.2f\" y=\"%.2f\">%g</text>\n", c.X(c.min_x) + 2, c.Y(y) + 10, y);
   }
+  // The axes' unit, once each: at the bottom right for x, under the top edge for y.
+  Appendf(out, "<text class=\"axis-unit\" x=\"%.2f\" y=\"%.2f\" text-anchor=\"end\">x (m)</text>\n",
+          c.X(c.max_x) - 3, c.Y(c.min_y) - 3);
+  Appendf(out, "<text class=\"axis-unit\" x=\"%.2f\" y=\"%.2f\">y (m)</text>\n", c.X(c.min_x) + 14,
+          c.Y(c.max_y) + 10);
   Appendf(out, "</g>\n");
 }
 
@@ -261,7 +272,7 @@ std::vector<std::string> TitleLines(const EpisodeRecord& rec, double width) {
   return lines;
 }
 
-enum class Symbol { kRobot, kPedestrian, kGoal, kCollision, kStop, kReversal };
+enum class Symbol { kRobot, kPedestrian, kGoal, kFollowerGoal, kCollision, kStop, kReversal, kNote };
 
 struct LegendItem {
   Symbol symbol;
@@ -277,13 +288,23 @@ std::vector<LegendItem> LegendItems(const AgentView& av, const Drawn& d) {
   }
   for (size_t k = av.num_robots(); k < av.count(); ++k) {
     if (!av.EverDrawn(k)) continue;
-    items.push_back({Symbol::kPedestrian, "pedestrians (p0, p1, ...)", kHumanColors[1]});
+    items.push_back({Symbol::kPedestrian, "pedestrians (p0, p1, ..., a colour each)",
+                     kHumanColors[1]});
     break;
   }
   if (IsFinite(av.rec.leader_goal)) items.push_back({Symbol::kGoal, "leader goal", kGoalColor});
+  for (const Vec2& g : av.rec.follower_goals) {
+    if (!IsFinite(g)) continue;
+    items.push_back({Symbol::kFollowerGoal, "follower goals", kRobotColors[1]});
+    break;
+  }
   if (!d.contacts.empty()) items.push_back({Symbol::kCollision, "collision", kCollisionColor});
   if (d.any_stop) items.push_back({Symbol::kStop, "pedestrian stops", kEventColor});
   if (d.any_reversal) items.push_back({Symbol::kReversal, "pedestrian turns back", kEventColor});
+  if (av.count() > 0 && av.rec.frames.size() > 1) {
+    items.push_back({Symbol::kNote, "numbers on a path: time (s); discs fade from start to end",
+                     "#555555"});
+  }
   return items;
 }
 
@@ -293,7 +314,8 @@ int LayOutLegend(std::vector<LegendItem>& items, double width, double first_row_
   double x = 12.0;
   int rows = items.empty() ? 0 : 1;
   for (LegendItem& it : items) {
-    const double w = 24.0 + kCharPx12 * static_cast<double>(it.label.size());
+    const double w = (it.symbol == Symbol::kNote ? 12.0 : 24.0) +
+                     kCharPx12 * static_cast<double>(it.label.size());
     if (x > 12.0 && x + w > width) {
       x = 12.0;
       ++rows;
@@ -303,6 +325,13 @@ int LayOutLegend(std::vector<LegendItem>& items, double width, double first_row_
     x += w;
   }
   return rows;
+}
+
+// A follower's goal: a hollow diamond in its colour.
+void DrawFollowerGoal(double cx, double cy, double h, const char* color, std::string* out) {
+  Appendf(out, "<polygon class=\"follower-goal\" points=\"%.2f,%.2f %.2f,%.2f %.2f,%.2f "
+          "%.2f,%.2f\" fill=\"white\" fill-opacity=\"0.7\" stroke=\"%s\" stroke-width=\"2\"/>\n",
+          cx, cy - h, cx + h, cy, cx, cy + h, cx - h, cy, color);
 }
 
 // The collision mark: a red X (white underlay so it stays visible on any colour).
@@ -332,13 +361,24 @@ void DrawEventMark(PedestrianEvent::Kind kind, double cx, double cy, double h, s
 void DrawLegendItem(const LegendItem& it, std::string* out) {
   switch (it.symbol) {
     case Symbol::kRobot:
+      Appendf(out, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"6\" fill=\"%s\" stroke=\"#333333\" "
+              "stroke-width=\"1.2\"/>\n", it.x, it.y, it.color);
+      break;
     case Symbol::kPedestrian:
-      Appendf(out, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"6\" fill=\"%s\" stroke=\"%s\" "
-              "stroke-width=\"1.2\"/>\n", it.x, it.y,
-              it.symbol == Symbol::kRobot ? it.color : "white",
-              it.symbol == Symbol::kRobot ? "#333333" : it.color);
+      // Three of the pedestrians' colours, as the figure gives each its own.
+      for (int i = 0; i < 3; ++i) {
+        Appendf(out, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"white\" stroke=\"%s\" "
+                "stroke-width=\"1.5\"/>\n", it.x - 4 + 4 * i, it.y, kHumanColors[i * 3]);
+      }
       break;
     case Symbol::kGoal: DrawStarAt(it.x, it.y, 8, out); break;
+    case Symbol::kFollowerGoal: DrawFollowerGoal(it.x, it.y, 6, it.color, out); break;
+    case Symbol::kNote:
+      Appendf(out, "<text x=\"%.1f\" y=\"%.1f\" fill=\"%s\" font-style=\"italic\">", it.x - 6,
+              it.y + 4, it.color);
+      out->append(EscapeXml(it.label));
+      out->append("</text>\n");
+      return;
     case Symbol::kCollision: DrawCross(it.x, it.y, 5, out); break;
     case Symbol::kStop: DrawEventMark(PedestrianEvent::Kind::kStop, it.x, it.y, 5, out); break;
     case Symbol::kReversal:
@@ -457,6 +497,10 @@ std::string RenderEpisodeSvg(const EpisodeRecord& record, const SvgOptions& opti
   if (IsFinite(record.leader_goal)) {
     DrawStarAt(c.X(record.leader_goal.x), c.Y(record.leader_goal.y), 0.3 * c.ppm, &out);
   }
+  for (size_t i = 0; i < record.follower_goals.size(); ++i) {
+    const Vec2& g = record.follower_goals[i];
+    if (IsFinite(g)) DrawFollowerGoal(c.X(g.x), c.Y(g.y), 0.2 * c.ppm, kRobotColors[(i + 1) % 3], &out);
+  }
   DrawMarkers(drawn, c, &out);
   DrawHeader(title, legend, plain_title, &out);
   out += "</svg>\n";
@@ -466,6 +510,8 @@ std::string RenderEpisodeSvg(const EpisodeRecord& record, const SvgOptions& opti
 void AppendFrame(const WorldState& state, EpisodeRecord* record) {
   if (record->frames.empty()) {
     record->leader_goal = state.robots[0].goal;
+    record->follower_goals.clear();
+    for (size_t i = 1; i < state.robots.size(); ++i) record->follower_goals.push_back(state.robots[i].goal);
     record->robot_radius = state.robots[0].radius;
     if (!state.humans.empty()) record->human_radius = state.humans[0].radius;
   }

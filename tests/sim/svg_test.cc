@@ -75,10 +75,11 @@ TEST(Svg, SyntheticEpisodeIsWellFormed) {
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   EXPECT_EQ(svg.substr(svg.size() - 7), "</svg>\n");
   EXPECT_EQ(Count(svg, "<g"), Count(svg, "</g>"));
-  // One trajectory per agent; discs at disc_count times per agent plus 4 legend circles.
+  // One trajectory per agent; discs at disc_count times per agent plus 6 legend circles (one
+  // per robot, three for the pedestrians' colours).
   EXPECT_EQ(Count(svg, ">p4</text>"), 1);  // pedestrians numbered at their start
   EXPECT_EQ(Count(svg, "<polyline"), 3 + humans);
-  EXPECT_EQ(Count(svg, "<circle"), opt.disc_count * (3 + humans) + 4);
+  EXPECT_EQ(Count(svg, "<circle"), opt.disc_count * (3 + humans) + 6);
   // The goal star in the plot and in the legend.
   EXPECT_EQ(Count(svg, "class=\"goal\""), 2);
   for (const char* color : {"#2ca02c", "#ff7f0e", "#e6c000", "#d62728"}) {
@@ -139,6 +140,26 @@ TEST(Svg, AppendFrameCopiesStateAndGoal) {
   EXPECT_EQ(rec.frames[1].robots[2], (Vec2{2.0, -4.0}));
   EXPECT_EQ(rec.frames[0].humans[1], (Vec2{-1.0, 3.0}));
   EXPECT_EQ(rec.frames[1].humans[1], (Vec2{-1.0, 2.75}));
+  // The followers' goals, for their markers.
+  ASSERT_EQ(rec.follower_goals.size(), 2u);
+  EXPECT_EQ(rec.follower_goals[1], (Vec2{0.0, 4.0}));
+}
+
+TEST(Svg, AxesHaveUnitsTheLegendExplainsNumbersAndFadingAndFollowerGoalsAreDrawn) {
+  EpisodeRecord rec = MakeRecord(2);
+  rec.follower_goals = {{1.5, 2.7}, {-1.5, 2.7}};
+  const std::string svg = RenderEpisodeSvg(rec);
+  EXPECT_EQ(Count(svg, ">x (m)</text>"), 1u);
+  EXPECT_EQ(Count(svg, ">y (m)</text>"), 1u);
+  EXPECT_NE(svg.find("numbers on a path: time (s); discs fade from start to end"),
+            std::string::npos);
+  // Two on the canvas, one in the legend.
+  EXPECT_EQ(Count(svg, "class=\"follower-goal\""), 3u);
+  EXPECT_NE(svg.find(">follower goals</text>"), std::string::npos);
+  EXPECT_TRUE(AllAttributeNumbersFinite(svg));
+  rec.follower_goals.clear();
+  const std::string none = RenderEpisodeSvg(rec);
+  EXPECT_EQ(none.find("follower-goal"), std::string::npos);
 }
 
 TEST(Svg, CollisionIsMarkedWithWhoAndInTheLegend) {
@@ -181,7 +202,7 @@ TEST(Svg, LegendListsOnlyWhatIsDrawn) {
   EXPECT_EQ(no_humans.find("pedestrians"), std::string::npos);
   EXPECT_NE(no_humans.find(">leader</text>"), std::string::npos);
   EXPECT_EQ(no_humans.find("pedestrian stops"), std::string::npos);
-  EXPECT_NE(RenderEpisodeSvg(MakeRecord(2)).find(">pedestrians (p0, p1, ...)</text>"),
+  EXPECT_NE(RenderEpisodeSvg(MakeRecord(2)).find(">pedestrians (p0, p1, ..., a colour each)</text>"),
             std::string::npos);
   EpisodeRecord empty;  // nothing but the goal star: the legend holds nothing else
   empty.leader_goal = {1.0, 2.0};

@@ -46,6 +46,7 @@ struct EpisodeRecord {
   double robot_radius = 0.3;  // m
   double human_radius = 0.3;  // m
   Vec2 leader_goal;
+  std::vector<Vec2> follower_goals;  // robots 1.. (empty: not drawn)
   // The title line: "<title> · <scenario> · seed <seed> · <outcome> · <note> · t = <end> s",
   // empty parts left out.
   std::string title;          // what drove the robots, e.g. "CEMRRL"
