@@ -36,6 +36,7 @@ using run::PlayMethods;
 using run::PolicyFileMethod;
 using run::ReportError;
 using run::RunFolderPolicy;
+using run::TakeScenarioParam;
 using run::WriteTextFile;
 namespace {
 
@@ -54,6 +55,7 @@ struct EvalOptions {
   std::string policy;
   EvalSpec spec;
   std::string humans = "5,7,9";
+  bool humans_given = false, profile_given = false;  // on the command line
   std::string out;
   bool force = false;
 };
@@ -162,7 +164,31 @@ Result<std::vector<EvalMethod>> CollectMethods(const EvalOptions& o,
   return methods;
 }
 
+// The spec's own humans= and profile= (the one scenario grammar of every command) stand for
+// --humans and --profile; a flag given as well must agree.
+Status TakeSpecFlags(EvalOptions* o) {
+  const std::string spec = o->spec.scenario;
+  const std::optional<std::string> humans = TakeScenarioParam(&o->spec.scenario, "humans");
+  if (humans) {
+    if (o->humans_given && o->humans != *humans) {
+      return InvalidArgument("--scenario '" + spec + "' says humans=" + *humans +
+                             " and --humans " + o->humans + ": give the count once");
+    }
+    o->humans = *humans;
+  }
+  const std::optional<std::string> profile = TakeScenarioParam(&o->spec.scenario, "profile");
+  if (profile) {
+    if (o->profile_given && o->spec.profile != *profile) {
+      return InvalidArgument("--scenario '" + spec + "' says profile=" + *profile +
+                             " and --profile " + o->spec.profile + ": give it once");
+    }
+    o->spec.profile = *profile;
+  }
+  return OkStatus();
+}
+
 int Run(EvalOptions o) {
+  if (Status s = TakeSpecFlags(&o); !s.ok()) return ReportError("eval", s);
   Result<std::vector<int>> humans = ParseIntList(o.humans, "--humans");
   if (!humans.ok()) return ReportError("eval", humans.status());
   o.spec.humans = *humans;
@@ -272,18 +298,26 @@ std::function<int()> SetUp(CLI::App* sub) {
   sub->add_option("--policy", o->policy,
                   "Evaluate an exported team policy (cemrrl export) through the deployable library");
   sub->add_option("--scenario", o->spec.scenario,
-                  "Scenario without humans/profile, e.g. sudden_stop or circle_crossing(stop_ped=0)")
+                  "Scenario spec as in every command, e.g. sudden_stop or "
+                  "circle_crossing(humans=9,stop_ped=0); its humans= and profile= stand for "
+                  "--humans and --profile (given both, they must agree)")
       ->capture_default_str();
-  sub->add_option("--humans", o->humans, "Comma-separated pedestrian counts")->capture_default_str();
+  CLI::Option* humans_flag =
+      sub->add_option("--humans", o->humans, "Comma-separated pedestrian counts")->capture_default_str();
   sub->add_option("--episodes", o->spec.episodes, "Test episodes per pedestrian count")
       ->capture_default_str();
-  sub->add_option("--profile", o->spec.profile, "Environment profile: paper or reference")
-      ->capture_default_str();
+  CLI::Option* profile_flag =
+      sub->add_option("--profile", o->spec.profile, "Environment profile: paper or reference")
+          ->capture_default_str();
   sub->add_option("--seed", o->spec.seed, "Base test seed (scenario h uses seed + h*1e6 + k)")
       ->capture_default_str();
   sub->add_option("--out", o->out, "Directory for eval.md and eval.csv (default: stdout only)");
   sub->add_flag("--force", o->force, "Replace the tables an earlier eval wrote into --out");
-  return [o] { return Run(*o); };
+  return [o, humans_flag, profile_flag] {
+    o->humans_given = humans_flag->count() > 0;
+    o->profile_given = profile_flag->count() > 0;
+    return Run(*o);
+  };
 }
 
 const CommandRegistrar kReg{"eval", "Evaluate the baseline and/or a trained policy (paper table)",

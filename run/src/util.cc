@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -35,6 +36,37 @@ std::string WithScenarioParam(const std::string& spec, const std::string& kv) {
   if (close == std::string::npos) return spec + "(" + kv + ")";
   const bool empty = spec.find('(') + 1 == close;
   return spec.substr(0, close) + (empty ? "" : ",") + kv + spec.substr(close);
+}
+
+std::optional<std::string> TakeScenarioParam(std::string* spec, const std::string& key) {
+  const size_t open = spec->find('(');
+  const size_t close = spec->rfind(')');
+  if (open == std::string::npos || close == std::string::npos || close < open) return std::nullopt;
+  // Parameters are comma-separated key=value pairs with no nesting.
+  std::vector<std::string> kept;
+  std::optional<std::string> value;
+  const std::string body = spec->substr(open + 1, close - open - 1);
+  size_t start = 0;
+  while (start <= body.size()) {
+    const size_t comma = std::min(body.find(',', start), body.size());
+    const std::string item = body.substr(start, comma - start);
+    const size_t eq = item.find('=');
+    if (eq != std::string::npos && item.substr(0, eq) == key) {
+      value = item.substr(eq + 1);
+    } else if (!item.empty()) {
+      kept.push_back(item);
+    }
+    start = comma + 1;
+  }
+  if (!value) return std::nullopt;
+  std::string rebuilt = spec->substr(0, open);
+  if (!kept.empty()) {
+    rebuilt += "(";
+    for (size_t i = 0; i < kept.size(); ++i) rebuilt += (i ? "," : "") + kept[i];
+    rebuilt += ")";
+  }
+  *spec = rebuilt + spec->substr(close + 1);
+  return value;
 }
 
 Status EnsureWritableDir(const std::string& dir) {

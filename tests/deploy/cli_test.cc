@@ -188,6 +188,30 @@ TEST(CliTest, PolicyInfoSaysWhatTheRobotMustFeedAndRefusesADamagedFile) {
   fs::remove_all(dir);
 }
 
+TEST(CliTest, EvalTakesTheScenarioGrammarOfEveryCommandAndRefusesOnlyADisagreement) {
+  const fs::path dir = TempDir("eval_spec");
+  // humans= inside the spec stands for --humans ("given twice" before).
+  const RunResult spec = Cemrrl("eval --baseline --scenario 'circle_crossing(humans=3)' --episodes 4", dir);
+  ASSERT_EQ(spec.exit_code, 0) << spec.err;
+  EXPECT_NE(spec.out.find("| ORCA-formation | 3 | 4 |"), std::string::npos) << spec.out;
+  EXPECT_EQ(spec.out.find("| ORCA-formation | 5 |"), std::string::npos) << spec.out;
+  // The same count twice agrees, and plays the same episodes.
+  const RunResult same = Cemrrl("eval --baseline --scenario 'circle_crossing(humans=3,profile=paper)' "
+                                "--humans 3 --profile paper --episodes 4", dir);
+  ASSERT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_EQ(RowAfter(same, "| ORCA-formation | 3 |"), RowAfter(spec, "| ORCA-formation | 3 |"));
+  const RunResult clash = Cemrrl("eval --baseline --scenario 'circle_crossing(humans=3)' --humans 5", dir);
+  EXPECT_EQ(clash.exit_code, 2);
+  EXPECT_EQ(clash.err, "cemrrl eval: --scenario 'circle_crossing(humans=3)' says humans=3 and "
+                       "--humans 5: give the count once\n");
+  const RunResult profile = Cemrrl("eval --baseline --scenario 'sudden_stop(profile=reference)' "
+                                   "--profile paper", dir);
+  EXPECT_EQ(profile.exit_code, 2);
+  EXPECT_NE(profile.err.find("says profile=reference and --profile paper"), std::string::npos)
+      << profile.err;
+  fs::remove_all(dir);
+}
+
 TEST(CliTest, BadScenarioExitsTwoNamingIt) {
   const fs::path dir = TempDir("bad_scenario");
   const RunResult r = Cemrrl("render --baseline --scenario 'no_such_place(humans=5)' --out " +

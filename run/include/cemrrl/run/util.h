@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -17,6 +18,9 @@ Result<std::vector<int>> ParseIntList(std::string_view text, std::string_view fl
 
 // Appends "k=v" to a scenario spec "name(...)" or bare "name".
 std::string WithScenarioParam(const std::string& spec, const std::string& kv);
+// Removes `key=value` from the spec's parameters and returns the value; nullopt (spec
+// unchanged) when the spec does not set `key`.
+std::optional<std::string> TakeScenarioParam(std::string* spec, const std::string& key);
 
 // Creates `dir` (and parents) if needed and checks a file can be written in it.
 Status EnsureWritableDir(const std::string& dir);
