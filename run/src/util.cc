@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cemrrl/sim/scenario.h"
+
 namespace cemrrl::run {
 
 Result<std::vector<int>> ParseIntList(std::string_view text, std::string_view flag) {
@@ -39,33 +41,14 @@ std::string WithScenarioParam(const std::string& spec, const std::string& kv) {
 }
 
 std::optional<std::string> TakeScenarioParam(std::string* spec, const std::string& key) {
-  const size_t open = spec->find('(');
-  const size_t close = spec->rfind(')');
-  if (open == std::string::npos || close == std::string::npos || close < open) return std::nullopt;
-  // Parameters are comma-separated key=value pairs with no nesting.
-  std::vector<std::string> kept;
-  std::optional<std::string> value;
-  const std::string body = spec->substr(open + 1, close - open - 1);
-  size_t start = 0;
-  while (start <= body.size()) {
-    const size_t comma = std::min(body.find(',', start), body.size());
-    const std::string item = body.substr(start, comma - start);
-    const size_t eq = item.find('=');
-    if (eq != std::string::npos && item.substr(0, eq) == key) {
-      value = item.substr(eq + 1);
-    } else if (!item.empty()) {
-      kept.push_back(item);
-    }
-    start = comma + 1;
-  }
-  if (!value) return std::nullopt;
-  std::string rebuilt = spec->substr(0, open);
-  if (!kept.empty()) {
-    rebuilt += "(";
-    for (size_t i = 0; i < kept.size(); ++i) rebuilt += (i ? "," : "") + kept[i];
-    rebuilt += ")";
-  }
-  *spec = rebuilt + spec->substr(close + 1);
+  // A malformed spec is left as it is, for MakeScenario to name the problem.
+  Result<sim::ScenarioSpec> parsed = sim::ParseScenarioSpec(*spec);
+  if (!parsed.ok()) return std::nullopt;
+  const auto it = parsed->params.find(key);
+  if (it == parsed->params.end()) return std::nullopt;
+  std::string value = it->second;
+  parsed->params.erase(it);
+  *spec = sim::FormatScenarioSpec(*parsed);
   return value;
 }
 

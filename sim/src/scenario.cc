@@ -483,18 +483,13 @@ Result<WorldModel> BuildModel(const ScenarioParams& params,
 
 // ---- "name(k=v,...)" ------------------------------------------------------------------
 
-struct ParsedSpec {
-  std::string name;
-  ScenarioParams params;
-};
-
 Status Malformed(std::string_view spec, size_t pos, const std::string& why) {
   return InvalidArgument("malformed scenario string '" + std::string(spec) + "' at column " +
                          std::to_string(pos + 1) + ": " + why);
 }
 
-Result<ParsedSpec> ParseSpec(std::string_view spec) {
-  ParsedSpec out;
+Result<ScenarioSpec> ParseSpec(std::string_view spec) {
+  ScenarioSpec out;
   const size_t open = spec.find('(');
   out.name = std::string(Trim(spec.substr(0, open)));
   if (out.name.empty()) return Malformed(spec, 0, "missing scenario name");
@@ -599,8 +594,19 @@ Result<std::string> ScenarioParamValue(const WorldModel& model, std::string_view
   return *value;
 }
 
+Result<ScenarioSpec> ParseScenarioSpec(std::string_view spec) { return ParseSpec(spec); }
+
+std::string FormatScenarioSpec(const ScenarioSpec& spec) {
+  if (spec.params.empty()) return spec.name;
+  std::string out = spec.name + "(";
+  for (const auto& [key, value] : spec.params) {
+    out += (out.back() == '(' ? "" : ",") + key + "=" + value;
+  }
+  return out + ")";
+}
+
 Result<WorldModel> MakeScenario(std::string_view spec) {
-  CEMRRL_ASSIGN_OR_RETURN(ParsedSpec parsed, ParseSpec(spec));
+  CEMRRL_ASSIGN_OR_RETURN(ScenarioSpec parsed, ParseSpec(spec));
   ScenarioFactory factory;
   {
     std::lock_guard<std::mutex> lock(RegistryMutex());

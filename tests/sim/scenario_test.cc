@@ -109,6 +109,17 @@ TEST(ScenarioTest, ErrorsSayWhatIsWrong) {
   EXPECT_CONTAINS(ErrorOf("circle_crossing(humans=5,humans_max=99)"), "humans_max=99");
 }
 
+TEST(ScenarioTest, ASpecSplitsAndIsWrittenBackInKeyOrder) {
+  Result<ScenarioSpec> s = ParseScenarioSpec("circle_crossing( stop_ped=0 ,humans=3)");
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->name, "circle_crossing");
+  EXPECT_EQ(s->params.at("humans"), "3");
+  EXPECT_EQ(FormatScenarioSpec(*s), "circle_crossing(humans=3,stop_ped=0)");
+  s->params.clear();
+  EXPECT_EQ(FormatScenarioSpec(*s), "circle_crossing");
+  EXPECT_FALSE(ParseScenarioSpec("circle_crossing(humans=3").ok());
+}
+
 TEST(ScenarioTest, AMixOfDensitiesDrawsEveryCountInItsRangeAndOnlyThose) {
   const WorldModel mix = MustMake("circle_crossing(humans=5,humans_max=9,profile=paper)");
   Env env(mix, 11);

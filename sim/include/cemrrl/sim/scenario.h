@@ -29,6 +29,16 @@ using ScenarioFactory = std::function<Result<WorldModel>(const ScenarioParams&)>
 // exists, e.g. "unknown scenario 'foo'; registered: circle_crossing, open_field".
 Result<WorldModel> MakeScenario(std::string_view spec);
 
+// The grammar MakeScenario reads, without building: "name(k=v,...)" split into its name and
+// parameters (errors name the column), and written back ("name" alone without parameters,
+// else in key order).
+struct ScenarioSpec {
+  std::string name;
+  ScenarioParams params;
+};
+Result<ScenarioSpec> ParseScenarioSpec(std::string_view spec);
+std::string FormatScenarioSpec(const ScenarioSpec& spec);
+
 // Names of every registered scenario, sorted.
 std::vector<std::string> RegisteredScenarios();
 
