@@ -5,6 +5,16 @@
 #include "cemrrl/base/rng.h"
 
 namespace cemrrl::planner {
+namespace {
+
+// Robot i's own action out of a plan for the whole team: each robot executes only its own.
+void TakeOwn(const sim::JointAction& team, int i, sim::JointAction* action) {
+  for (int k = 0; k < sim::kActionDim; ++k) {
+    (*action)[i * sim::kActionDim + k] = team[i * sim::kActionDim + k];
+  }
+}
+
+}  // namespace
 
 uint64_t EpisodeSeed(const sim::WorldState& start, uint64_t stream) {
   uint64_t h = kFnv1aOffset;
@@ -48,20 +58,14 @@ sim::JointAction PerceivedPlannerPolicy::Act(const sim::Env& env) {
     estimate_.time = s.time;
     estimate_.step = s.step;
     Forecast(model_, estimate_, crowd_, planners_[i]->params().horizon, &orca_, &forecast_);
-    const sim::JointAction team = planners_[i]->Plan(estimate_, forecast_);
-    action[i * sim::kActionDim] = team[i * sim::kActionDim];
-    action[i * sim::kActionDim + 1] = team[i * sim::kActionDim + 1];
+    TakeOwn(planners_[i]->Plan(estimate_, forecast_), i, &action);
   }
   return action;
 }
 
 sim::JointAction PerceivedPlannerPolicy::last_elite_mean() const {
   sim::JointAction action{};
-  for (int i = 0; i < sim::kNumRobots; ++i) {
-    const sim::JointAction team = planners_[i]->elite_mean_action();
-    action[i * sim::kActionDim] = team[i * sim::kActionDim];
-    action[i * sim::kActionDim + 1] = team[i * sim::kActionDim + 1];
-  }
+  for (int i = 0; i < sim::kNumRobots; ++i) TakeOwn(planners_[i]->elite_mean_action(), i, &action);
   return action;
 }
 

@@ -132,11 +132,9 @@ Status ActorTransport::ResendIfDue(const std::atomic<bool>& stop, int64_t* stall
     for (size_t env = 0; env < retained.size(); ++env) {
       const double quiet = std::chrono::duration<double>(now - ack_progress[env]).count();
       if (quiet > kGapResendAfterS && Unacknowledged(static_cast<int>(env)) > 0) {
-        if (gap_resends++ == 0 || !resend_due) {
-          spdlog::info("env {}: the learner is alive but has taken none of its {} unacknowledged "
-                       "episode(s) for {:.0f} s (lost in transit): writing them again",
-                       env, Unacknowledged(static_cast<int>(env)), quiet);
-        }
+        spdlog::info("env {}: the learner is alive but has taken none of its {} unacknowledged "
+                     "episode(s) for {:.0f} s (lost in transit): writing them again",
+                     env, Unacknowledged(static_cast<int>(env)), quiet);
         resend_due = true;
         ack_progress[env] = now;  // at most one resend per period
       }

@@ -131,7 +131,6 @@ struct ActorTransport {
   // a gap, so ResendIfDue writes the retained episodes again.
   static constexpr double kGapResendAfterS = 10.0;
   std::vector<std::chrono::steady_clock::time_point> ack_progress{};
-  int64_t gap_resends = 0;
   void Retain(const idl::TransitionMsg& msg);
   void Acknowledge(uint32_t env, uint64_t held, uint64_t checkpointed_plus_one);
   Status WriteWithBackpressure(const idl::TransitionMsg& msg, const std::atomic<bool>& stop,
